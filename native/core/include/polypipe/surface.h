@@ -1,0 +1,44 @@
+// Geometric queries on a triangle mesh: ray casting, closest points and
+// inside tests, backed by CGAL's AABB tree.
+#pragma once
+
+#include <memory>
+#include <optional>
+
+#include <Eigen/Core>
+
+#include "polypipe/mesh.h"
+
+namespace polypipe {
+
+struct SurfacePoint {
+  Eigen::Vector3d position;
+  int face = -1;               // triangle index in the mesh
+  Eigen::Vector3d barycentric; // weights of the triangle's three vertices
+  double distance = 0.0;       // from the query point (ray parameter for rays)
+};
+
+class SurfaceQuery {
+ public:
+  // Keeps a reference to `mesh`: it must outlive this object.
+  explicit SurfaceQuery(const TriMesh& mesh);
+  ~SurfaceQuery();
+  SurfaceQuery(const SurfaceQuery&) = delete;
+  SurfaceQuery& operator=(const SurfaceQuery&) = delete;
+
+  // First intersection of the ray origin + s * direction, s > 0.
+  std::optional<SurfacePoint> first_hit(const Eigen::Vector3d& origin,
+                                        const Eigen::Vector3d& direction) const;
+  SurfacePoint closest_point(const Eigen::Vector3d& p) const;
+  // Whether p lies inside the closed surface (majority of three ray parities).
+  bool inside(const Eigen::Vector3d& p) const;
+
+  const TriMesh& mesh() const { return mesh_; }
+
+ private:
+  struct Tree;
+  const TriMesh& mesh_;
+  std::unique_ptr<Tree> tree_;
+};
+
+}  // namespace polypipe

@@ -1,0 +1,96 @@
+#include "polypipe/surface.h"
+
+#include <vector>
+
+#include <CGAL/AABB_traits.h>
+#include <CGAL/AABB_tree.h>
+#include <CGAL/AABB_triangle_primitive.h>
+#include <CGAL/Simple_cartesian.h>
+
+namespace polypipe {
+
+namespace {
+using Kernel = CGAL::Simple_cartesian<double>;
+using Point = Kernel::Point_3;
+using Triangle = Kernel::Triangle_3;
+using Ray = Kernel::Ray_3;
+using TriangleIterator = std::vector<Triangle>::const_iterator;
+using Primitive = CGAL::AABB_triangle_primitive<Kernel, TriangleIterator>;
+using Traits = CGAL::AABB_traits<Kernel, Primitive>;
+using Tree = CGAL::AABB_tree<Traits>;
+
+Point to_cgal(const Eigen::Vector3d& p) { return Point(p.x(), p.y(), p.z()); }
+Eigen::Vector3d to_eigen(const Point& p) { return {p.x(), p.y(), p.z()}; }
+}  // namespace
+
+struct SurfaceQuery::Tree {
+  std::vector<Triangle> triangles;
+  polypipe::Tree tree;
+};
+
+SurfaceQuery::SurfaceQuery(const TriMesh& mesh) : mesh_(mesh), tree_(std::make_unique<Tree>()) {
+  tree_->triangles.reserve(mesh.F.rows());
+  for (Eigen::Index f = 0; f < mesh.F.rows(); ++f)
+    tree_->triangles.emplace_back(to_cgal(mesh.V.row(mesh.F(f, 0))),
+                                  to_cgal(mesh.V.row(mesh.F(f, 1))),
+                                  to_cgal(mesh.V.row(mesh.F(f, 2))));
+  tree_->tree.insert(tree_->triangles.begin(), tree_->triangles.end());
+  tree_->tree.build();
+  tree_->tree.accelerate_distance_queries();
+}
+
+SurfaceQuery::~SurfaceQuery() = default;
+
+namespace {
+Eigen::Vector3d barycentric_of(const TriMesh& mesh, int f, const Eigen::Vector3d& p) {
+  const Eigen::Vector3d a = mesh.V.row(mesh.F(f, 0)), b = mesh.V.row(mesh.F(f, 1)),
+                        c = mesh.V.row(mesh.F(f, 2));
+  const Eigen::Vector3d n = (b - a).cross(c - a);
+  const double nn = n.squaredNorm();
+  if (nn <= 0) return {1.0 / 3, 1.0 / 3, 1.0 / 3};
+  const double wa = (c - b).cross(p - b).dot(n) / nn;
+  const double wb = (a - c).cross(p - c).dot(n) / nn;
+  return {wa, wb, 1.0 - wa - wb};
+}
+}  // namespace
+
+std::optional<SurfacePoint> SurfaceQuery::first_hit(const Eigen::Vector3d& origin,
+                                                    const Eigen::Vector3d& direction) const {
+  const Ray ray(to_cgal(origin), Kernel::Vector_3(direction.x(), direction.y(), direction.z()));
+  const auto hit = tree_->tree.first_intersection(ray);
+  if (!hit) return std::nullopt;
+  const Point* p = boost::get<Point>(&hit->first);
+  if (!p) return std::nullopt;  // the ray runs inside a triangle's plane
+  SurfacePoint s;
+  s.position = to_eigen(*p);
+  s.face = static_cast<int>(hit->second - tree_->triangles.begin());
+  s.barycentric = barycentric_of(mesh_, s.face, s.position);
+  s.distance = (s.position - origin).norm() / direction.norm();
+  return s;
+}
+
+SurfacePoint SurfaceQuery::closest_point(const Eigen::Vector3d& p) const {
+  const auto [point, primitive] = tree_->tree.closest_point_and_primitive(to_cgal(p));
+  SurfacePoint s;
+  s.position = to_eigen(point);
+  s.face = static_cast<int>(primitive - tree_->triangles.begin());
+  s.barycentric = barycentric_of(mesh_, s.face, s.position);
+  s.distance = (s.position - p).norm();
+  return s;
+}
+
+bool SurfaceQuery::inside(const Eigen::Vector3d& p) const {
+  // Irrational-ish directions make rays through edges and vertices unlikely;
+  // the vote settles the rare one that does.
+  static const Eigen::Vector3d dirs[3] = {{0.5773, 0.5925, 0.5617},
+                                          {-0.7071, 0.3123, -0.6346},
+                                          {0.2113, -0.8877, 0.4089}};
+  int votes = 0;
+  for (const auto& d : dirs) {
+    const Ray ray(to_cgal(p), Kernel::Vector_3(d.x(), d.y(), d.z()));
+    if (tree_->tree.number_of_intersected_primitives(ray) % 2 == 1) ++votes;
+  }
+  return votes >= 2;
+}
+
+}  // namespace polypipe
