@@ -1,0 +1,30 @@
+"""PolyPipe for Blender: sketch an armature inside a mesh and inflate it into a quad poly-pipe
+(Yao et al., "Compatible quadrangulation by sketching", 2009).
+
+Scripting API (no UI needed): ``polypipe_blender.engine`` (checked calls into the native core) and
+``polypipe_blender.bridge`` (Blender objects <-> arrays and bone dicts).
+"""
+
+bl_info = {
+    "name": "PolyPipe",
+    "author": "PolyPipe developers",
+    "version": (0, 1, 0),
+    "blender": (3, 4, 0),
+    "location": "View3D > Sidebar > PolyPipe",
+    "description": "Build quad poly-pipes from an armature sketched inside a mesh",
+    "category": "Mesh",
+}
+
+from . import native, engine, bridge, properties, operators, panels  # noqa: F401
+
+_modules = (properties, operators, panels)
+
+
+def register():
+    for mod in _modules:
+        mod.register()
+
+
+def unregister():
+    for mod in reversed(_modules):
+        mod.unregister()

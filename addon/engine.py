@@ -1,0 +1,381 @@
+"""PolyPipe scripting API: a checked, pure-Python facade over the compiled core (no bpy).
+
+Use it from background scripts, e.g.::
+
+    blender -b scene.blend --python-expr "import polypipe_blender.engine as pp; ..."
+
+or from plain Python with the add-on folder on ``sys.path`` (``import polypipe_blender.engine``) and the
+compiled module beside it or in ``$POLYPIPE_NATIVE_DIR``.
+
+Every function checks its arguments before the core sees them and raises :class:`InputError` (a
+``ValueError``) whose message names the model and, where one is to blame, the bone.  Errors the core raises
+are passed on unchanged; they are subclasses of ``PolyPipeError`` and are reachable here as
+``engine.PolyPipeError``, ``engine.MeshError``, ``engine.SkeletonError`` (with ``.bone``),
+``engine.CompatibilityError`` and ``engine.CancelledError`` (looked up in the compiled module on first use).
+
+Data conventions (see docs/skeleton-json.md):
+
+* a mesh is ``vertices`` float64 (n, 3) and ``triangles`` int32 (m, 3) indices into ``vertices``;
+* a bone is a dict ``{"name": str, "head": [x, y, z], "tail": [x, y, z], "parent": str ("" for none),
+  "axis_head": bool, "axis_tail": bool}``, coordinates in the mesh's frame;
+* a progress callback is ``progress(stage: str, fraction: float) -> bool``; returning False cancels the
+  run (the core then raises ``CancelledError``).  Returning None counts as "go on".  If the callback
+  itself raises, the run is cancelled and that exception is re-raised to the caller.
+"""
+
+import math
+import numbers
+
+import numpy as np
+
+from . import native
+
+__all__ = [
+    "InputError", "DEFAULT_MERGE_TOLERANCE", "BONE_KEYS",
+    "native_module", "check_mesh", "check_bones", "check_options",
+    "read_mesh", "skeleton_from_json", "skeleton_to_json", "load_skeleton", "save_skeleton",
+    "build_polypipe", "build_compatible_polypipes", "summary",
+]
+
+DEFAULT_MERGE_TOLERANCE = 0.005
+BONE_KEYS = ("name", "head", "tail", "parent", "axis_head", "axis_tail")
+_NATIVE_ERRORS = ("PolyPipeError", "MeshError", "SkeletonError", "CompatibilityError", "CancelledError")
+_INT32_MAX = np.iinfo(np.int32).max
+
+
+class InputError(ValueError):
+    """An argument was rejected before reaching the core.
+
+    ``model`` and ``bone`` name what is to blame ("" when nothing specific)."""
+
+    def __init__(self, message, model="", bone=""):
+        super().__init__(message)
+        self.model = model or ""
+        self.bone = bone or ""
+
+
+def __getattr__(name):
+    # engine.SkeletonError etc. come from the compiled module, loaded on first use.
+    if name in _NATIVE_ERRORS:
+        return getattr(native.load(), name)
+    raise AttributeError("module %r has no attribute %r" % (__name__, name))
+
+
+def native_module():
+    """The compiled ``polypipe_native`` module (raises ``native.NativeModuleError`` if unavailable)."""
+    return native.load()
+
+
+def _where(model, bone=None):
+    parts = []
+    if model:
+        parts.append("model '%s'" % model)
+    if bone is not None:
+        parts.append("bone '%s'" % bone)
+    return (": ".join(parts) + ": ") if parts else ""
+
+
+# --------------------------------------------------------------------------------------------- checks
+
+def check_mesh(vertices, triangles, model=""):
+    """Return ``(V, F)``: C-contiguous float64 (n, 3) and int32 (m, 3) copies-or-views of the inputs.
+
+    Rejects wrong shapes, non-numeric or non-integer data, NaN/inf coordinates, out-of-range and
+    repeated indices."""
+    w = _where(model)
+    try:
+        V = np.asarray(vertices, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise InputError("%svertices must be an (n, 3) array of numbers (%s)" % (w, exc), model)
+    if V.ndim != 2 or V.shape[1] != 3:
+        raise InputError("%svertices must have shape (n, 3), got %s" % (w, V.shape), model)
+    if V.shape[0] < 3:
+        raise InputError("%sthe mesh needs at least 3 vertices, got %d" % (w, V.shape[0]), model)
+    bad = ~np.isfinite(V).all(axis=1)
+    if bad.any():
+        i = int(np.flatnonzero(bad)[0])
+        raise InputError("%svertex %d is not finite: %s (%d such vertices)"
+                         % (w, i, V[i].tolist(), int(bad.sum())), model)
+    F = np.asarray(triangles)
+    if F.dtype == object or F.dtype.kind not in "iu":
+        raise InputError("%striangles must be an integer array, got dtype %s" % (w, F.dtype), model)
+    if F.ndim != 2 or F.shape[1] != 3:
+        raise InputError("%striangles must have shape (m, 3), got %s" % (w, F.shape), model)
+    if F.shape[0] < 1:
+        raise InputError("%sthe mesh has no triangles" % w, model)
+    n = V.shape[0]
+    if n > _INT32_MAX:
+        raise InputError("%stoo many vertices (%d)" % (w, n), model)
+    out = (F < 0) | (F >= n)
+    if out.any():
+        t = int(np.flatnonzero(out.any(axis=1))[0])
+        raise InputError("%striangle %d has index out of range 0..%d: %s" % (w, t, n - 1, F[t].tolist()),
+                         model)
+    rep = (F[:, 0] == F[:, 1]) | (F[:, 1] == F[:, 2]) | (F[:, 2] == F[:, 0])
+    if rep.any():
+        t = int(np.flatnonzero(rep)[0])
+        raise InputError("%striangle %d repeats a vertex: %s" % (w, t, F[t].tolist()), model)
+    return np.ascontiguousarray(V), np.ascontiguousarray(F, dtype=np.int32)
+
+
+def _point(value, what, model, name):
+    w = _where(model, name)
+    try:
+        p = [float(x) for x in value]
+    except (TypeError, ValueError):
+        raise InputError("%s%s must be 3 numbers, got %r" % (w, what, value), model, name)
+    if len(p) != 3:
+        raise InputError("%s%s must be 3 numbers, got %d" % (w, what, len(p)), model, name)
+    if not all(math.isfinite(x) for x in p):
+        raise InputError("%s%s is not finite: %s" % (w, what, p), model, name)
+    return p
+
+
+def _flag(value, what, model, name):
+    if isinstance(value, (bool, np.bool_)):
+        return bool(value)
+    raise InputError("%s%s must be true or false, got %r" % (_where(model, name), what, value), model, name)
+
+
+def check_bones(bones, model=""):
+    """Return normalised copies of ``bones`` (all six keys present, plain Python types).
+
+    Rejects: an empty list, non-dict entries, unknown keys, missing/empty/duplicate names, heads/tails that
+    are not 3 finite numbers, zero-length bones, parents that name no bone (or the bone itself), non-bool
+    axis flags."""
+    if isinstance(bones, (str, bytes, dict)) or not hasattr(bones, "__iter__"):
+        raise InputError("%sbones must be a list of bone dicts" % _where(model), model)
+    bones = list(bones)
+    if not bones:
+        raise InputError("%sthe skeleton has no bones" % _where(model), model)
+    out = []
+    seen = set()
+    for i, b in enumerate(bones):
+        if not isinstance(b, dict):
+            raise InputError("%sbone #%d must be a dict, got %s" % (_where(model), i, type(b).__name__),
+                             model)
+        name = b.get("name")
+        if not isinstance(name, str) or not name:
+            raise InputError("%sbone #%d has no name" % (_where(model), i), model)
+        unknown = sorted(set(b) - set(BONE_KEYS))
+        if unknown:
+            raise InputError("%sunknown key(s) %s (allowed: %s)"
+                             % (_where(model, name), ", ".join(map(str, unknown)), ", ".join(BONE_KEYS)),
+                             model, name)
+        if name in seen:
+            raise InputError("%sduplicate bone name" % _where(model, name), model, name)
+        seen.add(name)
+        for key in ("head", "tail"):
+            if key not in b:
+                raise InputError("%smissing '%s'" % (_where(model, name), key), model, name)
+        head = _point(b["head"], "head", model, name)
+        tail = _point(b["tail"], "tail", model, name)
+        if head == tail:
+            raise InputError("%shead and tail coincide (zero-length bone) at %s"
+                             % (_where(model, name), head), model, name)
+        parent = b.get("parent", "")
+        if parent is None:
+            parent = ""
+        if not isinstance(parent, str):
+            raise InputError("%sparent must be a bone name, got %r" % (_where(model, name), parent),
+                             model, name)
+        out.append({"name": name, "head": head, "tail": tail, "parent": parent,
+                    "axis_head": _flag(b.get("axis_head", False), "axis_head", model, name),
+                    "axis_tail": _flag(b.get("axis_tail", False), "axis_tail", model, name)})
+    for b in out:
+        if b["parent"] == b["name"]:
+            raise InputError("%sbone is its own parent" % _where(model, b["name"]), model, b["name"])
+        if b["parent"] and b["parent"] not in seen:
+            raise InputError("%sparent '%s' is not a bone of the skeleton"
+                             % (_where(model, b["name"]), b["parent"]), model, b["name"])
+    return out
+
+
+def _check_tolerance(value, model):
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise InputError("%smerge_tolerance must be a number, got %r" % (_where(model), value), model)
+    value = float(value)
+    if not (math.isfinite(value) and 0.0 < value < 1.0):
+        raise InputError("%smerge_tolerance is a fraction of the bounding-box diagonal and must lie in "
+                         "(0, 1), got %g" % (_where(model), value), model)
+    return value
+
+
+_OPTION_CHECKS = {"merge_tolerance": _check_tolerance}
+
+
+def check_options(options=None, model="", **overrides):
+    """Return a checked copy of ``options`` updated with the non-None ``overrides``.
+
+    Known keys: ``merge_tolerance`` (fraction of the bounding-box diagonal, default 0.005)."""
+    if options is None:
+        options = {}
+    if not isinstance(options, dict):
+        raise InputError("%soptions must be a dict, got %s" % (_where(model), type(options).__name__), model)
+    merged = dict(options)
+    merged.update({k: v for k, v in overrides.items() if v is not None})
+    out = {}
+    for key, value in merged.items():
+        check = _OPTION_CHECKS.get(key)
+        if check is None:
+            raise InputError("%sunknown option %r (known: %s)"
+                             % (_where(model), key, ", ".join(sorted(_OPTION_CHECKS))), model)
+        out[key] = check(value, model)
+    return out
+
+
+def _wrap_progress(progress):
+    if progress is None:
+        return None, {}
+    if not callable(progress):
+        raise InputError("progress must be None or a callable (stage, fraction) -> bool")
+    state = {}
+
+    def callback(stage, fraction):
+        if "error" in state:
+            return False
+        try:
+            answer = progress(stage, fraction)
+        except BaseException as exc:  # re-raised after the core has unwound
+            state["error"] = exc
+            return False
+        return True if answer is None else bool(answer)
+
+    return callback, state
+
+
+def _call(fn, state, *args):
+    try:
+        return fn(*args)
+    except BaseException as exc:
+        err = state.get("error")
+        if err is not None and err is not exc:
+            raise err from exc
+        raise
+
+
+def _check_result(res, model):
+    if not isinstance(res, dict) or "vertices" not in res or "quads" not in res:
+        raise RuntimeError("%sthe core returned an unexpected result: %r" % (_where(model), type(res)))
+    out = dict(res)
+    out["vertices"] = np.asarray(res["vertices"], dtype=np.float64).reshape(-1, 3)
+    out["quads"] = np.asarray(res["quads"], dtype=np.int32).reshape(-1, 4)
+    if "centers" in res:
+        out["centers"] = np.asarray(res["centers"], dtype=np.float64).reshape(-1, 3)
+    if "face_part" in res:
+        out["face_part"] = np.asarray(res["face_part"], dtype=np.int32).reshape(-1)
+    q = out["quads"]
+    if q.size and (q.min() < 0 or q.max() >= len(out["vertices"])):
+        raise RuntimeError("%sthe core returned quads indexing past its %d vertices"
+                           % (_where(model), len(out["vertices"])))
+    return out
+
+
+# ------------------------------------------------------------------------------------------- file I/O
+
+def read_mesh(path):
+    """Read an OFF/OBJ/PLY file with the core's reader: ``(V float64 (n,3), F int32 (m,3))``."""
+    V, F = native.load().read_mesh(str(path))
+    return np.asarray(V, dtype=np.float64), np.asarray(F, dtype=np.int32)
+
+
+def skeleton_from_json(text):
+    """Parse skeleton JSON (docs/skeleton-json.md): ``{"model": str, "bones": [bone, ...]}``."""
+    if isinstance(text, bytes):
+        text = text.decode("utf-8")
+    if not isinstance(text, str):
+        raise InputError("skeleton JSON must be text, got %s" % type(text).__name__)
+    data = native.load().skeleton_from_json(text)
+    return {"model": data.get("model", ""), "bones": check_bones(data["bones"], data.get("model", ""))}
+
+
+def skeleton_to_json(bones, model=""):
+    """Serialise bone dicts (checked first) to skeleton JSON text."""
+    return native.load().skeleton_to_json(check_bones(bones, model), str(model or ""))
+
+
+def load_skeleton(path):
+    """Read a skeleton JSON file: ``{"model": str, "bones": [...]}``."""
+    with open(path, "r", encoding="utf-8") as fh:
+        text = fh.read()
+    return skeleton_from_json(text)
+
+
+def save_skeleton(path, bones, model=""):
+    """Write bones to a skeleton JSON file (UTF-8); returns the text written."""
+    text = skeleton_to_json(bones, model)
+    with open(path, "w", encoding="utf-8") as fh:
+        fh.write(text)
+        if not text.endswith("\n"):
+            fh.write("\n")
+    return text
+
+
+# ------------------------------------------------------------------------------------------ building
+
+def build_polypipe(vertices, triangles, bones, model="", options=None, progress=None, merge_tolerance=None):
+    """Inflate ``bones`` inside the mesh into a quad poly-pipe.
+
+    Returns the core's result dict: ``vertices`` float64 (k,3), ``quads`` int32 (q,4) CCW seen from
+    outside, ``centers`` float64 (k,3), ``face_part`` int32 (q,), ``genus``, ``rings``, ``nodes``,
+    ``arcs``, ``arc_bones``, ``timings``.  ``merge_tolerance`` overrides ``options["merge_tolerance"]``.
+    """
+    model = str(model or "")
+    V, F = check_mesh(vertices, triangles, model)
+    checked = check_bones(bones, model)
+    opts = check_options(options, model, merge_tolerance=merge_tolerance)
+    callback, state = _wrap_progress(progress)
+    res = _call(native.load().build_polypipe, state, V, F, checked, model, opts, callback)
+    return _check_result(res, model)
+
+
+def build_compatible_polypipes(models, reference=0, options=None, progress=None, merge_tolerance=None):
+    """Build poly-pipes with identical connectivity (same ``quads``) for several models.
+
+    ``models``: list of dicts ``{"name", "vertices", "triangles", "bones"}``; every model must have the
+    same bone names.  ``reference``: index of the model whose layout the others follow."""
+    if isinstance(models, dict) or not hasattr(models, "__iter__"):
+        raise InputError("models must be a list of model dicts")
+    models = list(models)
+    if not models:
+        raise InputError("models is empty")
+    if isinstance(reference, bool) or not isinstance(reference, numbers.Integral) \
+            or not 0 <= int(reference) < len(models):
+        raise InputError("reference must be an index in 0..%d, got %r" % (len(models) - 1, reference))
+    checked = []
+    names = set()
+    for i, m in enumerate(models):
+        if not isinstance(m, dict):
+            raise InputError("model #%d must be a dict" % i)
+        missing = [k for k in ("vertices", "triangles", "bones") if k not in m]
+        name = str(m.get("name") or "model #%d" % i)
+        if missing:
+            raise InputError("model '%s': missing %s" % (name, ", ".join(missing)), name)
+        if name in names:
+            raise InputError("model '%s': duplicate model name" % name, name)
+        names.add(name)
+        V, F = check_mesh(m["vertices"], m["triangles"], name)
+        checked.append({"name": name, "vertices": V, "triangles": F, "bones": check_bones(m["bones"], name)})
+    ref = checked[int(reference)]
+    ref_names = {b["name"] for b in ref["bones"]}
+    for m in checked:
+        mine = {b["name"] for b in m["bones"]}
+        if mine != ref_names:
+            lacks = sorted(ref_names - mine)
+            extra = sorted(mine - ref_names)
+            msg = "model '%s': bones differ from reference model '%s'" % (m["name"], ref["name"])
+            if lacks:
+                msg += "; missing: " + ", ".join(lacks)
+            if extra:
+                msg += "; extra: " + ", ".join(extra)
+            raise InputError(msg, m["name"], (lacks or extra)[0])
+    opts = check_options(options, merge_tolerance=merge_tolerance)
+    callback, state = _wrap_progress(progress)
+    results = _call(native.load().build_compatible_polypipes, state, checked, int(reference), opts, callback)
+    return [_check_result(r, m["name"]) for r, m in zip(results, checked)]
+
+
+def summary(result):
+    """Counts for display: ``{"vertices", "quads", "genus", "rings"}`` of a build result."""
+    return {"vertices": int(len(result["vertices"])), "quads": int(len(result["quads"])),
+            "genus": int(result.get("genus", 0)), "rings": int(result.get("rings", 0))}
