@@ -36,27 +36,35 @@ def _pick(context, type_, what):
     return None
 
 
+def _typed(obj, type_, what):
+    if obj.type != type_:
+        raise TargetError("'%s' is not a %s object" % (obj.name, what))
+    return obj
+
+
 def _named(name, type_, what):
     obj = bpy.data.objects.get(name)
     if obj is None:
         raise TargetError("no object named '%s'" % name)
-    if obj.type != type_:
-        raise TargetError("'%s' is not a %s object" % (name, what))
-    return obj
+    return _typed(obj, type_, what)
 
 
 def resolve_mesh(context, name=""):
     if name:
         return _named(name, 'MESH', "mesh")
     settings = context.scene.polypipe
-    return settings.mesh or _pick(context, 'MESH', "mesh")
+    if settings.mesh is not None:
+        return _typed(settings.mesh, 'MESH', "mesh")
+    return _pick(context, 'MESH', "mesh")
 
 
 def resolve_armature(context, name="", mesh=None):
     if name:
         return _named(name, 'ARMATURE', "armature")
     settings = context.scene.polypipe
-    arm = settings.armature or _pick(context, 'ARMATURE', "armature")
+    if settings.armature is not None:
+        return _typed(settings.armature, 'ARMATURE', "armature")
+    arm = _pick(context, 'ARMATURE', "armature")
     if arm is None and mesh is not None:
         # the armature deforming the mesh, if exactly one
         arms = {m.object for m in mesh.modifiers if m.type == 'ARMATURE' and m.object is not None}

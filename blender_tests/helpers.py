@@ -1,0 +1,243 @@
+"""Shared helpers of the Blender tests (not a test module).
+
+Test data: meshes come from Debian's libcgal-demo/libcgal-dev data (``data/meshes/`` after
+``scripts/extract_test_data.sh``; if that folder lacks a file it is extracted from
+``/usr/share/doc/libcgal-dev/data.tar.gz`` into a temporary cache), skeletons from ``data/skeletons/*.json``.
+"""
+
+import glob
+import json
+import os
+import tarfile
+import tempfile
+import unittest
+
+import numpy as np
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+ROOT = os.path.dirname(HERE)
+MESH_DIR = os.path.join(ROOT, "data", "meshes")
+SKELETON_DIR = os.path.join(ROOT, "data", "skeletons")
+CGAL_TARBALLS = ("/usr/share/doc/libcgal-dev/data.tar.gz", "/usr/share/doc/libcgal-demo/data.tar.gz",
+                 "/usr/share/doc/libcgal-demo/demo.tar.gz")
+FBX_DIR = "/usr/share/assimp/models/FBX"
+ADDON = "polypipe_blender"
+
+# set by run.py
+ZIP_PATH = None
+INSTALL_ERROR = None
+
+_cache_dir = None
+
+
+# ------------------------------------------------------------------------------------------ add-on
+
+def addon_module(name=None):
+    """The installed add-on package (or one of its submodules)."""
+    import importlib
+    mod = importlib.import_module(ADDON if name is None else ADDON + "." + name)
+    return mod
+
+
+def native_status():
+    try:
+        return addon_module("native").status()
+    except Exception as exc:  # noqa: BLE001
+        return "add-on not importable: %s" % exc
+
+
+def require_native(test):
+    """Skip the calling test if the native module is missing (test_addon reports that as a failure)."""
+    if INSTALL_ERROR:
+        test.skipTest("add-on not installed")
+    native = addon_module("native")
+    if not native.available(retry=True):
+        test.skipTest("native module unavailable (see test_addon)")
+    return native.load()
+
+
+# -------------------------------------------------------------------------------------------- data
+
+def _cache():
+    global _cache_dir
+    if _cache_dir is None:
+        _cache_dir = os.path.join(tempfile.gettempdir(), "polypipe-test-meshes")
+        os.makedirs(_cache_dir, exist_ok=True)
+    return _cache_dir
+
+
+def mesh_path(name):
+    """Path of a CGAL sample mesh (e.g. "ellipsoid.off"), or None if it cannot be found."""
+    p = os.path.join(MESH_DIR, name)
+    if os.path.isfile(p):
+        return p
+    cached = os.path.join(_cache(), name)
+    if os.path.isfile(cached):
+        return cached
+    for tb in CGAL_TARBALLS:
+        if not os.path.isfile(tb):
+            continue
+        with tarfile.open(tb) as tar:
+            for member in tar:
+                if member.isfile() and os.path.basename(member.name) == name and "/meshes/" in member.name:
+                    with tar.extractfile(member) as src, open(cached + ".tmp", "wb") as dst:
+                        dst.write(src.read())
+                    os.replace(cached + ".tmp", cached)
+                    return cached
+    return None
+
+
+def require_mesh(test, name):
+    p = mesh_path(name)
+    if p is None:
+        test.skipTest("mesh %s not available (install libcgal-dev / run scripts/extract_test_data.sh)" % name)
+    return p
+
+
+def read_off(path):
+    """Independent OFF reader: ``(V float64 (n,3), faces list[list[int]])`` exactly as in the file."""
+    with open(path, "r", errors="replace") as fh:
+        toks = [ln.split("#", 1)[0].split() for ln in fh]
+    toks = [t for t in toks if t]
+    head = toks[0]
+    k = 1
+    if head[0].upper().endswith("OFF"):
+        counts = head[1:] if len(head) > 1 else toks[1]
+        k = 1 if len(head) > 1 else 2
+    else:
+        counts, k = head, 1
+    nv, nf = int(counts[0]), int(counts[1])
+    V = np.array([[float(x) for x in t[:3]] for t in toks[k:k + nv]], dtype=np.float64)
+    faces = []
+    for t in toks[k + nv:k + nv + nf]:
+        n = int(t[0])
+        faces.append([int(x) for x in t[1:1 + n]])
+    return V, faces
+
+
+def skeleton_fixtures():
+    """``[(json_path, mesh_path)]`` for the fixtures in data/skeletons whose mesh is available.
+
+    The mesh is the file named by the fixture's ``model`` (or its file stem) + ".off"."""
+    out = []
+    for p in sorted(glob.glob(os.path.join(SKELETON_DIR, "*.json"))):
+        try:
+            with open(p, encoding="utf-8") as fh:
+                data = json.load(fh)
+        except (OSError, ValueError):
+            continue
+        if data.get("format") != "polypipe-skeleton":
+            continue
+        stem = os.path.splitext(os.path.basename(p))[0]
+        for name in (data.get("model"), stem, stem.split(".")[0]):
+            if name:
+                m = mesh_path(name + ".off")
+                if m:
+                    out.append((p, m))
+                    break
+    return out
+
+
+def bone(name, head, tail, parent="", axis_head=False, axis_tail=False):
+    return {"name": name, "head": [float(x) for x in head], "tail": [float(x) for x in tail],
+            "parent": parent, "axis_head": axis_head, "axis_tail": axis_tail}
+
+
+# Fallback when data/skeletons has no fixture for a small genus-0 mesh: one bone along the long axis of
+# CGAL's ellipsoid.off (semi-axes 0.2, 0.3, 0.5), well inside it.
+ELLIPSOID = "ellipsoid.off"
+ELLIPSOID_BONES = [bone("body", (0.0, 0.0, -0.3), (0.0, 0.0, 0.3))]
+
+
+def genus0_case(test, max_vertices=20000):
+    """``(mesh_path, bones, model)``: a genus-0 fixture from data/skeletons with a small mesh if one
+    exists, else ellipsoid.off with ELLIPSOID_BONES."""
+    engine = addon_module("engine")
+    for jp, mp in skeleton_fixtures():
+        V, faces = read_off(mp)
+        if len(V) > max_vertices:
+            continue
+        sk = engine.load_skeleton(jp)
+        if _genus(faces) == 0:
+            return mp, sk["bones"], sk["model"] or os.path.splitext(os.path.basename(mp))[0]
+    return require_mesh(test, ELLIPSOID), [dict(b) for b in ELLIPSOID_BONES], "ellipsoid"
+
+
+def _genus(faces):
+    edges = set()
+    verts = set()
+    nf = 0
+    for f in faces:
+        verts.update(f)
+        for a, b in zip(f, f[1:] + f[:1]):
+            edges.add((min(a, b), max(a, b)))
+        nf += 1
+    chi = len(verts) - len(edges) + nf
+    return (2 - chi) // 2
+
+
+# ---------------------------------------------------------------------------------------- blender
+
+def clear_scene():
+    """Remove every object and orphaned datablock the tests create; reset the PolyPipe settings."""
+    import bpy
+    if bpy.context.object is not None and bpy.context.object.mode != 'OBJECT':
+        bpy.ops.object.mode_set(mode='OBJECT')
+    for obj in list(bpy.data.objects):
+        bpy.data.objects.remove(obj)
+    for coll in (bpy.data.meshes, bpy.data.armatures, bpy.data.materials, bpy.data.actions,
+                 bpy.data.cameras, bpy.data.lights, bpy.data.images):
+        for block in list(coll):
+            if block.users == 0:
+                coll.remove(block)
+    scene = bpy.context.scene
+    if hasattr(scene, "polypipe"):
+        scene.polypipe.mesh = None
+        scene.polypipe.armature = None
+        scene.polypipe.merge_tolerance = 0.005
+        scene.polypipe.use_modifiers = True
+
+
+def load_off_object(path, name=None, matrix_world=None):
+    """A new mesh object with the file's vertices and faces (faces kept as in the file)."""
+    bridge = addon_module("bridge")
+    V, faces = read_off(path)
+    name = name or os.path.splitext(os.path.basename(path))[0]
+    return bridge.new_mesh_object(name, V, faces, matrix_world=matrix_world)
+
+
+def sample_matrix(angle=0.7, axis=(1.0, 2.0, 0.5), scale=(1.5, 0.8, 2.0), loc=(0.3, -1.2, 2.5)):
+    """A non-identity world matrix: translation @ rotation @ non-uniform scale."""
+    from mathutils import Matrix, Vector
+    S = Matrix.Diagonal(Vector(scale + (1.0,)) if len(scale) == 3 else Vector(scale))
+    return Matrix.Translation(Vector(loc)) @ Matrix.Rotation(angle, 4, Vector(axis).normalized()) @ S
+
+
+def to_np(m):
+    return np.array([list(r) for r in m], dtype=np.float64)
+
+
+class BlenderTestCase(unittest.TestCase):
+    """Clears the scene around each test; fails the test if the add-on is not installed."""
+
+    def setUp(self):
+        if INSTALL_ERROR:
+            self.fail("add-on not installed: %s" % INSTALL_ERROR)
+        clear_scene()
+
+    def tearDown(self):
+        clear_scene()
+
+    def assertBonesClose(self, a, b, tol=1e-6, msg=""):
+        """Same bones (matched by name; Blender lists bones in hierarchy order) within ``tol``."""
+        a = sorted(a, key=lambda x: x["name"])
+        b = sorted(b, key=lambda x: x["name"])
+        self.assertEqual([x["name"] for x in a], [x["name"] for x in b], msg)
+        for x, y in zip(a, b):
+            for key in ("head", "tail"):
+                d = np.abs(np.asarray(x[key]) - np.asarray(y[key])).max()
+                self.assertLessEqual(d, tol, "%s bone %s %s: %s vs %s" % (msg, x["name"], key, x[key], y[key]))
+            for key in ("parent", "axis_head", "axis_tail"):
+                self.assertEqual(x.get(key, "" if key == "parent" else False),
+                                 y.get(key, "" if key == "parent" else False),
+                                 "%s bone %s %s" % (msg, x["name"], key))
