@@ -120,7 +120,7 @@ def skeleton_fixtures():
 
     The mesh is the file named by the fixture's ``model`` (or its file stem) + ".off"."""
     out = []
-    for p in sorted(glob.glob(os.path.join(SKELETON_DIR, "*.json"))):
+    for p in sorted(glob.glob(os.path.join(SKELETON_DIR, "**", "*.json"), recursive=True)):
         try:
             with open(p, encoding="utf-8") as fh:
                 data = json.load(fh)
