@@ -1,0 +1,7 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+file(GLOB POLYPIPE_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
+add_executable(polypipe_tests ${POLYPIPE_TEST_SOURCES})
+target_link_libraries(polypipe_tests PRIVATE polypipe_core GTest::gtest_main)
+target_compile_definitions(polypipe_tests PRIVATE POLYPIPE_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
+gtest_discover_tests(polypipe_tests DISCOVERY_TIMEOUT 60)
