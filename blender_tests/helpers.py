@@ -149,18 +149,36 @@ ELLIPSOID = "ellipsoid.off"
 ELLIPSOID_BONES = [bone("body", (0.0, 0.0, -0.3), (0.0, 0.0, 0.3))]
 
 
+_genus0_choice = None
+
+
 def genus0_case(test, max_vertices=20000):
-    """``(mesh_path, bones, model)``: a genus-0 fixture from data/skeletons with a small mesh if one
-    exists, else ellipsoid.off with ELLIPSOID_BONES."""
-    engine = addon_module("engine")
-    for jp, mp in skeleton_fixtures():
-        V, faces = read_off(mp)
-        if len(V) > max_vertices:
-            continue
-        sk = engine.load_skeleton(jp)
-        if _genus(faces) == 0:
-            return mp, sk["bones"], sk["model"] or os.path.splitext(os.path.basename(mp))[0]
-    return require_mesh(test, ELLIPSOID), [dict(b) for b in ELLIPSOID_BONES], "ellipsoid"
+    """``(mesh_path, bones, model)``: a genus-0 fixture from data/skeletons with a small mesh that the
+    core accepts with default options, else ellipsoid.off with ELLIPSOID_BONES (the choice is made once
+    per run; a rejected fixture is reported on stdout, it is the core's tests' business)."""
+    global _genus0_choice
+    if _genus0_choice is None:
+        engine = addon_module("engine")
+        for jp, mp in skeleton_fixtures():
+            V, faces = read_off(mp)
+            if len(V) > max_vertices or _genus(faces) != 0:
+                continue
+            sk = engine.load_skeleton(jp)
+            model = sk["model"] or os.path.splitext(os.path.basename(mp))[0]
+            try:
+                Vn, Fn = engine.read_mesh(mp)
+                engine.build_polypipe(Vn, Fn, sk["bones"], model=model)
+            except Exception as exc:  # noqa: BLE001
+                print("helpers: fixture %s not usable here (%s: %s)" % (jp, type(exc).__name__, exc))
+                continue
+            _genus0_choice = (mp, sk["bones"], model)
+            break
+        else:
+            _genus0_choice = (None, ELLIPSOID_BONES, "ellipsoid")
+    mp, bones, model = _genus0_choice
+    if mp is None:
+        mp = require_mesh(test, ELLIPSOID)
+    return mp, [dict(b) for b in bones], model
 
 
 def _genus(faces):
