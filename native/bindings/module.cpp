@@ -1,0 +1,209 @@
+// Thin pybind11 bindings of the PolyPipe core. Validation of Python-side
+// arguments lives in the add-on's facade (addon/engine.py); here only the
+// conversions and the mapping of core errors to Python exceptions.
+#include <pybind11/eigen.h>
+#include <pybind11/functional.h>
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+
+#include "polypipe/errors.h"
+#include "polypipe/mesh.h"
+#include "polypipe/polypipe.h"
+#include "polypipe/skeleton_json.h"
+
+namespace py = pybind11;
+using namespace polypipe;  // bindings file only, not a header
+
+namespace {
+
+Bone bone_from_dict(const py::dict& d) {
+  Bone b;
+  b.name = py::cast<std::string>(d["name"]);
+  b.head = py::cast<Eigen::Vector3d>(d["head"]);
+  b.tail = py::cast<Eigen::Vector3d>(d["tail"]);
+  if (d.contains("parent") && !d["parent"].is_none()) b.parent = py::cast<std::string>(d["parent"]);
+  if (d.contains("axis_head")) b.axis_head = py::cast<bool>(d["axis_head"]);
+  if (d.contains("axis_tail")) b.axis_tail = py::cast<bool>(d["axis_tail"]);
+  return b;
+}
+
+py::dict bone_to_dict(const Bone& b) {
+  py::dict d;
+  d["name"] = b.name;
+  d["head"] = py::make_tuple(b.head.x(), b.head.y(), b.head.z());
+  d["tail"] = py::make_tuple(b.tail.x(), b.tail.y(), b.tail.z());
+  d["parent"] = b.parent;
+  d["axis_head"] = b.axis_head;
+  d["axis_tail"] = b.axis_tail;
+  return d;
+}
+
+std::vector<Bone> bones_from_list(const py::list& bones) {
+  std::vector<Bone> out;
+  for (const auto& b : bones) out.push_back(bone_from_dict(py::cast<py::dict>(b)));
+  return out;
+}
+
+PolyPipeOptions options_from_dict(const py::dict& d) {
+  PolyPipeOptions o;
+  for (const auto& [key, value] : d) {
+    const std::string k = py::cast<std::string>(key);
+    if (k == "merge_tolerance") o.merge_tolerance = py::cast<double>(value);
+    else if (k == "hinge_box_aspect") o.hinge.box_aspect = py::cast<double>(value);
+    else if (k == "min_h") o.hinge.min_h = py::cast<double>(value);
+    else if (k == "max_h") o.hinge.max_h = py::cast<double>(value);
+    else if (k == "max_subdivision_depth") o.hinge.max_depth = py::cast<int>(value);
+    else throw py::value_error("unknown option '" + k + "'");
+  }
+  return o;
+}
+
+ModelInput model_input(const RowMatrix3d& V, const RowMatrix3i& F, const py::list& bones,
+                       const std::string& name) {
+  ModelInput m;
+  m.name = name;
+  m.mesh.V = V;
+  m.mesh.F = F;
+  m.bones = bones_from_list(bones);
+  return m;
+}
+
+// Progress callbacks run Python code: take the GIL only for the call.
+// The Python object sits behind a shared_ptr so that copying the callback
+// while the GIL is released touches no Python reference count; the last
+// owner is the Progress made here, destroyed with the GIL held.
+Progress progress_from(const py::object& callback) {
+  if (callback.is_none()) return {};
+  auto held = std::make_shared<py::object>(callback);
+  return Progress([held](const std::string& stage, double fraction) {
+    py::gil_scoped_acquire gil;
+    const py::object keep_going = (*held)(stage, fraction);
+    return keep_going.is_none() || py::cast<bool>(keep_going);
+  });
+}
+
+py::dict result_to_dict(const PolyPipeResult& r) {
+  const PolyPipe& p = r.polypipe;
+  const Skeleton& s = r.skeleton;
+  py::dict d;
+  d["model"] = r.model;
+  d["vertices"] = p.V;
+  d["quads"] = p.Q;
+  d["centers"] = p.centers;
+  d["directions"] = p.directions;
+  d["surface_face"] = p.surface_face;
+  d["barycentric"] = p.barycentric;
+  d["face_part"] = p.face_part;
+  d["genus"] = r.genus;
+  d["rings"] = s.rings;
+  RowMatrix3d nodes(static_cast<Eigen::Index>(s.nodes.size()), 3);
+  for (size_t v = 0; v < s.nodes.size(); ++v) nodes.row(v) = s.nodes[v].position;
+  Eigen::Matrix<int, Eigen::Dynamic, 2, Eigen::RowMajor> arcs(
+      static_cast<Eigen::Index>(s.arcs.size()), 2);
+  py::list arc_bones;
+  for (size_t a = 0; a < s.arcs.size(); ++a) {
+    arcs.row(a) << s.arcs[a].nodes[0], s.arcs[a].nodes[1];
+    arc_bones.append(s.bones[s.arcs[a].bone].name);
+  }
+  d["nodes"] = nodes;
+  d["arcs"] = arcs;
+  d["arc_bones"] = arc_bones;
+  py::list axes;
+  for (const auto& n : s.nodes)
+    axes.append(n.valence() >= 3 ? py::object(py::make_tuple(n.axis[0], n.axis[1])) : py::none());
+  d["node_axes"] = axes;
+  d["timings"] = r.timings;
+  return d;
+}
+
+void register_exceptions(py::module_& m) {
+  static py::exception<Error> base(m, "PolyPipeError");
+  static py::exception<MeshError> mesh(m, "MeshError", base.ptr());
+  static py::exception<SkeletonError> skeleton(m, "SkeletonError", base.ptr());
+  static py::exception<CompatibilityError> compat(m, "CompatibilityError", base.ptr());
+  static py::exception<CancelledError> cancelled(m, "CancelledError", base.ptr());
+  py::register_exception_translator([](std::exception_ptr p) {
+    try {
+      if (p) std::rethrow_exception(p);
+    } catch (const SkeletonError& e) {
+      // Carry the bone's name so the add-on can select it.
+      py::object err = py::reinterpret_borrow<py::object>(skeleton.ptr())(e.what());
+      err.attr("bone") = e.bone();
+      PyErr_SetObject(skeleton.ptr(), err.ptr());
+    } catch (const MeshError& e) {
+      mesh(e.what());
+    } catch (const CompatibilityError& e) {
+      compat(e.what());
+    } catch (const CancelledError& e) {
+      cancelled(e.what());
+    } catch (const Error& e) {
+      base(e.what());
+    }
+  });
+}
+
+}  // namespace
+
+PYBIND11_MODULE(polypipe_native, m) {
+  m.doc() = "PolyPipe native core: poly-pipe construction (Yao et al. 2009)";
+  m.attr("__version__") = "0.1.0";
+  register_exceptions(m);
+
+  m.def("read_mesh", [](const std::string& path) {
+    TriMesh mesh = read_mesh(path);
+    return py::make_tuple(mesh.V, mesh.F);
+  }, py::arg("path"), "Reads an OFF, OBJ or PLY file: (V float64 (n,3), F int32 (m,3)).");
+
+  m.def("skeleton_from_json", [](const std::string& text) {
+    const SkeletonFile f = parse_skeleton_json(text);
+    py::dict d;
+    d["model"] = f.model;
+    py::list bones;
+    for (const Bone& b : f.bones) bones.append(bone_to_dict(b));
+    d["bones"] = bones;
+    return d;
+  }, py::arg("text"));
+
+  m.def("skeleton_to_json", [](const py::list& bones, const std::string& model) {
+    return skeleton_to_json({model, bones_from_list(bones)});
+  }, py::arg("bones"), py::arg("model") = "");
+
+  m.def("build_polypipe", [](const RowMatrix3d& V, const RowMatrix3i& F, const py::list& bones,
+                             const std::string& model, const py::dict& options,
+                             const py::object& progress) {
+    const ModelInput input = model_input(V, F, bones, model);
+    const PolyPipeOptions o = options_from_dict(options);
+    const Progress pr = progress_from(progress);
+    PolyPipeResult r;
+    {
+      py::gil_scoped_release release;
+      r = build_polypipe(input, o, pr);
+    }
+    return result_to_dict(r);
+  }, py::arg("vertices"), py::arg("triangles"), py::arg("bones"), py::arg("model") = "model",
+     py::arg("options") = py::dict(), py::arg("progress") = py::none());
+
+  m.def("build_compatible_polypipes", [](const py::list& models, int reference,
+                                         const py::dict& options, const py::object& progress) {
+    std::vector<ModelInput> inputs;
+    for (const auto& item : models) {
+      const py::dict d = py::cast<py::dict>(item);
+      inputs.push_back(model_input(py::cast<RowMatrix3d>(d["vertices"]),
+                                   py::cast<RowMatrix3i>(d["triangles"]),
+                                   py::cast<py::list>(d["bones"]),
+                                   py::cast<std::string>(d["name"])));
+    }
+    const PolyPipeOptions o = options_from_dict(options);
+    const Progress pr = progress_from(progress);
+    std::vector<PolyPipeResult> results;
+    {
+      py::gil_scoped_release release;
+      results = build_compatible_polypipes(inputs, reference, o, pr);
+    }
+    py::list out;
+    for (const auto& r : results) out.append(result_to_dict(r));
+    return out;
+  }, py::arg("models"), py::arg("reference") = 0, py::arg("options") = py::dict(),
+     py::arg("progress") = py::none());
+}

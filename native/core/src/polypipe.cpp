@@ -1,0 +1,371 @@
+#include "polypipe/polypipe.h"
+
+#include <chrono>
+#include <memory>
+#include <optional>
+
+#include "polypipe/errors.h"
+#include "polypipe/frame.h"
+#include "polypipe/projection.h"
+#include "polypipe/surface.h"
+#include "polypipe/topology.h"
+
+namespace polypipe {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double seconds_since(Clock::time_point start) {
+  return std::chrono::duration<double>(Clock::now() - start).count();
+}
+
+using Square = std::array<int, 4>;
+
+// Corner k of a pipe square lies at 45 + 90 k degrees from u towards v.
+Eigen::Vector3d corner_direction(const Frame& f, int k) {
+  const double su = (k == 0 || k == 3) ? 1.0 : -1.0, sv = k < 2 ? 1.0 : -1.0;
+  return (su * f.u + sv * f.v).normalized();
+}
+
+// Builds the complex of one model: hinges first (their faces fix the pipe
+// ends), then pipes between them, projecting every vertex as it is made.
+class Assembler {
+ public:
+  Assembler(const Skeleton& s, const SurfaceQuery& surface, const PolyPipeOptions& options,
+            const PolyPipeLayout* reference)
+      : s_(s), surface_(surface), options_(options), reference_(reference),
+        hinge_face_(s.nodes.size()), hinge_arc_(s.nodes.size(), -1) {}
+
+  PolyPipe run(PolyPipeLayout& layout, std::map<int, HingeFrame>& frames) {
+    for (int v = 0; v < static_cast<int>(s_.nodes.size()); ++v)
+      if (s_.nodes[v].valence() >= 3) build_hinge(v, layout, frames);
+    build_pipes(layout);
+    return finish();
+  }
+
+ private:
+  int add_vertex(const ProjectionRay& ray, int arc) {
+    const SurfacePoint p = project_radially(surface_, ray, s_.bones[s_.arcs[arc].bone].name);
+    out_.push_back({p, ray});
+    return static_cast<int>(out_.size()) - 1;
+  }
+
+  void add_face(const Square& q) {
+    faces_.push_back(q);
+    face_part_.push_back(static_cast<int>(parts_.size()) - 1);
+  }
+
+  void build_hinge(int node, PolyPipeLayout& layout, std::map<int, HingeFrame>& frames) {
+    const SkeletonNode& n = s_.nodes[node];
+    HingeFrame frame;
+    if (reference_) {
+      const HingeLayout& ref = reference_->hinges.at(node);
+      frame = aligned_hinge_frame(s_, node, ref, options_.hinge);
+      layout.hinges[node] = ref;
+    } else {
+      frame = principal_hinge_frame(s_, node);
+      layout.hinges[node] = build_hinge_layout(s_, node, frame, options_.hinge);
+    }
+    frames[node] = frame;
+    const HingeLayout& h = layout.hinges[node];
+    const auto rays = hinge_projection_rays(s_, node, frame, h, options_.hinge);
+    std::vector<int> ids(h.vertices.size());
+    for (size_t k = 0; k < ids.size(); ++k) {
+      const HingeVertex& hv = h.vertices[k];
+      const int arc = hv.corner >= 0 ? n.axis[hv.corner & 4 ? 0 : 1] : n.arcs[hv.anchor_slot];
+      ids[k] = add_vertex(rays[k], arc);
+    }
+    parts_.push_back({PolyPipePart::Kind::Hinge, node, {}});
+    for (size_t f = 0; f < h.faces.size(); ++f) {
+      const Square q = {ids[h.faces[f][0]], ids[h.faces[f][1]], ids[h.faces[f][2]],
+                        ids[h.faces[f][3]]};
+      const int slot = h.face_slot[f];
+      if (slot < 0) {
+        add_face(q);
+        continue;
+      }
+      const int arc = n.arcs[slot];
+      const int neighbour = s_.arcs[arc].other(node);
+      if (s_.nodes[neighbour].valence() == 1) {
+        add_face(q);  // the arc ends here: its face closes the hinge
+      } else {
+        hinge_face_[neighbour] = q;
+        hinge_arc_[neighbour] = arc;
+      }
+    }
+  }
+
+  bool is_pipe_arc(int arc) const {
+    return s_.nodes[s_.arcs[arc].nodes[0]].valence() < 3 &&
+           s_.nodes[s_.arcs[arc].nodes[1]].valence() < 3;
+  }
+
+  int pipe_degree(int node) const {
+    int d = 0;
+    for (int a : s_.nodes[node].arcs) d += is_pipe_arc(a);
+    return d;
+  }
+
+  void build_pipes(PolyPipeLayout& layout) {
+    std::vector<char> used(s_.arcs.size(), 0);
+    const auto walk = [&](int start, int first_arc, std::vector<int>& nodes,
+                          std::vector<int>& arcs) {
+      nodes = {start};
+      arcs.clear();
+      int node = start, arc = first_arc;
+      while (arc >= 0 && !used[arc]) {
+        used[arc] = 1;
+        arcs.push_back(arc);
+        node = s_.arcs[arc].other(node);
+        nodes.push_back(node);
+        int next = -1;
+        for (int a : s_.nodes[node].arcs)
+          if (a != arc && is_pipe_arc(a) && !used[a]) next = a;
+        arc = pipe_degree(node) == 2 ? next : -1;
+      }
+    };
+    std::vector<int> nodes, arcs;
+    for (int v = 0; v < static_cast<int>(s_.nodes.size()); ++v) {
+      if (s_.nodes[v].valence() >= 3 || pipe_degree(v) != 1) continue;
+      for (int a : s_.nodes[v].arcs)
+        if (is_pipe_arc(a) && !used[a]) {
+          walk(v, a, nodes, arcs);
+          build_pipe(nodes, arcs, false, layout);
+        }
+    }
+    // What is left are rings without hinges.
+    for (int a = 0; a < static_cast<int>(s_.arcs.size()); ++a)
+      if (is_pipe_arc(a) && !used[a]) {
+        walk(s_.arcs[a].nodes[0], a, nodes, arcs);
+        nodes.pop_back();  // the start again
+        build_pipe(nodes, arcs, true, layout);
+      }
+  }
+
+  // u of the frame whose squares have corners ids (CCW about t).
+  Eigen::Vector3d square_u(const Square& ids, const Eigen::Vector3d& t) const {
+    const auto p = [&](int k) { return out_[ids[k]].point.position; };
+    const Eigen::Vector3d d = (p(0) - p(2)) - (p(1) - p(3));
+    return d - d.dot(t) * t;
+  }
+
+  Square new_square(int node, const Frame& f, int arc) {
+    Square q;
+    for (int k = 0; k < 4; ++k)
+      q[k] = add_vertex({s_.nodes[node].position, corner_direction(f, k)}, arc);
+    return q;
+  }
+
+  // A pipe along nodes[0..k] through arcs[0..k-1] (a ring when `closed`:
+  // arcs[k-1] then joins nodes[k-1] back to nodes[0]).
+  void build_pipe(const std::vector<int>& nodes, const std::vector<int>& arcs, bool closed,
+                  PolyPipeLayout& layout) {
+    const size_t n = nodes.size();
+    std::vector<Eigen::Vector3d> tangents(n);
+    std::vector<double> length(n, 0.0);
+    for (size_t i = 0; i < n; ++i) {
+      const int node = nodes[i];
+      if (i > 0) {
+        tangents[i] = s_.tangent(node, arcs[i - 1]);
+        length[i] = length[i - 1] +
+                    (s_.nodes[node].position - s_.nodes[nodes[i - 1]].position).norm();
+      } else if (closed) {
+        tangents[i] = s_.tangent(node, arcs.back());
+      } else if (hinge_arc_[node] >= 0) {
+        tangents[i] = s_.tangent(node, hinge_arc_[node]);
+      } else {
+        tangents[i] = s_.direction(node, arcs[0]);
+      }
+    }
+    const int first = nodes.front(), last = nodes.back();
+    const bool start_fixed = !closed && hinge_arc_[first] >= 0;
+    const bool end_fixed = !closed && hinge_arc_[last] >= 0;
+    // The far hinge's face is CCW seen from that hinge: reverse it to run CCW
+    // about the pipe's direction of travel.
+    const Square end_face = end_fixed ? Square{hinge_face_[last][0], hinge_face_[last][3],
+                                               hinge_face_[last][2], hinge_face_[last][1]}
+                                      : Square{};
+    PipeEnds ends;
+    ends.start_u = start_fixed ? square_u(hinge_face_[first], tangents[0])
+                               : Eigen::Vector3d(0.267, 0.534, 0.802);
+    if (end_fixed) ends.end_u = square_u(end_face, tangents.back());
+    ends.closed = closed;
+    if (closed)
+      ends.closing_length = (s_.nodes[first].position - s_.nodes[last].position).norm();
+    const bool has_shift = end_fixed || closed;
+    if (has_shift && reference_) {
+      const size_t index = layout.pipe_end_shifts.size();
+      ends.forced_shift = reference_->pipe_end_shifts.at(index);
+    }
+    const PipeFrames frames = propagate_frames(tangents, length, ends);
+    if (has_shift) layout.pipe_end_shifts.push_back(frames.end_shift);
+
+    parts_.push_back({PolyPipePart::Kind::Pipe, -1, arcs});
+    std::vector<Square> squares(n);
+    for (size_t i = 0; i < n; ++i) {
+      const int arc = arcs[std::min(i, arcs.size() - 1)];
+      if (i == 0 && start_fixed) squares[i] = hinge_face_[first];
+      else if (i + 1 == n && end_fixed) {
+        for (int k = 0; k < 4; ++k) squares[i][k] = end_face[(k - frames.end_shift + 4) % 4];
+      } else {
+        squares[i] = new_square(nodes[i], frames.frames[i], arc);
+      }
+    }
+    const auto connect = [&](const Square& a, const Square& b) {
+      for (int k = 0; k < 4; ++k) add_face({a[k], a[(k + 1) % 4], b[(k + 1) % 4], b[k]});
+    };
+    for (size_t i = 0; i + 1 < n; ++i) connect(squares[i], squares[i + 1]);
+    if (closed) {
+      Square wrapped;
+      for (int k = 0; k < 4; ++k) wrapped[k] = squares[0][(k - frames.end_shift + 4) % 4];
+      connect(squares.back(), wrapped);
+      return;
+    }
+    if (!start_fixed) add_face({squares[0][3], squares[0][2], squares[0][1], squares[0][0]});
+    if (!end_fixed) add_face(squares.back());
+  }
+
+  PolyPipe finish() const {
+    PolyPipe p;
+    const Eigen::Index nv = static_cast<Eigen::Index>(out_.size());
+    p.V.resize(nv, 3);
+    p.centers.resize(nv, 3);
+    p.directions.resize(nv, 3);
+    p.surface_face.resize(nv);
+    p.barycentric.resize(nv, 3);
+    for (Eigen::Index i = 0; i < nv; ++i) {
+      const auto& o = out_[i];
+      p.V.row(i) = o.point.position;
+      p.centers.row(i) = o.ray.center;
+      p.directions.row(i) = o.ray.direction;
+      p.surface_face[i] = o.point.face;
+      p.barycentric.row(i) = o.point.barycentric;
+    }
+    p.Q.resize(static_cast<Eigen::Index>(faces_.size()), 4);
+    p.face_part.resize(static_cast<Eigen::Index>(faces_.size()));
+    for (size_t f = 0; f < faces_.size(); ++f) {
+      for (int k = 0; k < 4; ++k) p.Q(f, k) = faces_[f][k];
+      p.face_part[f] = face_part_[f];
+    }
+    p.parts = parts_;
+    return p;
+  }
+
+  struct Placed {
+    SurfacePoint point;
+    ProjectionRay ray;
+  };
+
+  const Skeleton& s_;
+  const SurfaceQuery& surface_;
+  const PolyPipeOptions& options_;
+  const PolyPipeLayout* reference_;
+  std::vector<Square> hinge_face_;  // per node next to a hinge: that hinge's face for it
+  std::vector<int> hinge_arc_;      // per node next to a hinge: the arc to it, else -1
+  std::vector<Placed> out_;
+  std::vector<Square> faces_;
+  std::vector<int> face_part_;
+  std::vector<PolyPipePart> parts_;
+};
+
+// A model checked and indexed, ready for assembly.
+struct PreparedModel {
+  int genus = 0;
+  Skeleton skeleton;
+  std::unique_ptr<SurfaceQuery> surface;
+};
+
+PreparedModel prepare(const ModelInput& model, const PolyPipeOptions& options,
+                      std::map<std::string, double>& timings) {
+  PreparedModel p;
+  auto start = Clock::now();
+  p.genus = validate_input_mesh(model.mesh, model.name);
+  SkeletonOptions so;
+  so.merge_distance = options.merge_tolerance * bounding_box_diagonal(model.mesh.V);
+  try {
+    p.skeleton = build_skeleton(model.bones, so);
+  } catch (const SkeletonError& e) {
+    throw SkeletonError("model '" + model.name + "': " + e.what(), e.bone());
+  }
+  if (p.skeleton.rings != p.genus)
+    throw SkeletonError("the skeleton of model '" + model.name + "' has " +
+                        std::to_string(p.skeleton.rings) + " ring(s) but the mesh has genus " +
+                        std::to_string(p.genus) +
+                        ": draw one closed ring of bones through each handle");
+  timings["skeleton"] = seconds_since(start);
+  start = Clock::now();
+  p.surface = std::make_unique<SurfaceQuery>(model.mesh);
+  timings["surface_index"] = seconds_since(start);
+  check_skeleton_inside(p.skeleton, *p.surface, model.name);
+  return p;
+}
+
+// Catches what a bad skeleton breaks inside assembly and names the model.
+PolyPipeResult assemble(const ModelInput& model, PreparedModel& prepared,
+                        const PolyPipeOptions& options, const PolyPipeLayout* reference,
+                        std::map<std::string, double> timings) {
+  PolyPipeResult r;
+  r.model = model.name;
+  r.genus = prepared.genus;
+  const auto start = Clock::now();
+  try {
+    Assembler assembler(prepared.skeleton, *prepared.surface, options, reference);
+    r.polypipe = assembler.run(r.layout, r.hinge_frames);
+  } catch (const SkeletonError& e) {
+    throw SkeletonError("model '" + model.name + "': " + e.what(), e.bone());
+  }
+  timings["polypipe"] = seconds_since(start);
+  const TopologyReport t = analyze_topology(r.polypipe.Q, static_cast<int>(r.polypipe.V.rows()));
+  if (!t.closed() || !t.manifold() || !t.oriented() || t.genus() != prepared.skeleton.rings)
+    throw Error("internal error: the poly-pipe of model '" + model.name +
+                "' is not a closed oriented manifold of genus " +
+                std::to_string(prepared.skeleton.rings) + " (please report this skeleton)");
+  r.skeleton = std::move(prepared.skeleton);
+  r.timings = std::move(timings);
+  return r;
+}
+
+}  // namespace
+
+PolyPipeResult build_polypipe(const ModelInput& model, const PolyPipeOptions& options,
+                              const Progress& progress) {
+  progress.report("skeleton", 0.0);
+  std::map<std::string, double> timings;
+  PreparedModel prepared = prepare(model, options, timings);
+  progress.report("poly-pipe", 0.5);
+  PolyPipeResult r = assemble(model, prepared, options, nullptr, std::move(timings));
+  progress.report("poly-pipe", 1.0);
+  return r;
+}
+
+std::vector<PolyPipeResult> build_compatible_polypipes(const std::vector<ModelInput>& models,
+                                                       int reference,
+                                                       const PolyPipeOptions& options,
+                                                       const Progress& progress) {
+  if (models.empty()) throw Error("no models given");
+  if (reference < 0 || reference >= static_cast<int>(models.size()))
+    throw Error("reference model index " + std::to_string(reference) + " is out of range");
+  const size_t n = models.size();
+  std::vector<PreparedModel> prepared(n);
+  std::vector<std::map<std::string, double>> timings(n);
+  for (size_t i = 0; i < n; ++i) {
+    progress.report("skeletons", 0.5 * i / n);
+    prepared[i] = prepare(models[i], options, timings[i]);
+  }
+  for (size_t i = 0; i < n; ++i)
+    if (static_cast<int>(i) != reference)
+      match_skeleton(prepared[i].skeleton, prepared[reference].skeleton, models[i].name);
+  std::vector<PolyPipeResult> results(n);
+  results[reference] = assemble(models[reference], prepared[reference], options, nullptr,
+                                timings[reference]);
+  for (size_t i = 0; i < n; ++i) {
+    progress.report("poly-pipes", 0.5 + 0.5 * i / n);
+    if (static_cast<int>(i) != reference)
+      results[i] = assemble(models[i], prepared[i], options, &results[reference].layout,
+                            timings[i]);
+  }
+  progress.report("poly-pipes", 1.0);
+  return results;
+}
+
+}  // namespace polypipe
