@@ -1,0 +1,40 @@
+#!/usr/bin/env bash
+# Installs what is missing (Debian packages), extracts the third-party test
+# meshes, builds the native core, the command-line program and the Python
+# module for Blender's Python, and packages the add-on.
+#
+#   scripts/setup.sh            # idempotent; safe to run again
+#
+# Environment: BUILD_DIR (default: build), JOBS (default: number of cores).
+set -euo pipefail
+ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+BUILD_DIR="${BUILD_DIR:-$ROOT/build}"
+JOBS="${JOBS:-$(nproc)}"
+
+PACKAGES=(
+  build-essential cmake git
+  blender python3-dev python3-numpy
+  libeigen3-dev libopenmesh-dev libcgal-dev libcgal-demo libtbb-dev nlohmann-json3-dev
+  pybind11-dev libgtest-dev libgmock-dev libbenchmark-dev
+  assimp-testmodels zip
+)
+
+missing=()
+for p in "${PACKAGES[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if [ ${#missing[@]} -gt 0 ]; then
+  echo "setup: installing ${missing[*]}"
+  SUDO=""
+  [ "$(id -u)" -ne 0 ] && SUDO="sudo"
+  $SUDO apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
+fi
+
+"$ROOT/scripts/extract_test_data.sh"
+
+# Blender runs Debian's /usr/bin/python3: build the module for exactly that.
+cmake -S "$ROOT" -B "$BUILD_DIR" -DCMAKE_BUILD_TYPE=Release -DPython_EXECUTABLE=/usr/bin/python3 >/dev/null
+cmake --build "$BUILD_DIR" -j "$JOBS"
+"$ROOT/scripts/package_addon.sh" --build-dir "$BUILD_DIR" --out "$BUILD_DIR/polypipe_blender.zip"
+echo "setup: built $BUILD_DIR/native/cli/polypipe and $BUILD_DIR/polypipe_blender.zip"
