@@ -88,10 +88,9 @@ def _fill_mesh(me, vertices, faces_flat, starts, sizes):
     me.loops.foreach_set("vertex_index", np.ascontiguousarray(faces_flat, dtype=np.int32))
     me.polygons.add(len(starts))
     me.polygons.foreach_set("loop_start", np.ascontiguousarray(starts, dtype=np.int32))
-    try:
+    if bpy.app.version < (4, 0, 0):
+        # read-only since 4.0, where face sizes follow from loop_start
         me.polygons.foreach_set("loop_total", np.ascontiguousarray(sizes, dtype=np.int32))
-    except (AttributeError, TypeError):
-        pass  # Blender 4.x derives face sizes from loop_start
     me.update(calc_edges=True)
 
 
