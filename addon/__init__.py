@@ -1,8 +1,9 @@
 """PolyPipe for Blender: sketch an armature inside a mesh and inflate it into a quad poly-pipe
 (Yao et al., "Compatible quadrangulation by sketching", 2009).
 
-Scripting API (no UI needed): ``polypipe_blender.engine`` (checked calls into the native core) and
-``polypipe_blender.bridge`` (Blender objects <-> arrays and bone dicts).
+Scripting API: ``polypipe_blender.engine`` (checked calls into the native core; also importable from
+plain Python, where only ``engine`` and ``native`` are loaded) and ``polypipe_blender.bridge`` (Blender
+objects <-> arrays and bone dicts).
 """
 
 bl_info = {
@@ -15,9 +16,15 @@ bl_info = {
     "category": "Mesh",
 }
 
-from . import native, engine, bridge, properties, operators, panels  # noqa: F401
+from . import native, engine  # noqa: E402,F401
 
-_modules = (properties, operators, panels)
+try:
+    import bpy  # noqa: F401
+except ImportError:  # plain Python: no UI, engine only
+    _modules = ()
+else:
+    from . import bridge, properties, operators, panels  # noqa: F401
+    _modules = (properties, operators, panels)
 
 
 def register():
