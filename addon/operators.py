@@ -1,4 +1,4 @@
-"""PolyPipe operators: build the poly-pipe, import/export skeleton JSON.
+"""PolyPipe operators: build the poly-pipe, import/export skeleton JSON, import OFF/OBJ/PLY meshes.
 
 Every failure is reported with ``self.report({'ERROR'}, ...)`` and the operator returns {'CANCELLED'};
 the source mesh and armature are only read.
@@ -269,14 +269,65 @@ class POLYPIPE_OT_import_skeleton_json(bpy.types.Operator, ImportHelper):
         return {'FINISHED'}
 
 
-_classes = (POLYPIPE_OT_build_polypipe, POLYPIPE_OT_export_skeleton_json, POLYPIPE_OT_import_skeleton_json)
+MESH_FILE_EXTENSIONS = (".off", ".obj", ".ply")
+
+
+class POLYPIPE_OT_import_mesh_file(bpy.types.Operator, ImportHelper):
+    """Import an OFF, OBJ or PLY mesh with PolyPipe's own reader (triangulated, in the file's
+    coordinates) as a new mesh object"""
+    bl_idname = "polypipe.import_mesh_file"
+    bl_label = "Import Mesh (PolyPipe)"
+    bl_options = {'REGISTER', 'UNDO'}
+
+    filename_ext = ".off"
+    filter_glob: StringProperty(default="*.off;*.obj;*.ply", options={'HIDDEN'})
+    object_name: StringProperty(name="Name", default="", options={'SKIP_SAVE'},
+                                description="Name of the new object (empty: the file name without "
+                                            "extension)")
+    set_as_target: BoolProperty(name="Use for Building", default=True,
+                                description="Make the new mesh the panel's mesh")
+
+    def execute(self, context):
+        try:
+            path = bpy.path.abspath(self.filepath)
+            if not path or not os.path.isfile(path):
+                raise TargetError("no mesh file '%s'" % self.filepath)
+            if os.path.splitext(path)[1].lower() not in MESH_FILE_EXTENSIONS:
+                raise TargetError("'%s': unsupported mesh file type (use %s)"
+                                  % (os.path.basename(path), ", ".join(MESH_FILE_EXTENSIONS)))
+            stem = os.path.splitext(os.path.basename(path))[0]
+            name = self.object_name or stem
+            V, F = engine.read_mesh(path)
+            V, F = engine.check_mesh(V, F, model=name)
+            obj = bridge.new_mesh_object(name, V, F, context=context)
+        except Exception as exc:  # noqa: BLE001
+            return _report_exception(self, exc)
+        for o in context.selected_objects or ():
+            o.select_set(False)
+        context.view_layer.objects.active = obj
+        obj.select_set(True)
+        if self.set_as_target:
+            context.scene.polypipe.mesh = obj
+        self.report({'INFO'}, "PolyPipe: imported '%s' (%d vertices, %d triangles) from %s"
+                    % (obj.name, len(V), len(F), path))
+        return {'FINISHED'}
+
+
+def _menu_import(self, _context):
+    self.layout.operator(POLYPIPE_OT_import_mesh_file.bl_idname, text="PolyPipe Mesh (.off/.obj/.ply)")
+
+
+_classes = (POLYPIPE_OT_build_polypipe, POLYPIPE_OT_export_skeleton_json, POLYPIPE_OT_import_skeleton_json,
+            POLYPIPE_OT_import_mesh_file)
 
 
 def register():
     for cls in _classes:
         bpy.utils.register_class(cls)
+    bpy.types.TOPBAR_MT_file_import.append(_menu_import)
 
 
 def unregister():
+    bpy.types.TOPBAR_MT_file_import.remove(_menu_import)
     for cls in reversed(_classes):
         bpy.utils.unregister_class(cls)
