@@ -8,6 +8,8 @@
 
 namespace polypipe {
 
+using RowMatrix2d = Eigen::Matrix<double, Eigen::Dynamic, 2, Eigen::RowMajor>;
+using RowMatrix2i = Eigen::Matrix<int, Eigen::Dynamic, 2, Eigen::RowMajor>;
 using RowMatrix3d = Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>;
 using RowMatrix3i = Eigen::Matrix<int, Eigen::Dynamic, 3, Eigen::RowMajor>;
 using RowMatrix4i = Eigen::Matrix<int, Eigen::Dynamic, 4, Eigen::RowMajor>;

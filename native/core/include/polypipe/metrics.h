@@ -24,8 +24,6 @@
 
 namespace polypipe {
 
-using RowMatrix2d = Eigen::Matrix<double, Eigen::Dynamic, 2, Eigen::RowMajor>;
-
 // ---------------------------------------------------------------- stretch --
 
 struct StretchOptions {

@@ -1,0 +1,41 @@
+// Parameterizing each surface patch bijectively onto the unit square, then
+// smoothing across patch boundaries (iterative local parameterization, after
+// Kraevoy, Sheffer 2004 and Khodakovsky, Litke, Schroeder 2003).
+#pragma once
+
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "polypipe/mesh.h"
+#include "polypipe/partition.h"
+#include "polypipe/progress.h"
+
+namespace polypipe {
+
+using RowMatrix6d = Eigen::Matrix<double, Eigen::Dynamic, 6, Eigen::RowMajor>;
+
+// The surface as seen from one patch: every triangle that meets the patch,
+// with its corners' coordinates in the patch's unit square. Side k of the
+// square runs from corner k to corner k+1 of the poly-pipe quad, with corner
+// 0 at (0,0), 1 at (1,0), 2 at (1,1), 3 at (0,1). The triangles cover
+// [0,1]^2 exactly once; they may reach beyond it.
+struct PatchChart {
+  RowMatrix3i F;   // #T by 3  vertex ids of SurfacePartition::mesh
+  RowMatrix6d UV;  // #T by 6  (u0 v0 u1 v1 u2 v2) per triangle
+};
+
+struct ParameterizeOptions {
+  // Sweeps of cross-patch relaxation (0: per-patch maps only).
+  int smoothing_iterations = 50;
+};
+
+struct Parameterization {
+  std::vector<PatchChart> charts;  // #Q
+};
+
+Parameterization parameterize(const SurfacePartition& partition,
+                              const ParameterizeOptions& options = {},
+                              const Progress& progress = {});
+
+}  // namespace polypipe

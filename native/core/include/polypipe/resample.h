@@ -1,0 +1,42 @@
+// Sampling the parameterized patches into one semi-regular quad mesh. Edge
+// segment counts are chosen per chord (strip of quads joined through
+// opposite edges), so neighbouring patches agree on every shared edge.
+#pragma once
+
+#include <Eigen/Core>
+
+#include "polypipe/mesh.h"
+#include "polypipe/parameterize.h"
+#include "polypipe/partition.h"
+
+namespace polypipe {
+
+struct ResampleOptions {
+  // Wanted number of output quads (used when target_edge_length is 0).
+  int target_quads = 8000;
+  // Wanted edge length in mesh units; overrides target_quads when > 0.
+  double target_edge_length = 0.0;
+};
+
+// Chords of a quad layout.  Q #Q by 4, quad_edges #Q by 4 (as in
+// SurfacePartition). Result: #E chord id of each edge.
+Eigen::VectorXi chords(const RowMatrix4i& quad_edges, int num_edges);
+
+// Segments per edge (equal along a chord) from edge lengths (#E; for a group
+// of models their mean), at least 1 each.
+Eigen::VectorXi chord_segment_counts(const RowMatrix4i& quad_edges,
+                                     const Eigen::VectorXd& edge_lengths,
+                                     const ResampleOptions& options);
+
+struct ResampledMesh {
+  QuadMesh mesh;
+  Eigen::VectorXi quad_patch;  // #Q_out  poly-pipe quad each output quad lies in
+};
+
+// Grid points of each patch are located in its chart and interpolated on the
+// surface; points on shared edges and corners are made once, so the mesh is
+// welded.
+ResampledMesh resample(const SurfacePartition& partition, const Parameterization& param,
+                       const Eigen::VectorXi& edge_segments);
+
+}  // namespace polypipe

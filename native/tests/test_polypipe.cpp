@@ -1,0 +1,184 @@
+// Poly-pipes of third-party meshes (CGAL data set) with authored skeletons.
+#include <filesystem>
+
+#include <gtest/gtest.h>
+
+#include "polypipe/errors.h"
+#include "polypipe/polypipe.h"
+#include "polypipe/surface.h"
+#include "polypipe/topology.h"
+#include "test_data.h"
+
+namespace polypipe {
+namespace {
+
+struct Fixture {
+  std::string mesh;
+  std::string skeleton;
+  int genus;
+};
+
+void PrintTo(const Fixture& f, std::ostream* os) { *os << f.mesh; }
+
+class PolyPipeOnModel : public ::testing::TestWithParam<Fixture> {};
+
+TEST_P(PolyPipeOnModel, IsAClosedQuadManifoldOnTheSurface) {
+  const Fixture& fx = GetParam();
+  const ModelInput model = testing::fixture_model(fx.mesh, fx.skeleton);
+  const PolyPipeResult r = build_polypipe(model);
+  const PolyPipe& p = r.polypipe;
+  ASSERT_GT(p.Q.rows(), 0);
+
+  // Quad-only, closed, 2-manifold, Euler characteristic 2 - 2g of the model.
+  EXPECT_EQ(p.Q.cols(), 4);
+  const TopologyReport t = analyze_topology(p.Q, static_cast<int>(p.V.rows()));
+  EXPECT_TRUE(t.closed());
+  EXPECT_TRUE(t.manifold());
+  EXPECT_TRUE(t.oriented());
+  EXPECT_EQ(t.degenerate_faces, 0);
+  EXPECT_EQ(t.components, 1);
+  EXPECT_EQ(r.genus, fx.genus);
+  EXPECT_EQ(r.skeleton.rings, fx.genus);
+  EXPECT_EQ(t.euler, 2 - 2 * fx.genus);
+  EXPECT_EQ(t.num_vertices, p.V.rows());
+
+  // Every arc at a hinge meets exactly one hinge face; every face at most one.
+  for (const auto& [node, layout] : r.layout.hinges) {
+    const SkeletonNode& n = r.skeleton.nodes[node];
+    std::vector<int> faces_per_slot(n.arcs.size(), 0);
+    for (int slot : layout.face_slot)
+      if (slot >= 0) ++faces_per_slot[slot];
+    for (size_t slot = 0; slot < n.arcs.size(); ++slot)
+      EXPECT_EQ(faces_per_slot[slot], 1) << "node " << node << " arc " << r.skeleton.arc_name(n.arcs[slot]);
+  }
+  int hinges = 0;
+  for (const SkeletonNode& n : r.skeleton.nodes) hinges += n.valence() >= 3;
+  EXPECT_EQ(static_cast<int>(r.layout.hinges.size()), hinges);
+
+  // All vertices lie on the surface.
+  const SurfaceQuery surface(model.mesh);
+  const double diag = bounding_box_diagonal(model.mesh.V);
+  double worst = 0.0;
+  for (Eigen::Index v = 0; v < p.V.rows(); ++v)
+    worst = std::max(worst, surface.closest_point(p.V.row(v).transpose()).distance);
+  EXPECT_LT(worst, 1e-6 * diag);
+
+  // Projection centres are inside the mesh (on the skeleton).
+  for (Eigen::Index v = 0; v < p.V.rows(); ++v)
+    EXPECT_TRUE(surface.inside(p.centers.row(v).transpose())) << "vertex " << v;
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    CgalModels, PolyPipeOnModel,
+    ::testing::Values(Fixture{"man", "man.json", 0}, Fixture{"armadillo", "armadillo.json", 0},
+                      Fixture{"camel", "camel.json", 0}, Fixture{"cow", "cow.json", 0},
+                      Fixture{"bunny00", "bunny00.json", 0},
+                      Fixture{"elk", "elk.json", 1}, Fixture{"eight", "eight.json", 2},
+                      Fixture{"elephant", "elephant.json", 3}),
+    [](const ::testing::TestParamInfo<Fixture>& info) { return info.param.mesh; });
+
+// The quadruped group: differently shaped animals with equal connectivity.
+std::vector<ModelInput> group(const std::string& folder) {
+  std::vector<ModelInput> models;
+  const std::string dir = testing::data_path("skeletons/" + folder);
+  std::vector<std::string> files;
+  for (const auto& e : std::filesystem::directory_iterator(dir))
+    if (e.path().extension() == ".json") files.push_back(e.path().stem().string());
+  std::sort(files.begin(), files.end());
+  for (const auto& f : files) models.push_back(testing::fixture_model(f, folder + "/" + f + ".json"));
+  return models;
+}
+
+TEST(CompatiblePolyPipes, QuadrupedsShareFaceArrays) {
+  const std::vector<ModelInput> models = group("quadruped");
+  ASSERT_GE(models.size(), 2u);
+  const std::vector<PolyPipeResult> results = build_compatible_polypipes(models, 0);
+  ASSERT_EQ(results.size(), models.size());
+  for (size_t i = 1; i < results.size(); ++i) {
+    SCOPED_TRACE(models[i].name);
+    ASSERT_EQ(results[i].polypipe.V.rows(), results[0].polypipe.V.rows());
+    ASSERT_EQ(results[i].polypipe.Q.rows(), results[0].polypipe.Q.rows());
+    EXPECT_TRUE(results[i].polypipe.Q == results[0].polypipe.Q);
+    // Different shapes really give different poly-pipes.
+    EXPECT_GT((results[i].polypipe.V - results[0].polypipe.V).norm(), 1e-3);
+  }
+  // Any model can be the reference.
+  const std::vector<PolyPipeResult> other = build_compatible_polypipes(models, 1);
+  for (size_t i = 1; i < other.size(); ++i) EXPECT_TRUE(other[i].polypipe.Q == other[0].polypipe.Q);
+}
+
+TEST(CompatiblePolyPipes, MismatchedConnectivityNamesModelAndBone) {
+  std::vector<ModelInput> models = group("quadruped");
+  ASSERT_GE(models.size(), 2u);
+  // Rename one bone of the second model.
+  models[1].bones[0].name += "_renamed";
+  try {
+    build_compatible_polypipes(models, 0);
+    FAIL() << "expected CompatibilityError";
+  } catch (const CompatibilityError& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find(models[1].name), std::string::npos) << what;
+    EXPECT_NE(what.find("_renamed"), std::string::npos) << what;
+  }
+}
+
+// Bad inputs on real meshes.
+TEST(PolyPipeErrors, BoneOutsideTheMeshIsNamed) {
+  ModelInput m = testing::fixture_model("man", "man.json");
+  const double diag = bounding_box_diagonal(m.mesh.V);
+  m.bones.push_back(testing::bone("outside", m.bones[0].head,
+                                  m.bones[0].head + Eigen::Vector3d(diag, 0, 0)));
+  try {
+    build_polypipe(m);
+    FAIL();
+  } catch (const SkeletonError& e) {
+    EXPECT_EQ(e.bone(), "outside");
+  }
+}
+
+TEST(PolyPipeErrors, RingsMustMatchGenus) {
+  // The elk has genus 1; a genus-0 skeleton (man's) says both numbers.
+  ModelInput m = testing::fixture_model("elk", "elk.json");
+  // Open the ring: drop the last bone that closes it (any bone on the ring works;
+  // removing every bone of a ring is not needed, one suffices).
+  const Skeleton s = build_skeleton(m.bones, {1e-9});
+  ASSERT_EQ(s.rings, 1);
+  bool removed = false;
+  for (size_t b = 0; b < m.bones.size() && !removed; ++b) {
+    std::vector<Bone> fewer = m.bones;
+    fewer.erase(fewer.begin() + b);
+    try {
+      if (build_skeleton(fewer, {1e-9}).rings == 0) {
+        m.bones = fewer;
+        removed = true;
+      }
+    } catch (const SkeletonError&) {
+    }
+  }
+  ASSERT_TRUE(removed);
+  try {
+    build_polypipe(m);
+    FAIL();
+  } catch (const SkeletonError& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("0 ring"), std::string::npos) << what;
+    EXPECT_NE(what.find("genus 1"), std::string::npos) << what;
+  }
+}
+
+TEST(PolyPipeErrors, OpenMeshIsRejected) {
+  ModelInput m = testing::fixture_model("man", "man.json");
+  m.mesh.F.conservativeResize(m.mesh.F.rows() - 1, 3);
+  EXPECT_THROW(build_polypipe(m), MeshError);
+}
+
+TEST(PolyPipe, ProgressCanCancel) {
+  const ModelInput m = testing::fixture_model("man", "man.json");
+  int calls = 0;
+  const Progress stop([&](const std::string&, double) { return ++calls < 2; });
+  EXPECT_THROW(build_polypipe(m, {}, stop), CancelledError);
+  EXPECT_EQ(calls, 2);
+}
+
+}  // namespace
+}  // namespace polypipe
