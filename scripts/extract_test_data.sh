@@ -1,0 +1,20 @@
+#!/usr/bin/env bash
+# Extracts the third-party test meshes (CGAL data set, Debian package
+# libcgal-demo) into data/meshes/. Idempotent; needs no network.
+set -euo pipefail
+ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+ARCHIVE=/usr/share/doc/libcgal-dev/data.tar.gz
+DEST="$ROOT/data/meshes"
+if [ ! -f "$ARCHIVE" ]; then
+  echo "extract_test_data.sh: $ARCHIVE is missing: apt-get install libcgal-demo" >&2
+  exit 1
+fi
+mkdir -p "$DEST"
+if [ ! -f "$DEST/.extracted" ] || [ "$ARCHIVE" -nt "$DEST/.extracted" ]; then
+  tmp="$(mktemp -d)"
+  trap 'rm -rf "$tmp"' EXIT
+  tar -xzf "$ARCHIVE" -C "$tmp" --wildcards 'data/meshes/*.off'
+  cp "$tmp"/data/meshes/*.off "$DEST/"
+  touch "$DEST/.extracted"
+fi
+echo "extract_test_data.sh: $(ls "$DEST"/*.off | wc -l) meshes in $DEST"
