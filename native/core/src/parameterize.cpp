@@ -1,0 +1,289 @@
+#include "polypipe/parameterize.h"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdint>
+#include <string>
+#include <unordered_set>
+#include <vector>
+
+#include <Eigen/SparseCore>
+#include <Eigen/SparseLU>
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include "polypipe/errors.h"
+#include "quad_layout.h"
+
+namespace polypipe {
+
+namespace {
+
+// One patch with its vertices renumbered locally.
+//   vertices  #n  global ids, sorted (local id = position)
+//   F         #T by 3  local ids, the patch's triangles
+//   boundary  #b  local ids of the CCW boundary loop, starting at corner 0
+//   side_of   #b  sides (bit k: side k) each boundary vertex lies on
+struct PatchDisk {
+  std::vector<int> faces;     // rows of partition.mesh.F
+  std::vector<int> vertices;
+  RowMatrix3i F;
+  std::vector<int> boundary;
+  std::vector<Eigen::Vector2d> boundary_uv;
+  std::vector<unsigned> side_of;
+};
+
+std::string patch_name(int q) { return "patch of poly-pipe quad " + std::to_string(q); }
+
+std::uint64_t directed_key(int a, int b) {
+  return (static_cast<std::uint64_t>(static_cast<std::uint32_t>(a)) << 32) |
+         static_cast<std::uint32_t>(b);
+}
+
+std::vector<std::vector<int>> faces_by_patch(const SurfacePartition& partition, int num_quads) {
+  if (partition.face_patch.size() != partition.mesh.F.rows())
+    throw Error("face_patch has " + std::to_string(partition.face_patch.size()) +
+                " entries for " + std::to_string(partition.mesh.F.rows()) + " triangles");
+  std::vector<std::vector<int>> faces(num_quads);
+  for (Eigen::Index f = 0; f < partition.face_patch.size(); ++f) {
+    const int q = partition.face_patch[f];
+    if (q < 0 || q >= num_quads) throw Error("triangle " + std::to_string(f) + " has no patch");
+    faces[q].push_back(static_cast<int>(f));
+  }
+  return faces;
+}
+
+int local_id(const std::vector<int>& sorted_vertices, int global) {
+  const auto it = std::lower_bound(sorted_vertices.begin(), sorted_vertices.end(), global);
+  if (it == sorted_vertices.end() || *it != global) return -1;
+  return static_cast<int>(it - sorted_vertices.begin());
+}
+
+void renumber_triangles(const SurfacePartition& partition, PatchDisk& disk) {
+  for (int f : disk.faces)
+    for (int c = 0; c < 3; ++c) disk.vertices.push_back(partition.mesh.F(f, c));
+  std::sort(disk.vertices.begin(), disk.vertices.end());
+  disk.vertices.erase(std::unique(disk.vertices.begin(), disk.vertices.end()), disk.vertices.end());
+  disk.F.resize(static_cast<Eigen::Index>(disk.faces.size()), 3);
+  for (size_t t = 0; t < disk.faces.size(); ++t)
+    for (int c = 0; c < 3; ++c)
+      disk.F(t, c) = local_id(disk.vertices, partition.mesh.F(disk.faces[t], c));
+}
+
+// The four edge paths, each turned to run from corner k to corner k+1, placed
+// on side k of the square by chord length (corners land exactly on corners).
+void trace_boundary(const SurfacePartition& partition, int q, PatchDisk& disk) {
+  const std::array<int, 4> corners = detail::quad_corners(partition, q);
+  for (int k = 0; k < 4; ++k) {
+    const int e = partition.quad_edges(q, k);
+    std::vector<int> path = partition.edge_paths.at(e);
+    if (path.size() < 2) throw Error(patch_name(q) + ": path of edge " + std::to_string(e) + " is empty");
+    if (!detail::side_is_forward(partition, corners, q, k)) std::reverse(path.begin(), path.end());
+    if (path.front() != partition.corner_vertex[corners[k]] ||
+        path.back() != partition.corner_vertex[corners[(k + 1) % 4]])
+      throw Error(patch_name(q) + ": path of edge " + std::to_string(e) +
+                  " does not join its corner vertices");
+    std::vector<double> arc(path.size(), 0.0);
+    for (size_t i = 1; i < path.size(); ++i)
+      arc[i] = arc[i - 1] + (partition.mesh.V.row(path[i]) - partition.mesh.V.row(path[i - 1])).norm();
+    if (!(arc.back() > 0)) throw Error(patch_name(q) + ": path of edge " + std::to_string(e) + " has zero length");
+    for (size_t i = 0; i + 1 < path.size(); ++i) {  // the last vertex starts the next side
+      const int v = local_id(disk.vertices, path[i]);
+      if (v < 0) throw Error(patch_name(q) + ": boundary vertex " + std::to_string(path[i]) + " is not in the patch");
+      disk.boundary.push_back(v);
+      disk.boundary_uv.push_back(detail::square_side_point(k, i == 0 ? 0.0 : arc[i] / arc.back()));
+      // A corner lies on the side before it too.
+      disk.side_of.push_back((1u << k) | (i == 0 ? 1u << ((k + 3) % 4) : 0u));
+    }
+  }
+}
+
+// The patch must be a disk whose boundary is exactly the loop, run CCW
+// (patch interior on its left, as the triangles' own half-edges run), and no
+// edge inside may join two vertices of one side: that edge's triangles would
+// be flat in the square (Floater 2003's condition for a one-to-one map onto a
+// weakly convex polygon). Throws Error otherwise.
+void check_disk(int q, const PatchDisk& disk) {
+  const int n = static_cast<int>(disk.vertices.size());
+  std::unordered_set<std::uint64_t> half_edges;
+  for (Eigen::Index t = 0; t < disk.F.rows(); ++t)
+    for (int c = 0; c < 3; ++c)
+      if (!half_edges.insert(directed_key(disk.F(t, c), disk.F(t, (c + 1) % 3))).second)
+        throw Error(patch_name(q) + " is not consistently oriented or not manifold");
+
+  std::vector<int> loop_position(n, -1);
+  for (size_t i = 0; i < disk.boundary.size(); ++i) {
+    if (loop_position[disk.boundary[i]] >= 0) throw Error(patch_name(q) + ": its boundary touches itself");
+    loop_position[disk.boundary[i]] = static_cast<int>(i);
+  }
+  const size_t b = disk.boundary.size();
+  for (size_t i = 0; i < b; ++i) {
+    const int from = disk.boundary[i], to = disk.boundary[(i + 1) % b];
+    if (!half_edges.count(directed_key(from, to)))
+      throw Error(patch_name(q) + ": its boundary paths do not run counter-clockwise along its triangles");
+  }
+
+  size_t open_half_edges = 0;
+  for (std::uint64_t h : half_edges) {
+    const int from = static_cast<int>(h >> 32), to = static_cast<int>(h & 0xffffffffu);
+    if (half_edges.count(directed_key(to, from))) {
+      const int pf = loop_position[from], pt = loop_position[to];
+      if (pf >= 0 && pt >= 0 && (disk.side_of[pf] & disk.side_of[pt]))
+        throw Error(patch_name(q) + ": an inner edge joins two vertices of one side");
+    } else {
+      ++open_half_edges;
+    }
+  }
+  if (open_half_edges != b) throw Error(patch_name(q) + " has boundary edges off its four paths");
+  // Euler characteristic 1: a disk, so every interior vertex is tied to the boundary.
+  const long edges = (3 * static_cast<long>(disk.F.rows()) + static_cast<long>(b)) / 2;
+  if (n - edges + disk.F.rows() != 1) throw Error(patch_name(q) + " is not a disk");
+}
+
+// tan(angle at p between p->a and p->b, halved), robust near 0 and 180 degrees.
+double half_angle_tangent(const Eigen::Vector3d& p, const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+  const Eigen::Vector3d x = a - p, y = b - p;
+  const double denominator = x.norm() * y.norm() + x.dot(y);
+  return denominator > 0 ? x.cross(y).norm() / denominator : 0.0;
+}
+
+// Floater's mean-value weights, one entry per directed edge (i, j):
+// (tan(alpha/2) + tan(beta/2)) / |x_j - x_i|, alpha and beta the angles at
+// i on either side of the edge. Positive on every non-degenerate triangle,
+// which is what makes the map one-to-one; they also reproduce planar
+// patches exactly, unlike Tutte's uniform weights.
+std::vector<Eigen::Triplet<double>> mean_value_weights(const SurfacePartition& partition,
+                                                       const PatchDisk& disk) {
+  std::vector<Eigen::Triplet<double>> w;
+  w.reserve(6 * disk.F.rows());
+  for (Eigen::Index t = 0; t < disk.F.rows(); ++t)
+    for (int c = 0; c < 3; ++c) {
+      const int i = disk.F(t, c), j = disk.F(t, (c + 1) % 3), k = disk.F(t, (c + 2) % 3);
+      const Eigen::Vector3d xi = partition.mesh.V.row(disk.vertices[i]);
+      const Eigen::Vector3d xj = partition.mesh.V.row(disk.vertices[j]);
+      const Eigen::Vector3d xk = partition.mesh.V.row(disk.vertices[k]);
+      const double tangent = half_angle_tangent(xi, xj, xk);
+      w.emplace_back(i, j, tangent / std::max((xj - xi).norm(), 1e-300));
+      w.emplace_back(i, k, tangent / std::max((xk - xi).norm(), 1e-300));
+    }
+  return w;
+}
+
+// uv of every local vertex: boundary fixed, each interior vertex the
+// weighted mean of its neighbours (one sparse solve, two right-hand sides).
+//   result  #n by 2
+RowMatrix2d solve_mean_value_map(const SurfacePartition& partition, int q, const PatchDisk& disk) {
+  const int n = static_cast<int>(disk.vertices.size());
+  RowMatrix2d uv = RowMatrix2d::Zero(n, 2);
+  std::vector<int> unknown(n, -1);
+  std::vector<bool> fixed(n, false);
+  for (size_t i = 0; i < disk.boundary.size(); ++i) {
+    fixed[disk.boundary[i]] = true;
+    uv.row(disk.boundary[i]) = disk.boundary_uv[i].transpose();
+  }
+  int num_unknowns = 0;
+  for (int v = 0; v < n; ++v)
+    if (!fixed[v]) unknown[v] = num_unknowns++;
+  if (num_unknowns == 0) return uv;
+
+  std::vector<Eigen::Triplet<double>> entries;
+  Eigen::MatrixXd rhs = Eigen::MatrixXd::Zero(num_unknowns, 2);
+  std::vector<double> diagonal(num_unknowns, 0.0);
+  for (const auto& w : mean_value_weights(partition, disk)) {
+    const int row = unknown[w.row()];
+    if (row < 0) continue;
+    diagonal[row] += w.value();
+    if (unknown[w.col()] >= 0)
+      entries.emplace_back(row, unknown[w.col()], -w.value());
+    else
+      rhs.row(row) += w.value() * uv.row(w.col());
+  }
+  for (int r = 0; r < num_unknowns; ++r) {
+    if (!(diagonal[r] > 0)) throw Error(patch_name(q) + " has a vertex with no usable neighbours");
+    entries.emplace_back(r, r, diagonal[r]);
+  }
+  Eigen::SparseMatrix<double> A(num_unknowns, num_unknowns);
+  A.setFromTriplets(entries.begin(), entries.end());
+  Eigen::SparseLU<Eigen::SparseMatrix<double>> lu;
+  lu.compute(A);
+  if (lu.info() != Eigen::Success) throw Error(patch_name(q) + ": mean-value system is singular");
+  const Eigen::MatrixXd x = lu.solve(rhs);
+  if (lu.info() != Eigen::Success || !x.allFinite())
+    throw Error(patch_name(q) + ": mean-value system could not be solved");
+  for (int v = 0; v < n; ++v)
+    if (unknown[v] >= 0) uv.row(v) = x.row(unknown[v]);
+  return uv;
+}
+
+PatchChart chart_of(const SurfacePartition& partition, const PatchDisk& disk, const RowMatrix2d& uv) {
+  PatchChart chart;
+  chart.F.resize(disk.F.rows(), 3);
+  chart.UV.resize(disk.F.rows(), 6);
+  for (Eigen::Index t = 0; t < disk.F.rows(); ++t)
+    for (int c = 0; c < 3; ++c) {
+      chart.F(t, c) = partition.mesh.F(disk.faces[t], c);
+      chart.UV(t, 2 * c) = uv(disk.F(t, c), 0);
+      chart.UV(t, 2 * c + 1) = uv(disk.F(t, c), 1);
+    }
+  return chart;
+}
+
+// Floater's mean-value map of one patch onto the unit square; one-to-one
+// because the square is convex and check_disk rules out flat triangles.
+PatchChart map_patch_to_square(const SurfacePartition& partition, int q, std::vector<int> faces) {
+  PatchDisk disk;
+  disk.faces = std::move(faces);
+  if (disk.faces.empty()) throw Error(patch_name(q) + " has no triangles");
+  renumber_triangles(partition, disk);
+  trace_boundary(partition, q, disk);
+  check_disk(q, disk);
+  return chart_of(partition, disk, solve_mean_value_map(partition, q, disk));
+}
+
+void check_partition_sizes(const SurfacePartition& partition) {
+  const auto num_edges = partition.edges.rows();
+  if (static_cast<Eigen::Index>(partition.edge_paths.size()) != num_edges)
+    throw Error("partition has " + std::to_string(partition.edge_paths.size()) + " edge paths for " +
+                std::to_string(num_edges) + " edges");
+  if (partition.quad_edges.size() > 0 &&
+      (partition.quad_edges.minCoeff() < 0 || partition.quad_edges.maxCoeff() >= num_edges))
+    throw Error("quad_edges has edge indices out of range");
+  if (partition.edges.size() > 0 &&
+      (partition.edges.minCoeff() < 0 || partition.edges.maxCoeff() >= partition.corner_vertex.size()))
+    throw Error("edges has poly-pipe vertex indices out of range");
+}
+
+// Phase 1: independent per-patch maps, in batches so progress and
+// cancellation are handled on the caller's thread between batches.
+std::vector<PatchChart> map_patches_to_squares(const SurfacePartition& partition, const Progress& progress) {
+  const int num_quads = static_cast<int>(partition.quad_edges.rows());
+  std::vector<std::vector<int>> faces = faces_by_patch(partition, num_quads);
+  std::vector<PatchChart> charts(num_quads);
+  const int batch = std::max(1, num_quads / 20);
+  progress.report("parameterize", 0.0);
+  for (int begin = 0; begin < num_quads; begin += batch) {
+    const int end = std::min(num_quads, begin + batch);
+    tbb::parallel_for(tbb::blocked_range<int>(begin, end), [&](const tbb::blocked_range<int>& r) {
+      for (int q = r.begin(); q < r.end(); ++q)
+        charts[q] = map_patch_to_square(partition, q, std::move(faces[q]));
+    });
+    progress.report("parameterize", static_cast<double>(end) / num_quads);
+  }
+  return charts;
+}
+
+}  // namespace
+
+// Phase 2, cross-patch relaxation (options.smoothing_iterations), is not
+// implemented yet: it will run here, after the per-patch maps, on their
+// charts. Until then the result is the per-patch maps whatever the option.
+Parameterization parameterize(const SurfacePartition& partition, const ParameterizeOptions& /*options*/,
+                              const Progress& progress) {
+  check_partition_sizes(partition);
+  Parameterization result;
+  result.charts = map_patches_to_squares(partition, progress);
+  return result;
+}
+
+}  // namespace polypipe
