@@ -17,4 +17,12 @@ if [ ! -f "$DEST/.extracted" ] || [ "$ARCHIVE" -nt "$DEST/.extracted" ]; then
   cp "$tmp"/data/meshes/*.off "$DEST/"
   touch "$DEST/.extracted"
 fi
+# meshes the skeleton fixtures in data/skeletons/ refer to (see docs/fixtures.md)
+for m in man armadillo homer bunny00 camel cow bull diplodocus triceratops \
+         elephant refined_elephant elk eight; do
+  if [ ! -f "$DEST/$m.off" ]; then
+    echo "extract_test_data.sh: fixture mesh $m.off missing from $ARCHIVE" >&2
+    exit 1
+  fi
+done
 echo "extract_test_data.sh: $(ls "$DEST"/*.off | wc -l) meshes in $DEST"
