@@ -21,12 +21,14 @@ namespace polypipe {
 namespace {
 
 // One patch with its vertices renumbered locally.
-//   vertices  #n  global ids, sorted (local id = position)
-//   F         #T by 3  local ids, the patch's triangles
-//   boundary  #b  local ids of the CCW boundary loop, starting at corner 0
-//   side_of   #b  sides (bit k: side k) each boundary vertex lies on
+//   faces        #T  rows of partition.mesh.F
+//   vertices     #n  global ids, sorted (local id = position)
+//   F            #T by 3  the same triangles in local ids
+//   boundary     #b  local ids of the CCW boundary loop, starting at corner 0
+//   boundary_uv  #b  their fixed places on the square's sides
+//   side_of      #b  sides each boundary vertex lies on (bit k: side k)
 struct PatchDisk {
-  std::vector<int> faces;     // rows of partition.mesh.F
+  std::vector<int> faces;
   std::vector<int> vertices;
   RowMatrix3i F;
   std::vector<int> boundary;
