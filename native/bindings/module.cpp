@@ -9,7 +9,9 @@
 
 #include "polypipe/errors.h"
 #include "polypipe/mesh.h"
+#include "polypipe/pipeline.h"
 #include "polypipe/polypipe.h"
+#include "polypipe/report.h"
 #include "polypipe/skeleton_json.h"
 
 namespace py = pybind11;
@@ -45,15 +47,22 @@ std::vector<Bone> bones_from_list(const py::list& bones) {
   return out;
 }
 
-PolyPipeOptions options_from_dict(const py::dict& d) {
-  PolyPipeOptions o;
+// Unknown keys are an error so that a typo does not silently use a default.
+QuadrangulateOptions options_from_dict(const py::dict& d) {
+  QuadrangulateOptions o;
   for (const auto& [key, value] : d) {
     const std::string k = py::cast<std::string>(key);
-    if (k == "merge_tolerance") o.merge_tolerance = py::cast<double>(value);
-    else if (k == "hinge_box_aspect") o.hinge.box_aspect = py::cast<double>(value);
-    else if (k == "min_h") o.hinge.min_h = py::cast<double>(value);
-    else if (k == "max_h") o.hinge.max_h = py::cast<double>(value);
-    else if (k == "max_subdivision_depth") o.hinge.max_depth = py::cast<int>(value);
+    if (k == "merge_tolerance") o.polypipe.merge_tolerance = py::cast<double>(value);
+    else if (k == "hinge_box_aspect") o.polypipe.hinge.box_aspect = py::cast<double>(value);
+    else if (k == "min_h") o.polypipe.hinge.min_h = py::cast<double>(value);
+    else if (k == "max_h") o.polypipe.hinge.max_h = py::cast<double>(value);
+    else if (k == "max_subdivision_depth") o.polypipe.hinge.max_depth = py::cast<int>(value);
+    else if (k == "guide_weight") o.partition.guide_weight = py::cast<double>(value);
+    else if (k == "smoothing_iterations") o.parameterize.smoothing_iterations = py::cast<int>(value);
+    else if (k == "target_quads") o.resample.target_quads = py::cast<int>(value);
+    else if (k == "target_edge_length") o.resample.target_edge_length = py::cast<double>(value);
+    else if (k == "compute_metrics") o.compute_metrics = py::cast<bool>(value);
+    else if (k == "distance_samples") o.distance.samples = py::cast<int>(value);
     else throw py::value_error("unknown option '" + k + "'");
   }
   return o;
@@ -70,6 +79,17 @@ ModelInput model_input(const RowMatrix3d& V, const RowMatrix3i& F, const py::lis
 }
 
 // Progress callbacks run Python code: take the GIL only for the call.
+std::vector<ModelInput> model_inputs(const py::list& models) {
+  std::vector<ModelInput> inputs;
+  for (const auto& item : models) {
+    const py::dict d = py::cast<py::dict>(item);
+    inputs.push_back(model_input(py::cast<RowMatrix3d>(d["vertices"]),
+                                 py::cast<RowMatrix3i>(d["triangles"]),
+                                 py::cast<py::list>(d["bones"]), py::cast<std::string>(d["name"])));
+  }
+  return inputs;
+}
+
 // The Python object sits behind a shared_ptr so that copying the callback
 // while the GIL is released touches no Python reference count; the last
 // owner is the Progress made here, destroyed with the GIL held.
@@ -114,6 +134,18 @@ py::dict result_to_dict(const PolyPipeResult& r) {
     axes.append(n.valence() >= 3 ? py::object(py::make_tuple(n.axis[0], n.axis[1])) : py::none());
   d["node_axes"] = axes;
   d["timings"] = r.timings;
+  return d;
+}
+
+py::dict quadrangulation_to_dict(const QuadrangulationResult& r) {
+  py::dict d;
+  d["model"] = r.polypipe.model;
+  d["vertices"] = r.quads.mesh.V;
+  d["quads"] = r.quads.mesh.Q;
+  d["quad_patch"] = r.quads.quad_patch;
+  d["edge_segments"] = r.edge_segments;
+  d["polypipe"] = result_to_dict(r.polypipe);
+  d["report"] = py::module_::import("json").attr("loads")(quadrangulation_report_json(r));
   return d;
 }
 
@@ -173,12 +205,12 @@ PYBIND11_MODULE(polypipe_native, m) {
                              const std::string& model, const py::dict& options,
                              const py::object& progress) {
     const ModelInput input = model_input(V, F, bones, model);
-    const PolyPipeOptions o = options_from_dict(options);
+    const QuadrangulateOptions o = options_from_dict(options);
     const Progress pr = progress_from(progress);
     PolyPipeResult r;
     {
       py::gil_scoped_release release;
-      r = build_polypipe(input, o, pr);
+      r = build_polypipe(input, o.polypipe, pr);
     }
     return result_to_dict(r);
   }, py::arg("vertices"), py::arg("triangles"), py::arg("bones"), py::arg("model") = "model",
@@ -186,23 +218,47 @@ PYBIND11_MODULE(polypipe_native, m) {
 
   m.def("build_compatible_polypipes", [](const py::list& models, int reference,
                                          const py::dict& options, const py::object& progress) {
-    std::vector<ModelInput> inputs;
-    for (const auto& item : models) {
-      const py::dict d = py::cast<py::dict>(item);
-      inputs.push_back(model_input(py::cast<RowMatrix3d>(d["vertices"]),
-                                   py::cast<RowMatrix3i>(d["triangles"]),
-                                   py::cast<py::list>(d["bones"]),
-                                   py::cast<std::string>(d["name"])));
-    }
-    const PolyPipeOptions o = options_from_dict(options);
+    const std::vector<ModelInput> inputs = model_inputs(models);
+    const QuadrangulateOptions o = options_from_dict(options);
     const Progress pr = progress_from(progress);
     std::vector<PolyPipeResult> results;
     {
       py::gil_scoped_release release;
-      results = build_compatible_polypipes(inputs, reference, o, pr);
+      results = build_compatible_polypipes(inputs, reference, o.polypipe, pr);
     }
     py::list out;
     for (const auto& r : results) out.append(result_to_dict(r));
+    return out;
+  }, py::arg("models"), py::arg("reference") = 0, py::arg("options") = py::dict(),
+     py::arg("progress") = py::none());
+
+  m.def("quadrangulate", [](const RowMatrix3d& V, const RowMatrix3i& F, const py::list& bones,
+                            const std::string& model, const py::dict& options,
+                            const py::object& progress) {
+    const ModelInput input = model_input(V, F, bones, model);
+    const QuadrangulateOptions o = options_from_dict(options);
+    const Progress pr = progress_from(progress);
+    QuadrangulationResult r;
+    {
+      py::gil_scoped_release release;
+      r = quadrangulate(input, o, pr);
+    }
+    return quadrangulation_to_dict(r);
+  }, py::arg("vertices"), py::arg("triangles"), py::arg("bones"), py::arg("model") = "model",
+     py::arg("options") = py::dict(), py::arg("progress") = py::none());
+
+  m.def("quadrangulate_compatible", [](const py::list& models, int reference,
+                                       const py::dict& options, const py::object& progress) {
+    const std::vector<ModelInput> inputs = model_inputs(models);
+    const QuadrangulateOptions o = options_from_dict(options);
+    const Progress pr = progress_from(progress);
+    std::vector<QuadrangulationResult> results;
+    {
+      py::gil_scoped_release release;
+      results = quadrangulate_compatible(inputs, reference, o, pr);
+    }
+    py::list out;
+    for (const auto& r : results) out.append(quadrangulation_to_dict(r));
     return out;
   }, py::arg("models"), py::arg("reference") = 0, py::arg("options") = py::dict(),
      py::arg("progress") = py::none());

@@ -10,9 +10,9 @@
 #include <nlohmann/json.hpp>
 
 #include "polypipe/errors.h"
-#include "polypipe/polypipe.h"
+#include "polypipe/pipeline.h"
+#include "polypipe/report.h"
 #include "polypipe/skeleton_json.h"
-#include "polypipe/topology.h"
 
 namespace {
 
@@ -21,16 +21,28 @@ using nlohmann::json;
 
 constexpr const char* kUsage = R"(usage:
   polypipe polypipe --mesh MESH --skeleton SKELETON.json [options]
-  polypipe group --model MESH SKELETON.json --model MESH SKELETON.json ... [--reference NAME] [options]
+  polypipe quad     --mesh MESH --skeleton SKELETON.json [options]
+  polypipe group    --model MESH SKELETON.json --model MESH SKELETON.json ... [options]
 
-Builds the poly-pipe (the quad base complex of Yao et al. 2009) of one model,
-or of a group of models with identical connectivity, and writes
-OUT/<model>.polypipe.obj and OUT/report.json.
+polypipe  builds the poly-pipe (the quad base complex of Yao et al. 2009) of one
+          model: OUT/<model>.polypipe.obj and OUT/report.json.
+quad      also partitions, parameterizes and resamples the surface:
+          OUT/<model>.quads.obj, OUT/<model>.polypipe.obj and OUT/report.json
+          with the metrics of docs/metrics.md.
+group     quadrangulates models with equal skeleton connectivity compatibly
+          (identical faces): OUT/<model>.quads.obj per model and OUT/report.json.
+
+MESH is OFF, OBJ or PLY; SKELETON.json follows docs/skeleton-json.md.
 
 options:
   --out DIR                 output folder (default: .)
+  --quads N                 wanted number of output quads (default 8000)
+  --edge-length L           wanted quad edge length in mesh units (overrides --quads)
+  --smoothing N             sweeps of cross-patch smoothing (default 50)
   --merge-tolerance F       joints closer than F x bounding-box diagonal merge (default 0.005)
-  --reference NAME          group: model whose hinge structure all use (default: the first)
+  --reference NAME          group: model whose poly-pipe structure all use (default: the first)
+  --polypipe-only           group: stop after the poly-pipes
+  --no-metrics              skip the metrics (faster)
 )";
 
 struct Arguments {
@@ -38,14 +50,15 @@ struct Arguments {
   std::vector<std::pair<std::string, std::string>> models;  // mesh, skeleton
   std::string reference;
   fs::path out = ".";
-  polypipe::PolyPipeOptions options;
+  bool polypipe_only = false;
+  polypipe::QuadrangulateOptions options;
 };
 
 Arguments parse(int argc, char** argv) {
   Arguments a;
   if (argc < 2) throw std::invalid_argument("missing command");
   a.command = argv[1];
-  if (a.command != "polypipe" && a.command != "group")
+  if (a.command != "polypipe" && a.command != "quad" && a.command != "group")
     throw std::invalid_argument("unknown command '" + a.command + "'");
   std::string mesh, skeleton;
   for (int i = 2; i < argc; ++i) {
@@ -61,12 +74,17 @@ Arguments parse(int argc, char** argv) {
       a.models.emplace_back(m, value());
     } else if (arg == "--reference") a.reference = value();
     else if (arg == "--out") a.out = value();
-    else if (arg == "--merge-tolerance") a.options.merge_tolerance = std::stod(value());
+    else if (arg == "--quads") a.options.resample.target_quads = std::stoi(value());
+    else if (arg == "--edge-length") a.options.resample.target_edge_length = std::stod(value());
+    else if (arg == "--smoothing") a.options.parameterize.smoothing_iterations = std::stoi(value());
+    else if (arg == "--merge-tolerance") a.options.polypipe.merge_tolerance = std::stod(value());
+    else if (arg == "--polypipe-only") a.polypipe_only = true;
+    else if (arg == "--no-metrics") a.options.compute_metrics = false;
     else throw std::invalid_argument("unknown option '" + arg + "'");
   }
-  if (a.command == "polypipe") {
+  if (a.command != "group") {
     if (mesh.empty() || skeleton.empty())
-      throw std::invalid_argument("polypipe needs --mesh and --skeleton");
+      throw std::invalid_argument(a.command + " needs --mesh and --skeleton");
     a.models = {{mesh, skeleton}};
   }
   if (a.models.empty()) throw std::invalid_argument("group needs at least one --model");
@@ -82,62 +100,70 @@ polypipe::ModelInput load_model(const std::string& mesh_path, const std::string&
   return m;
 }
 
-json report_of(const polypipe::PolyPipeResult& r, const fs::path& obj) {
-  const auto& p = r.polypipe;
-  const auto t = polypipe::analyze_topology(p.Q, static_cast<int>(p.V.rows()));
-  int hinges = 0;
-  for (const auto& part : p.parts) hinges += part.kind == polypipe::PolyPipePart::Kind::Hinge;
-  return {{"model", r.model},
-          {"polypipe_obj", obj.string()},
-          {"mesh_genus", r.genus},
-          {"skeleton", {{"bones", r.skeleton.bones.size()},
-                        {"nodes", r.skeleton.nodes.size()},
-                        {"arcs", r.skeleton.arcs.size()},
-                        {"rings", r.skeleton.rings}}},
-          {"polypipe", {{"vertices", p.V.rows()},
-                        {"quads", p.Q.rows()},
-                        {"edges", t.num_edges},
-                        {"euler", t.euler},
-                        {"genus", t.genus()},
-                        {"closed", t.closed()},
-                        {"manifold", t.manifold()},
-                        {"hinges", hinges},
-                        {"pipes", static_cast<int>(p.parts.size()) - hinges}}},
-          {"timings_seconds", r.timings}};
+int reference_index(const Arguments& a, const std::vector<polypipe::ModelInput>& models) {
+  if (a.reference.empty()) return 0;
+  for (size_t i = 0; i < models.size(); ++i)
+    if (models[i].name == a.reference) return static_cast<int>(i);
+  throw std::invalid_argument("no model named '" + a.reference + "'");
+}
+
+// Writes one OBJ and returns its report entry.
+fs::path write_mesh(const fs::path& dir, const std::string& name, const polypipe::QuadMesh& mesh) {
+  const fs::path path = dir / name;
+  polypipe::write_obj(path.string(), mesh);
+  std::cout << "wrote " << fs::absolute(path).string() << " (" << mesh.Q.rows() << " quads)\n";
+  return path;
+}
+
+json polypipe_entry(const polypipe::PolyPipeResult& r, const fs::path& out) {
+  json j = json::parse(polypipe::polypipe_report_json(r));
+  j["polypipe_obj"] = write_mesh(out, r.model + ".polypipe.obj", {r.polypipe.V, r.polypipe.Q});
+  return j;
+}
+
+json quad_entry(const polypipe::QuadrangulationResult& r, const fs::path& out) {
+  json j = json::parse(polypipe::quadrangulation_report_json(r));
+  const std::string& model = r.polypipe.model;
+  j["polypipe_obj"] =
+      write_mesh(out, model + ".polypipe.obj", {r.polypipe.polypipe.V, r.polypipe.polypipe.Q});
+  j["quads_obj"] = write_mesh(out, model + ".quads.obj", r.quads.mesh);
+  return j;
 }
 
 int run(const Arguments& a) {
   std::vector<polypipe::ModelInput> models;
   for (const auto& [mesh, skeleton] : a.models) models.push_back(load_model(mesh, skeleton));
-  int reference = 0;
-  if (!a.reference.empty()) {
-    reference = -1;
-    for (size_t i = 0; i < models.size(); ++i)
-      if (models[i].name == a.reference) reference = static_cast<int>(i);
-    if (reference < 0) throw std::invalid_argument("no model named '" + a.reference + "'");
-  }
-  const polypipe::Progress progress([](const std::string& stage, double f) {
-    std::cerr << "\r" << stage << " " << static_cast<int>(100 * f) << "%   " << std::flush;
+  const int reference = reference_index(a, models);
+  int shown = -1;
+  const polypipe::Progress progress([&shown](const std::string& stage, double f) {
+    const int percent = static_cast<int>(100 * f);
+    if (percent != shown) std::cerr << "\r" << stage << " " << percent << "%        " << std::flush;
+    shown = percent;
     return true;
   });
-  const std::vector<polypipe::PolyPipeResult> results =
-      a.command == "polypipe"
-          ? std::vector<polypipe::PolyPipeResult>{polypipe::build_polypipe(models[0], a.options,
-                                                                           progress)}
-          : polypipe::build_compatible_polypipes(models, reference, a.options, progress);
-  std::cerr << "\n";
   fs::create_directories(a.out);
   json report = {{"models", json::array()}};
   if (a.command == "group") report["reference"] = models[reference].name;
-  for (const auto& r : results) {
-    const fs::path obj = a.out / (r.model + ".polypipe.obj");
-    polypipe::write_obj(obj.string(), {r.polypipe.V, r.polypipe.Q});
-    report["models"].push_back(report_of(r, obj));
-    std::cout << "wrote " << obj.string() << " (" << r.polypipe.Q.rows() << " quads)\n";
+  if (a.command == "polypipe" || a.polypipe_only) {
+    const auto results =
+        a.command == "polypipe"
+            ? std::vector<polypipe::PolyPipeResult>{polypipe::build_polypipe(
+                  models[0], a.options.polypipe, progress)}
+            : polypipe::build_compatible_polypipes(models, reference, a.options.polypipe, progress);
+    std::cerr << "\n";
+    for (const auto& r : results) report["models"].push_back(polypipe_entry(r, a.out));
+  } else {
+    const auto results =
+        a.command == "quad"
+            ? std::vector<polypipe::QuadrangulationResult>{polypipe::quadrangulate(
+                  models[0], a.options, progress)}
+            : polypipe::quadrangulate_compatible(models, reference, a.options, progress);
+    std::cerr << "\n";
+    for (const auto& r : results) report["models"].push_back(quad_entry(r, a.out));
   }
   const fs::path report_path = a.out / "report.json";
   std::ofstream(report_path) << report.dump(2) << "\n";
-  std::cout << "wrote " << report_path.string() << "\n";
+  std::cout << "wrote " << fs::absolute(report_path).string() << "\n";
   return 0;
 }
 

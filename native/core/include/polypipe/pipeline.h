@@ -1,0 +1,63 @@
+// The whole method: skeleton -> poly-pipe -> surface partition ->
+// parameterization -> semi-regular quad mesh -> metrics, for one model or a
+// compatible group (Yao, Chu, Ju, Lee 2009, "Compatible quadrangulation by
+// sketching"). Each stage lives in its own header; this one only chains them.
+#pragma once
+
+#include <map>
+#include <string>
+#include <vector>
+
+#include "polypipe/metrics.h"
+#include "polypipe/parameterize.h"
+#include "polypipe/partition.h"
+#include "polypipe/polypipe.h"
+#include "polypipe/progress.h"
+#include "polypipe/resample.h"
+
+namespace polypipe {
+
+struct QuadrangulateOptions {
+  PolyPipeOptions polypipe;
+  PartitionOptions partition;
+  ParameterizeOptions parameterize;
+  ResampleOptions resample;
+  bool compute_metrics = true;
+  SurfaceDistanceOptions distance;
+};
+
+// The figures of ../shared/metrics.md for one model.
+struct QualityReport {
+  StretchResult parameterization;  // each surface triangle against its patch's square
+  StretchResult quad_mesh;         // each output quad against the unit square
+  SurfaceDistanceResult distance;  // output quads against the input surface
+  QuadQualityResult quads;
+  ValidityReport validity;
+};
+
+struct QuadrangulationResult {
+  PolyPipeResult polypipe;
+  SurfacePartition partition;
+  Parameterization parameterization;
+  Eigen::VectorXi edge_segments;  // #E  segments per poly-pipe edge
+  ResampledMesh quads;
+  QualityReport metrics;           // filled when compute_metrics
+  std::map<std::string, double> timings;  // seconds per stage
+};
+
+QuadrangulationResult quadrangulate(const ModelInput& model,
+                                    const QuadrangulateOptions& options = {},
+                                    const Progress& progress = {});
+
+// All models share the reference's poly-pipe structure and one set of chord
+// segment counts (from the models' mean edge lengths), so every output has
+// the same quads.
+std::vector<QuadrangulationResult> quadrangulate_compatible(
+    const std::vector<ModelInput>& models, int reference,
+    const QuadrangulateOptions& options = {}, const Progress& progress = {});
+
+// The metrics of one result (used by quadrangulate when compute_metrics).
+QualityReport measure(const TriMesh& input, const QuadrangulationResult& result,
+                      const SurfaceDistanceOptions& distance = {});
+
+}  // namespace polypipe

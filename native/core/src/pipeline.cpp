@@ -1,0 +1,123 @@
+#include "polypipe/pipeline.h"
+
+#include <chrono>
+
+#include "polypipe/errors.h"
+
+namespace polypipe {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+// Runs `f`, adding its wall time to timings[name].
+template <typename F>
+auto timed(std::map<std::string, double>& timings, const std::string& name, F&& f) {
+  const auto start = Clock::now();
+  auto result = f();
+  timings[name] += std::chrono::duration<double>(Clock::now() - start).count();
+  return result;
+}
+
+// Progress fractions of the stages after the poly-pipe, per model.
+constexpr double kPartitionEnd = 0.35, kParameterizeEnd = 0.8, kResampleEnd = 0.9;
+
+// Partition and parameterize one model whose poly-pipe is built.
+void cut_and_map(const ModelInput& model, QuadrangulationResult& r,
+                 const QuadrangulateOptions& options, const Progress& progress) {
+  r.partition = timed(r.timings, "partition", [&] {
+    return partition_surface(model.mesh, r.polypipe.polypipe, options.partition,
+                             progress.sub(0.0, kPartitionEnd));
+  });
+  r.parameterization = timed(r.timings, "parameterize", [&] {
+    return parameterize(r.partition, options.parameterize,
+                        progress.sub(kPartitionEnd, kParameterizeEnd));
+  });
+}
+
+void sample_and_measure(const ModelInput& model, QuadrangulationResult& r,
+                        const QuadrangulateOptions& options, const Progress& progress) {
+  progress.report("resample", kParameterizeEnd);
+  r.quads = timed(r.timings, "resample",
+                  [&] { return resample(r.partition, r.parameterization, r.edge_segments); });
+  progress.report("metrics", kResampleEnd);
+  if (options.compute_metrics)
+    r.metrics = timed(r.timings, "metrics", [&] { return measure(model.mesh, r, options.distance); });
+  for (const auto& [stage, seconds] : r.polypipe.timings) r.timings[stage] += seconds;
+  progress.report("done", 1.0);
+}
+
+}  // namespace
+
+QuadrangulationResult quadrangulate(const ModelInput& model, const QuadrangulateOptions& options,
+                                    const Progress& progress) {
+  QuadrangulationResult r;
+  r.polypipe = build_polypipe(model, options.polypipe, progress.sub(0.0, 0.05));
+  const Progress rest = progress.sub(0.05, 1.0);
+  cut_and_map(model, r, options, rest);
+  r.edge_segments = chord_segment_counts(r.partition.quad_edges, path_lengths(r.partition),
+                                         options.resample);
+  sample_and_measure(model, r, options, rest);
+  return r;
+}
+
+std::vector<QuadrangulationResult> quadrangulate_compatible(const std::vector<ModelInput>& models,
+                                                            int reference,
+                                                            const QuadrangulateOptions& options,
+                                                            const Progress& progress) {
+  const size_t n = models.size();
+  std::vector<PolyPipeResult> polypipes =
+      build_compatible_polypipes(models, reference, options.polypipe, progress.sub(0.0, 0.05));
+  std::vector<QuadrangulationResult> results(n);
+  const auto share = [&](size_t i, double a, double b) {
+    return progress.sub(0.05 + 0.95 * (i + a) / n, 0.05 + 0.95 * (i + b) / n);
+  };
+  Eigen::VectorXd mean_length;
+  for (size_t i = 0; i < n; ++i) {
+    results[i].polypipe = std::move(polypipes[i]);
+    cut_and_map(models[i], results[i], options, share(i, 0.0, kParameterizeEnd));
+    const Eigen::VectorXd len = path_lengths(results[i].partition);
+    mean_length = i == 0 ? len : Eigen::VectorXd(mean_length + len);
+  }
+  mean_length /= static_cast<double>(n);
+  // One count per chord for the whole group keeps the face arrays equal.
+  const Eigen::VectorXi segments =
+      chord_segment_counts(results[reference].partition.quad_edges, mean_length, options.resample);
+  for (size_t i = 0; i < n; ++i) {
+    results[i].edge_segments = segments;
+    sample_and_measure(models[i], results[i], options, share(i, kParameterizeEnd, 1.0));
+  }
+  for (size_t i = 0; i < n; ++i)
+    if (results[i].quads.mesh.Q != results[reference].quads.mesh.Q)
+      throw Error("internal error: the quad mesh of model '" + models[i].name +
+                  "' is not compatible with the reference's");
+  return results;
+}
+
+QualityReport measure(const TriMesh& input, const QuadrangulationResult& r,
+                      const SurfaceDistanceOptions& distance) {
+  QualityReport q;
+  // Each surface triangle once, in the chart of the patch it belongs to.
+  const SurfacePartition& p = r.partition;
+  Eigen::Index count = 0;
+  for (size_t c = 0; c < r.parameterization.charts.size(); ++c) count += r.parameterization.charts[c].F.rows();
+  RowMatrix3d V3(3 * count, 3);
+  RowMatrix2d UV(3 * count, 2);
+  RowMatrix3i F(count, 3);
+  Eigen::Index t = 0;
+  for (const PatchChart& chart : r.parameterization.charts)
+    for (Eigen::Index k = 0; k < chart.F.rows(); ++k, ++t)
+      for (int j = 0; j < 3; ++j) {
+        V3.row(3 * t + j) = p.mesh.V.row(chart.F(k, j));
+        UV.row(3 * t + j) << chart.UV(k, 2 * j), chart.UV(k, 2 * j + 1);
+        F(t, j) = static_cast<int>(3 * t + j);
+      }
+  q.parameterization = parameterization_stretch(V3, UV, F);
+  q.quad_mesh = quad_mesh_stretch(r.quads.mesh);
+  q.distance = surface_distance(input, r.quads.mesh, distance);
+  q.quads = quad_quality(r.quads.mesh);
+  q.validity = validity(r.quads.mesh, r.polypipe.genus);
+  return q;
+}
+
+}  // namespace polypipe
