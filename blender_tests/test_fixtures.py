@@ -1,7 +1,7 @@
 """Every skeleton fixture in data/skeletons whose mesh is available goes through the add-on's whole path:
 mesh object with a transform -> Import Skeleton JSON (mesh frame) -> Build Poly-Pipe -> a quad-only result
-whose genus is the mesh's.  A fixture the core rejects must end in a clean ERROR report; which fixtures
-are valid is the core's tests' business, so a rejection is printed, not failed."""
+whose genus is the mesh's.  Every fixture is ours and must be accepted; a rejection fails the test (after
+checking it came as a clean ERROR report, not a crash)."""
 
 import os
 import unittest
@@ -38,8 +38,7 @@ class TestFixtures(helpers.BlenderTestCase):
                     msg = str(exc)
                     self.assertIn("PolyPipe", msg)
                     self.assertNotIn("internal error", msg)
-                    print("test_fixtures: %s rejected by the core: %s" % (label, msg))
-                    continue
+                    self.fail("%s rejected by the core: %s" % (label, msg))
                 obj = bpy.data.objects[mesh.name + ".polypipe"]
                 sizes = np.empty(len(obj.data.polygons), dtype=np.int32)
                 obj.data.polygons.foreach_get("loop_total", sizes)
@@ -50,6 +49,7 @@ class TestFixtures(helpers.BlenderTestCase):
                 self.assertEqual(chi, 2 - 2 * obj["polypipe_genus"], "%s: result is not closed" % label)
                 built += 1
         print("test_fixtures: built %d of %d fixture(s)" % (built, len(pairs)))
+        self.assertGreater(built, 0)
 
 
 if __name__ == "__main__":
