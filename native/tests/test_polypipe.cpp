@@ -63,6 +63,20 @@ TEST_P(PolyPipeOnModel, IsAClosedQuadManifoldOnTheSurface) {
     worst = std::max(worst, surface.closest_point(p.V.row(v).transpose()).distance);
   EXPECT_LT(worst, 1e-6 * diag);
 
+  // Pipe faces are about as long as they are wide (cross-sections are added
+  // along long bones): median aspect of pipe faces below 2.5.
+  std::vector<double> aspect;
+  for (Eigen::Index f = 0; f < p.Q.rows(); ++f) {
+    if (p.parts[p.face_part[f]].kind != PolyPipePart::Kind::Pipe) continue;
+    double e[4];
+    for (int k = 0; k < 4; ++k) e[k] = (p.V.row(p.Q(f, k)) - p.V.row(p.Q(f, (k + 1) % 4))).norm();
+    aspect.push_back(std::max(e[0] + e[2], e[1] + e[3]) / std::min(e[0] + e[2], e[1] + e[3]));
+  }
+  if (!aspect.empty()) {
+    std::nth_element(aspect.begin(), aspect.begin() + aspect.size() / 2, aspect.end());
+    EXPECT_LT(aspect[aspect.size() / 2], 2.5);
+  }
+
   // Projection centres are inside the mesh (on the skeleton).
   for (Eigen::Index v = 0; v < p.V.rows(); ++v)
     EXPECT_TRUE(surface.inside(p.centers.row(v).transpose())) << "vertex " << v;

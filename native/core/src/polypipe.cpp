@@ -149,33 +149,86 @@ class Assembler {
     return d - d.dot(t) * t;
   }
 
-  Square new_square(int node, const Frame& f, int arc) {
+  Square new_square(const Eigen::Vector3d& center, const Frame& f, int arc) {
     Square q;
-    for (int k = 0; k < 4; ++k)
-      q[k] = add_vertex({s_.nodes[node].position, corner_direction(f, k)}, arc);
+    for (int k = 0; k < 4; ++k) q[k] = add_vertex({center, corner_direction(f, k)}, arc);
     return q;
+  }
+
+  // Squares of a pipe sit at its nodes and, where the artist drew long
+  // bones, at evenly spaced points between them, so that pipe faces come
+  // out about as long as they are wide.
+  struct Station {
+    Eigen::Vector3d position, tangent;
+    int arc;  // for naming the bone in errors
+  };
+
+  // Mean distance from a point on an arc to the surface, orthogonally to it.
+  double local_radius(const Eigen::Vector3d& p, const Eigen::Vector3d& t) const {
+    const Frame f = make_frame(t, Eigen::Vector3d(0.267, 0.534, 0.802));
+    double sum = 0.0;
+    int hits = 0;
+    for (int k = 0; k < 8; ++k) {
+      const double a = k * M_PI / 4;
+      if (const auto hit = surface_.first_hit(p, std::cos(a) * f.u + std::sin(a) * f.v)) {
+        sum += hit->distance;
+        ++hits;
+      }
+    }
+    return hits ? sum / hits : 0.0;
+  }
+
+  int arc_segments(int arc, PolyPipeLayout& layout) const {
+    if (reference_) return reference_->arc_segments.at(arc);
+    int segments = 1;
+    const double aspect = options_.pipe_segment_aspect;
+    if (aspect > 0) {
+      const Eigen::Vector3d a = s_.nodes[s_.arcs[arc].nodes[0]].position;
+      const Eigen::Vector3d b = s_.nodes[s_.arcs[arc].nodes[1]].position;
+      // A square inscribed in a circle of radius r has side r * sqrt(2).
+      const double side = std::sqrt(2.0) * local_radius(0.5 * (a + b), (b - a).normalized());
+      if (side > 0) segments = std::max(1, static_cast<int>(std::lround((b - a).norm() / (aspect * side))));
+      segments = std::min(segments, options_.max_pipe_segments);
+    }
+    layout.arc_segments[arc] = segments;
+    return segments;
+  }
+
+  std::vector<Station> stations(const std::vector<int>& nodes, const std::vector<int>& arcs,
+                                bool closed, PolyPipeLayout& layout) const {
+    std::vector<Station> out;
+    const size_t n = nodes.size();
+    for (size_t i = 0; i < n; ++i) {
+      const int node = nodes[i];
+      Eigen::Vector3d t;
+      if (i > 0) t = s_.tangent(node, arcs[i - 1]);
+      else if (closed) t = s_.tangent(node, arcs.back());
+      else if (hinge_arc_[node] >= 0) t = s_.tangent(node, hinge_arc_[node]);
+      else t = s_.direction(node, arcs[0]);
+      out.push_back({s_.nodes[node].position, t, arcs[std::min(i, arcs.size() - 1)]});
+      if (i + 1 == n && !closed) break;
+      // Points inside the arc to the next node (the closing arc of a ring too).
+      const int arc = arcs[i];
+      const Eigen::Vector3d a = s_.nodes[node].position;
+      const Eigen::Vector3d b = s_.nodes[nodes[(i + 1) % n]].position;
+      const int m = arc_segments(arc, layout);
+      for (int j = 1; j < m; ++j)
+        out.push_back({a + (b - a) * (static_cast<double>(j) / m), (b - a).normalized(), arc});
+    }
+    return out;
   }
 
   // A pipe along nodes[0..k] through arcs[0..k-1] (a ring when `closed`:
   // arcs[k-1] then joins nodes[k-1] back to nodes[0]).
   void build_pipe(const std::vector<int>& nodes, const std::vector<int>& arcs, bool closed,
                   PolyPipeLayout& layout) {
-    const size_t n = nodes.size();
+    const std::vector<Station> st = stations(nodes, arcs, closed, layout);
+    const size_t n = st.size();
     std::vector<Eigen::Vector3d> tangents(n);
     std::vector<double> length(n, 0.0);
     for (size_t i = 0; i < n; ++i) {
-      const int node = nodes[i];
-      if (i > 0) {
-        tangents[i] = s_.tangent(node, arcs[i - 1]);
-        length[i] = length[i - 1] +
-                    (s_.nodes[node].position - s_.nodes[nodes[i - 1]].position).norm();
-      } else if (closed) {
-        tangents[i] = s_.tangent(node, arcs.back());
-      } else if (hinge_arc_[node] >= 0) {
-        tangents[i] = s_.tangent(node, hinge_arc_[node]);
-      } else {
-        tangents[i] = s_.direction(node, arcs[0]);
-      }
+      tangents[i] = st[i].tangent;
+      if (i > 0) length[i] = length[i - 1] + (st[i].position - st[i - 1].position).norm();
     }
     const int first = nodes.front(), last = nodes.back();
     const bool start_fixed = !closed && hinge_arc_[first] >= 0;
@@ -190,8 +243,7 @@ class Assembler {
                                : Eigen::Vector3d(0.267, 0.534, 0.802);
     if (end_fixed) ends.end_u = square_u(end_face, tangents.back());
     ends.closed = closed;
-    if (closed)
-      ends.closing_length = (s_.nodes[first].position - s_.nodes[last].position).norm();
+    if (closed) ends.closing_length = (st.front().position - st.back().position).norm();
     const bool has_shift = end_fixed || closed;
     if (has_shift && reference_) {
       const size_t index = layout.pipe_end_shifts.size();
@@ -203,12 +255,11 @@ class Assembler {
     parts_.push_back({PolyPipePart::Kind::Pipe, -1, arcs});
     std::vector<Square> squares(n);
     for (size_t i = 0; i < n; ++i) {
-      const int arc = arcs[std::min(i, arcs.size() - 1)];
       if (i == 0 && start_fixed) squares[i] = hinge_face_[first];
       else if (i + 1 == n && end_fixed) {
         for (int k = 0; k < 4; ++k) squares[i][k] = end_face[(k - frames.end_shift + 4) % 4];
       } else {
-        squares[i] = new_square(nodes[i], frames.frames[i], arc);
+        squares[i] = new_square(st[i].position, frames.frames[i], st[i].arc);
       }
     }
     const auto connect = [&](const Square& a, const Square& b) {

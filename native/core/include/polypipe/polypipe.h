@@ -21,6 +21,11 @@ struct PolyPipeOptions {
   // Joints closer than this fraction of the mesh's bounding-box diagonal are
   // one node.
   double merge_tolerance = 0.005;
+  // Pipe faces along a bone are made about this many times as long as they
+  // are wide, by adding cross-sections between joints (0: squares only at
+  // the artist's joints, as in the paper).
+  double pipe_segment_aspect = 1.0;
+  int max_pipe_segments = 64;  // per bone piece
   HingeOptions hinge;
 };
 
@@ -37,6 +42,7 @@ struct PolyPipePart {
 struct PolyPipeLayout {
   std::map<int, HingeLayout> hinges;  // by node
   std::vector<int> pipe_end_shifts;   // per pipe, in construction order
+  std::map<int, int> arc_segments;    // per pipe arc: cross-sections it is cut into
 };
 
 struct PolyPipe {
