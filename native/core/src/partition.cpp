@@ -184,6 +184,23 @@ class Tracer {
     for (auto e : opposite) split_edge_at_midpoint(e);
   }
 
+  // Splits the edges leaving the free vertices around a corner (not those to
+  // the corner): the midpoints are free and outside the corner's ring, so a
+  // path squeezed next to the corner gets somewhere to go.
+  void refine_around(VH corner) {
+    std::vector<OpenMesh::EdgeHandle> edges;
+    for (VH w : mesh_.vv_range(corner)) {
+      if (blocked(w)) continue;
+      for (HH h : mesh_.voh_range(w)) {
+        const VH x = mesh_.to_vertex_handle(h);
+        if (x != corner && !path_edges_.count(edge_key(w, x))) edges.push_back(mesh_.edge_handle(h));
+      }
+    }
+    std::sort(edges.begin(), edges.end());
+    edges.erase(std::unique(edges.begin(), edges.end()), edges.end());
+    for (auto e : edges) split_edge_at_midpoint(e);
+  }
+
   VH split_edge_at_midpoint(OpenMesh::EdgeHandle e) {
     const HH h = mesh_.halfedge_handle(e, 0);
     const OMesh::Point mid =
@@ -320,13 +337,18 @@ class Tracer {
     double guide_length = 0;
     for (size_t i = 0; i + 1 < guide.size(); ++i) guide_length += (guide[i + 1] - guide[i]).norm();
     const double sigma = std::max(0.25 * guide_length, 1e-9 * diagonal_);
+    // No room: open gaps between adjacent paths and around both corners,
+    // and in the last rounds let the path use its corners' rings.
     for (int round = 0; round <= options_.max_refinements; ++round) {
-      std::vector<VH> path = shortest_path(a, b, guide, sigma);
+      const bool keep_out_of_rings = round < (options_.max_refinements + 1) / 2;
+      std::vector<VH> path = shortest_path(a, b, guide, sigma, keep_out_of_rings);
       if (!path.empty()) {
         commit(e, std::move(path));
         return;
       }
       split_bridging_edges();
+      refine_around(corner_[a]);
+      refine_around(corner_[b]);
     }
     throw Error("cannot trace poly-pipe edge " + std::to_string(a) + "-" + std::to_string(b) +
                 " on the surface without crossing other patch boundaries; the skeleton may "
@@ -334,7 +356,7 @@ class Tracer {
   }
 
   std::vector<VH> shortest_path(int a, int b, const std::vector<Eigen::Vector3d>& guide,
-                                double sigma) {
+                                double sigma, bool keep_out_of_rings) {
     const VH source = corner_[a], target = corner_[b];
     const std::vector<VH> start = sector(a, b), end = sector(b, a);
     const std::unordered_set<int> end_set = [&] {
@@ -391,7 +413,7 @@ class Tracer {
       for (VH w : mesh_.vv_range(v)) {
         if (blocked(w)) continue;
         const bool at_end = end_set.count(w.idx()) > 0;
-        if (!at_end && (adjacent(w, source) || adjacent(w, target))) continue;
+        if (keep_out_of_rings && !at_end && (adjacent(w, source) || adjacent(w, target))) continue;
         const double c = dist[vi] + step_cost(v, w) * (!at_end && next_to_corner(w) ? 3.0 : 1.0);
         if (c < dist[w.idx()]) {
           dist[w.idx()] = c;
