@@ -14,6 +14,7 @@
 #include <tbb/parallel_for.h>
 
 #include "polypipe/errors.h"
+#include "polypipe/metrics.h"
 #include "quad_layout.h"
 
 namespace polypipe {
@@ -175,7 +176,10 @@ std::vector<Eigen::Triplet<double>> mean_value_weights(const SurfacePartition& p
 // uv of every local vertex: boundary fixed, each interior vertex the
 // weighted mean of its neighbours (one sparse solve, two right-hand sides).
 //   result  #n by 2
-RowMatrix2d solve_mean_value_map(const SurfacePartition& partition, int q, const PatchDisk& disk) {
+//   divisor  #n  per-vertex factor dividing the weights of edges towards it (1: plain mean value)
+RowMatrix2d solve_weighted_map(const SurfacePartition& partition, int q, const PatchDisk& disk,
+                               const std::vector<Eigen::Triplet<double>>& weights,
+                               const Eigen::VectorXd& divisor) {
   const int n = static_cast<int>(disk.vertices.size());
   RowMatrix2d uv = RowMatrix2d::Zero(n, 2);
   std::vector<int> unknown(n, -1);
@@ -192,14 +196,15 @@ RowMatrix2d solve_mean_value_map(const SurfacePartition& partition, int q, const
   std::vector<Eigen::Triplet<double>> entries;
   Eigen::MatrixXd rhs = Eigen::MatrixXd::Zero(num_unknowns, 2);
   std::vector<double> diagonal(num_unknowns, 0.0);
-  for (const auto& w : mean_value_weights(partition, disk)) {
-    const int row = unknown[w.row()];
+  for (const auto& t : weights) {
+    const int row = unknown[t.row()];
     if (row < 0) continue;
-    diagonal[row] += w.value();
-    if (unknown[w.col()] >= 0)
-      entries.emplace_back(row, unknown[w.col()], -w.value());
+    const double w = t.value() / divisor[t.col()];
+    diagonal[row] += w;
+    if (unknown[t.col()] >= 0)
+      entries.emplace_back(row, unknown[t.col()], -w);
     else
-      rhs.row(row) += w.value() * uv.row(w.col());
+      rhs.row(row) += w * uv.row(t.col());
   }
   for (int r = 0; r < num_unknowns; ++r) {
     if (!(diagonal[r] > 0)) throw Error(patch_name(q) + " has a vertex with no usable neighbours");
@@ -218,6 +223,56 @@ RowMatrix2d solve_mean_value_map(const SurfacePartition& partition, int q, const
   return uv;
 }
 
+// L2 stretch of each triangle of the patch and of the patch as a whole.
+StretchResult patch_stretch(const SurfacePartition& partition, const PatchDisk& disk,
+                            const RowMatrix2d& uv) {
+  RowMatrix3d V3(static_cast<Eigen::Index>(disk.vertices.size()), 3);
+  for (size_t i = 0; i < disk.vertices.size(); ++i) V3.row(i) = partition.mesh.V.row(disk.vertices[i]);
+  return parameterization_stretch(V3, uv, disk.F);
+}
+
+// Yoshizawa, Belyaev, Seidel 2004, "A fast and simple stretch-minimizing mesh
+// parameterization": divide each vertex's incoming weights by its area-
+// weighted L2 stretch and solve again. Weights stay positive, so every
+// iterate is one-to-one; it pulls uv area towards protrusions (fingers,
+// ears) that mean-value maps crowd into a corner. Keeps the best iterate.
+RowMatrix2d stretch_minimizing_map(const SurfacePartition& partition, int q, const PatchDisk& disk,
+                                   int iterations) {
+  const auto weights = mean_value_weights(partition, disk);
+  const Eigen::Index n = static_cast<Eigen::Index>(disk.vertices.size());
+  Eigen::VectorXd divisor = Eigen::VectorXd::Ones(n);
+  RowMatrix2d best = solve_weighted_map(partition, q, disk, weights, divisor);
+  StretchResult best_stretch = patch_stretch(partition, disk, best);
+  RowMatrix2d uv = best;
+  StretchResult stretch = best_stretch;
+  for (int it = 0; it < iterations; ++it) {
+    Eigen::VectorXd sum = Eigen::VectorXd::Zero(n), area = Eigen::VectorXd::Zero(n);
+    for (Eigen::Index t = 0; t < disk.F.rows(); ++t) {
+      const double l2 = stretch.per_face[t];
+      if (!std::isfinite(l2)) continue;
+      const Eigen::Vector3d a = partition.mesh.V.row(disk.vertices[disk.F(t, 0)]);
+      const Eigen::Vector3d b = partition.mesh.V.row(disk.vertices[disk.F(t, 1)]);
+      const Eigen::Vector3d c = partition.mesh.V.row(disk.vertices[disk.F(t, 2)]);
+      const double a3 = 0.5 * (b - a).cross(c - a).norm();
+      for (int k = 0; k < 3; ++k) {
+        sum[disk.F(t, k)] += a3 * l2 * l2;
+        area[disk.F(t, k)] += a3;
+      }
+    }
+    for (Eigen::Index v = 0; v < n; ++v)
+      if (area[v] > 0 && sum[v] > 0) divisor[v] *= std::sqrt(sum[v] / area[v]);
+    divisor /= divisor.maxCoeff();  // only ratios matter; keep numbers tame
+    uv = solve_weighted_map(partition, q, disk, weights, divisor);
+    stretch = patch_stretch(partition, disk, uv);
+    if (stretch.flipped == 0 && stretch.degenerate == 0 &&
+        stretch.l2_normalized < best_stretch.l2_normalized) {
+      best = uv;
+      best_stretch = stretch;
+    }
+  }
+  return best;
+}
+
 PatchChart chart_of(const SurfacePartition& partition, const PatchDisk& disk, const RowMatrix2d& uv) {
   PatchChart chart;
   chart.F.resize(disk.F.rows(), 3);
@@ -231,16 +286,18 @@ PatchChart chart_of(const SurfacePartition& partition, const PatchDisk& disk, co
   return chart;
 }
 
-// Floater's mean-value map of one patch onto the unit square; one-to-one
-// because the square is convex and check_disk rules out flat triangles.
-PatchChart map_patch_to_square(const SurfacePartition& partition, int q, std::vector<int> faces) {
+// Floater's mean-value map of one patch onto the unit square, one-to-one
+// because the square is convex and check_disk rules out flat triangles,
+// then made stretch-minimizing.
+PatchChart map_patch_to_square(const SurfacePartition& partition, int q, std::vector<int> faces,
+                               int stretch_iterations) {
   PatchDisk disk;
   disk.faces = std::move(faces);
   if (disk.faces.empty()) throw Error(patch_name(q) + " has no triangles");
   renumber_triangles(partition, disk);
   trace_boundary(partition, q, disk);
   check_disk(q, disk);
-  return chart_of(partition, disk, solve_mean_value_map(partition, q, disk));
+  return chart_of(partition, disk, stretch_minimizing_map(partition, q, disk, stretch_iterations));
 }
 
 void check_partition_sizes(const SurfacePartition& partition) {
@@ -258,7 +315,8 @@ void check_partition_sizes(const SurfacePartition& partition) {
 
 // Phase 1: independent per-patch maps, in batches so progress and
 // cancellation are handled on the caller's thread between batches.
-std::vector<PatchChart> map_patches_to_squares(const SurfacePartition& partition, const Progress& progress) {
+std::vector<PatchChart> map_patches_to_squares(const SurfacePartition& partition,
+                                               int stretch_iterations, const Progress& progress) {
   const int num_quads = static_cast<int>(partition.quad_edges.rows());
   std::vector<std::vector<int>> faces = faces_by_patch(partition, num_quads);
   std::vector<PatchChart> charts(num_quads);
@@ -268,7 +326,7 @@ std::vector<PatchChart> map_patches_to_squares(const SurfacePartition& partition
     const int end = std::min(num_quads, begin + batch);
     tbb::parallel_for(tbb::blocked_range<int>(begin, end), [&](const tbb::blocked_range<int>& r) {
       for (int q = r.begin(); q < r.end(); ++q)
-        charts[q] = map_patch_to_square(partition, q, std::move(faces[q]));
+        charts[q] = map_patch_to_square(partition, q, std::move(faces[q]), stretch_iterations);
     });
     progress.report("parameterize", static_cast<double>(end) / num_quads);
   }
@@ -280,11 +338,11 @@ std::vector<PatchChart> map_patches_to_squares(const SurfacePartition& partition
 // Phase 2, cross-patch relaxation (options.smoothing_iterations), is not
 // implemented yet: it will run here, after the per-patch maps, on their
 // charts. Until then the result is the per-patch maps whatever the option.
-Parameterization parameterize(const SurfacePartition& partition, const ParameterizeOptions& /*options*/,
+Parameterization parameterize(const SurfacePartition& partition, const ParameterizeOptions& options,
                               const Progress& progress) {
   check_partition_sizes(partition);
   Parameterization result;
-  result.charts = map_patches_to_squares(partition, progress);
+  result.charts = map_patches_to_squares(partition, options.stretch_iterations, progress);
   return result;
 }
 

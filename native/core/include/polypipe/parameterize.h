@@ -26,6 +26,9 @@ struct PatchChart {
 };
 
 struct ParameterizeOptions {
+  // Rounds of stretch-minimizing re-weighting of each patch's mean-value map
+  // (Yoshizawa, Belyaev, Seidel 2004; 0: plain mean-value map).
+  int stretch_iterations = 10;
   // Sweeps of cross-patch relaxation (0: per-patch maps only).
   int smoothing_iterations = 50;
 };
