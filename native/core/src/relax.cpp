@@ -1,0 +1,900 @@
+#include "relax.h"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <limits>
+#include <optional>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include <Eigen/Core>
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include "polypipe/errors.h"
+#include "quad_layout.h"
+
+namespace polypipe::detail {
+
+namespace {
+
+using Vec2 = Eigen::Vector2d;
+using Triangle2 = std::array<Vec2, 3>;
+
+constexpr double kPi = 3.14159265358979323846;
+// Rounding slack: a point this far outside a square is still in it (and is
+// clamped onto it), an overlap this thin is no overlap.
+constexpr double kSquareTolerance = 1e-12;
+// Smallest signed uv area a kept triangle may have: far below any real
+// triangle, far above rounding noise of the rigid maps.
+constexpr double kMinArea = 1e-15;
+
+// ------------------------------------------------------- plane geometry --
+
+Vec2 rotate_quarter(const Vec2& z, int turns) {
+  switch (((turns % 4) + 4) % 4) {
+    case 0: return z;
+    case 1: return {-z.y(), z.x()};
+    case 2: return -z;
+    default: return {z.y(), -z.x()};
+  }
+}
+
+double signed_area(const Triangle2& t) {
+  return 0.5 * ((t[1] - t[0]).x() * (t[2] - t[0]).y() - (t[2] - t[0]).x() * (t[1] - t[0]).y());
+}
+
+bool in_square(const Vec2& p) {
+  return p.x() >= -kSquareTolerance && p.x() <= 1 + kSquareTolerance && p.y() >= -kSquareTolerance &&
+         p.y() <= 1 + kSquareTolerance;
+}
+
+Vec2 clamp_to_square(const Vec2& p) { return p.cwiseMax(0.0).cwiseMin(1.0); }
+
+// Whether the triangle and the unit square share more than boundary points
+// (separating axes: the square's two, the triangle's three edge normals).
+bool meets_square(const Triangle2& t) {
+  for (int axis = 0; axis < 2; ++axis) {
+    const double lo = std::min({t[0][axis], t[1][axis], t[2][axis]});
+    const double hi = std::max({t[0][axis], t[1][axis], t[2][axis]});
+    if (hi <= kSquareTolerance || lo >= 1 - kSquareTolerance) return false;
+  }
+  const double orientation = signed_area(t);
+  if (orientation == 0) return true;  // flat: let the area check reject it
+  const double sign = orientation > 0 ? 1.0 : -1.0;
+  for (int e = 0; e < 3; ++e) {
+    const Vec2 edge = t[(e + 1) % 3] - t[e];
+    const Vec2 inward = sign * Vec2(-edge.y(), edge.x());
+    double deepest = -1e300;
+    for (int k = 0; k < 4; ++k) deepest = std::max(deepest, inward.dot(square_corner(k) - t[e]));
+    if (deepest <= kSquareTolerance * edge.norm()) return false;
+  }
+  return true;
+}
+
+// d modulo m, in (-m/2, m/2]: the shorter way round a corner.
+int wrap_offset(int d, int m) {
+  int r = ((d % m) + m) % m;
+  if (2 * r > m) r -= m;
+  return r;
+}
+
+// Coordinates about corner k of a square: corner at 0, side k along +x,
+// side k-1 (reversed) along +y, so the square lies in the first quadrant.
+Vec2 to_corner_frame(int k, const Vec2& z) { return rotate_quarter(z - square_corner(k), -k); }
+Vec2 from_corner_frame(int k, const Vec2& zeta) { return square_corner(k) + rotate_quarter(zeta, k); }
+
+// A few distinct ints without allocation; `overflow` once it had to drop one.
+struct SmallSet {
+  std::array<int, 8> items{};
+  int size = 0;
+  bool overflow = false;
+  bool contains(int x) const { return std::find(items.begin(), items.begin() + size, x) != items.begin() + size; }
+  void insert(int x) {
+    if (contains(x)) return;
+    if (size == static_cast<int>(items.size())) overflow = true;
+    else items[size++] = x;
+  }
+  const int* begin() const { return items.data(); }
+  const int* end() const { return items.data() + size; }
+};
+
+// L2(T)^2 A3(T) of one triangle (Sander et al. 2001), uv corners p, b, c
+// and 3D corners x, with its gradient and Hessian in p. With D twice the uv
+// area, Ss D = alpha0 + t e and St D = beta0 - s e (e = x_c - x_b), so
+//   E = A3 (|Ss D|^2 + |St D|^2) / (2 D^2),
+// quadratic over linear squared: it grows without bound as the triangle
+// flattens, which keeps a descent from collapsing it.
+struct StretchTerm {
+  double energy = 0;
+  Vec2 gradient = Vec2::Zero();
+  Eigen::Matrix2d hessian = Eigen::Matrix2d::Zero();
+};
+
+StretchTerm stretch_term(const Triangle2& uv, const std::array<Eigen::Vector3d, 3>& x, double area3) {
+  const Vec2 &p = uv[0], &b = uv[1], &c = uv[2];
+  const Eigen::Vector3d e = x[2] - x[1];
+  const Eigen::Vector3d alpha = x[0] * (b.y() - c.y()) + x[1] * c.y() - x[2] * b.y() + p.y() * e;
+  const Eigen::Vector3d beta = x[0] * (c.x() - b.x()) - x[1] * c.x() + x[2] * b.x() - p.x() * e;
+  const double Q = alpha.squaredNorm() + beta.squaredNorm();
+  const Vec2 dQ(-2 * e.dot(beta), 2 * e.dot(alpha));
+  const double D = (b - p).x() * (c - p).y() - (c - p).x() * (b - p).y();
+  const Vec2 dD(-(c - b).y(), (c - b).x());
+  StretchTerm term;
+  const double k = area3 / 2;
+  term.energy = k * Q / (D * D);
+  term.gradient = k * (dQ / (D * D) - 2 * Q * dD / (D * D * D));
+  term.hessian = k * (2 * e.squaredNorm() * Eigen::Matrix2d::Identity() / (D * D) -
+                      2 * (dQ * dD.transpose() + dD * dQ.transpose()) / (D * D * D) +
+                      6 * Q * dD * dD.transpose() / (D * D * D * D));
+  return term;
+}
+
+// ---------------------------------------------------------- quad layout --
+
+struct SideLink {
+  int quad = -1;  // the quad on the other side of the edge
+  int side = -1;  // which of its sides the edge is
+};
+
+// Corner k of a quad: one of the wedges around a poly-pipe vertex.
+struct Sector {
+  int quad = -1;
+  int corner = -1;
+};
+
+struct Layout {
+  std::vector<std::array<int, 4>> corners;     // #Q  poly-pipe vertex at each corner
+  std::vector<std::array<SideLink, 4>> across;  // #Q  neighbour across each side
+  // #P.V  wedges counter-clockwise around each poly-pipe vertex; empty where
+  // they do not close up into one fan visiting each quad once (then no
+  // polar chart is made there).
+  std::vector<std::vector<Sector>> sectors;
+  std::vector<int> valence;        // #P.V  quad corners at each poly-pipe vertex
+  std::vector<int> layout_vertex;  // #V  poly-pipe vertex at each mesh vertex, or -1
+};
+
+std::vector<std::array<SideLink, 4>> link_sides(const SurfacePartition& partition) {
+  const int num_quads = static_cast<int>(partition.quad_edges.rows());
+  std::vector<std::vector<SideLink>> users(partition.edges.rows());
+  for (int q = 0; q < num_quads; ++q)
+    for (int k = 0; k < 4; ++k) users.at(partition.quad_edges(q, k)).push_back({q, k});
+  std::vector<std::array<SideLink, 4>> across(num_quads);
+  for (size_t e = 0; e < users.size(); ++e) {
+    if (users[e].size() != 2)
+      throw Error("relaxation: poly-pipe edge " + std::to_string(e) + " borders " +
+                  std::to_string(users[e].size()) + " quad sides instead of two");
+    const SideLink a = users[e][0], b = users[e][1];
+    across[a.quad][a.side] = b;
+    across[b.quad][b.side] = a;
+  }
+  return across;
+}
+
+// The next wedge counter-clockwise around a corner is across the side that
+// ends there (side k-1), where the neighbour's side starts at the corner.
+std::vector<Sector> walk_sectors(const Layout& layout, int c, Sector start) {
+  std::vector<Sector> fan;
+  Sector s = start;
+  do {
+    if (fan.size() > static_cast<size_t>(layout.valence[c])) return {};
+    for (const Sector& seen : fan)
+      if (seen.quad == s.quad) return {};
+    fan.push_back(s);
+    const SideLink next = layout.across[s.quad][(s.corner + 3) % 4];
+    s = {next.quad, next.side};
+    if (layout.corners[s.quad][s.corner] != c) return {};
+  } while (s.quad != start.quad || s.corner != start.corner);
+  return static_cast<int>(fan.size()) == layout.valence[c] ? fan : std::vector<Sector>{};
+}
+
+Layout build_layout(const SurfacePartition& partition) {
+  Layout layout;
+  const int num_quads = static_cast<int>(partition.quad_edges.rows());
+  const int num_layout_vertices = static_cast<int>(partition.corner_vertex.size());
+  layout.corners.resize(num_quads);
+  for (int q = 0; q < num_quads; ++q) layout.corners[q] = quad_corners(partition, q);
+  layout.across = link_sides(partition);
+  layout.valence.assign(num_layout_vertices, 0);
+  std::vector<Sector> first(num_layout_vertices);
+  for (int q = 0; q < num_quads; ++q)
+    for (int k = 0; k < 4; ++k) {
+      const int c = layout.corners[q][k];
+      if (layout.valence[c]++ == 0) first[c] = {q, k};
+    }
+  layout.sectors.resize(num_layout_vertices);
+  for (int c = 0; c < num_layout_vertices; ++c)
+    if (layout.valence[c] > 0) layout.sectors[c] = walk_sectors(layout, c, first[c]);
+  layout.layout_vertex.assign(partition.mesh.V.rows(), -1);
+  for (int c = 0; c < num_layout_vertices; ++c) layout.layout_vertex.at(partition.corner_vertex[c]) = c;
+  return layout;
+}
+
+int corner_index(const Layout& layout, int q, int c) {
+  for (int k = 0; k < 4; ++k)
+    if (layout.corners[q][k] == c) return k;
+  return -1;
+}
+
+int sector_of(const Layout& layout, int c, int q) {
+  const auto& fan = layout.sectors[c];
+  for (size_t i = 0; i < fan.size(); ++i)
+    if (fan[i].quad == q) return static_cast<int>(i);
+  return -1;
+}
+
+// The one side of q across which r lies, or -1 (none, or several: then the
+// transition would be ambiguous).
+int side_towards(const Layout& layout, int q, int r) {
+  int side = -1;
+  for (int k = 0; k < 4; ++k)
+    if (layout.across[q][k].quad == r) {
+      if (side >= 0) return -1;
+      side = k;
+    }
+  return side;
+}
+
+// Chart of q -> chart of the quad across side k: side k (corner k to k+1)
+// meets the neighbour's side j run the other way, so q lands outside it.
+Vec2 across_map(const Layout& layout, int q, int k, const Vec2& z) {
+  const int j = layout.across[q][k].side;
+  return square_corner(j + 1) + rotate_quarter(z - square_corner(k), j + 2 - k);
+}
+
+// Quads a and b both touch a corner of q whose valence is not 4: there the
+// rigid side transitions do not compose consistently.
+bool share_irregular_corner(const Layout& layout, int q, int a, int b) {
+  for (int c : layout.corners[q])
+    if (layout.valence[c] != 4 && corner_index(layout, a, c) >= 0 && corner_index(layout, b, c) >= 0)
+      return true;
+  return false;
+}
+
+// --------------------------------------------------------------- charts --
+
+struct Placement {
+  int home = -1;  // quad whose square holds the vertex; -1 for layout corners
+  Vec2 uv = Vec2::Zero();
+};
+
+// Which squares a set of vertices lives in.
+struct VertexSet {
+  SmallSet homes;    // quads of the non-corner vertices
+  SmallSet corners;  // poly-pipe vertices among them
+  bool unplaced = false;
+};
+
+// A flat chart for a few vertices: kStar is q's square with its side
+// neighbours laid out rigidly around it; kCorner the polar chart about a
+// poly-pipe vertex, its m wedges opened or closed to fill 360 degrees.
+struct Chart {
+  enum class Kind { kNone, kStar, kCorner } kind = Kind::kNone;
+  int quad = -1;
+  int corner = -1;
+};
+
+// A vertex seen from a poly-pipe corner: its wedge and its coordinates in
+// that wedge's corner frame (sector -1: the corner itself).
+struct CornerPoint {
+  int sector = -1;
+  Vec2 zeta = Vec2::Zero();
+};
+
+class Relaxer {
+ public:
+  Relaxer(const SurfacePartition& partition, const Parameterization& per_patch);
+
+  // One Gauss-Seidel sweep over the free vertices; the largest move.
+  double sweep(const RelaxOptions& options, RelaxStats& stats);
+  Parameterization charts() const;
+
+ private:
+  void place_from_charts(const Parameterization& per_patch);
+  void compute_mean_value_weights();
+
+  std::array<int, 3> triangle(int t) const;
+  template <class Ids>
+  VertexSet gather(const Ids& ids) const;
+
+  bool star_fits(int q, const VertexSet& set) const;
+  bool corner_fits(int c, const VertexSet& set, int q) const;
+  int common_corner(const VertexSet& set, int q) const;
+  template <class Ids>
+  int wrapping_corner(const Ids& ids, const VertexSet& set, int q) const;
+  template <class Ids>
+  Chart choose_chart(const Ids& ids, const VertexSet& set, int preferred) const;
+
+  std::optional<Vec2> star_position(int q, int w) const;
+  std::optional<CornerPoint> corner_point(int c, int w) const;
+  Vec2 polar(int c, const CornerPoint& point) const;
+  std::optional<Placement> unpolar(int c, const Vec2& w) const;
+  std::optional<Vec2> chart_position(const Chart& chart, int w) const;
+  std::optional<Placement> placement_at(const Chart& chart, const Vec2& p) const;
+
+  std::optional<Triangle2> unfold(const std::array<int, 3>& tri, int q) const;
+  std::optional<Triangle2> corner_unfold(const std::array<int, 3>& tri, int c, int q) const;
+  bool included(const std::array<int, 3>& tri, int q, const Triangle2& uv) const;
+  std::optional<Triangle2> representative_uv(const std::array<int, 3>& tri, const Chart& chart) const;
+  Chart triangle_chart(const std::array<int, 3>& tri) const;
+  bool triangle_valid(int t) const;
+  double triangle_energy(int t) const;
+  double ring_energy(int v) const;
+  std::array<Eigen::Vector3d, 3> corners_3d(int t, int first) const;
+
+  Triangle2 local_triangle(int t, int v) const;
+  bool ring_valid(int v) const;
+  Vec2 stretch_step(int v) const;
+  Vec2 mean_value_step(int v) const;
+  double try_step(int v, const Vec2& step, double energy_before, const RelaxOptions& options, RelaxStats& stats);
+  double relax_vertex(int v, const RelaxOptions& options, RelaxStats& stats);
+  std::vector<int> nearby_quads(int q) const;
+
+  const SurfacePartition& partition_;
+  Layout layout_;
+  std::vector<Placement> place_;                                // #V
+  std::vector<std::vector<std::pair<int, double>>> neighbours_;  // #V  (vertex, mean-value weight)
+  std::vector<std::vector<int>> vertex_faces_;                  // #V
+  std::vector<double> area_3d_;                                 // #F
+  // Scratch of relax_vertex: the 1-ring (vertex first), its local chart and
+  // positions there.
+  std::vector<int> ring_;
+  Chart current_chart_;
+  std::vector<Vec2> ring_uv_;
+};
+
+Relaxer::Relaxer(const SurfacePartition& partition, const Parameterization& per_patch)
+    : partition_(partition), layout_(build_layout(partition)) {
+  if (per_patch.charts.size() != layout_.corners.size())
+    throw Error("relaxation: " + std::to_string(per_patch.charts.size()) + " charts for " +
+                std::to_string(layout_.corners.size()) + " quads");
+  const auto& F = partition_.mesh.F;
+  vertex_faces_.resize(partition_.mesh.V.rows());
+  for (Eigen::Index t = 0; t < F.rows(); ++t)
+    for (int c = 0; c < 3; ++c) vertex_faces_.at(F(t, c)).push_back(static_cast<int>(t));
+  area_3d_.resize(F.rows());
+  for (Eigen::Index t = 0; t < F.rows(); ++t)
+    area_3d_[t] = 0.5 * (partition_.mesh.V.row(F(t, 1)) - partition_.mesh.V.row(F(t, 0)))
+                            .cross(partition_.mesh.V.row(F(t, 2)) - partition_.mesh.V.row(F(t, 0)))
+                            .norm();
+  place_from_charts(per_patch);
+  compute_mean_value_weights();
+}
+
+// Every vertex starts where phase 1 put it: in the first square that holds it.
+void Relaxer::place_from_charts(const Parameterization& per_patch) {
+  place_.assign(partition_.mesh.V.rows(), Placement{});
+  for (size_t q = 0; q < per_patch.charts.size(); ++q) {
+    const PatchChart& chart = per_patch.charts[q];
+    for (Eigen::Index r = 0; r < chart.F.rows(); ++r)
+      for (int c = 0; c < 3; ++c) {
+        const int v = chart.F(r, c);
+        const Vec2 uv(chart.UV(r, 2 * c), chart.UV(r, 2 * c + 1));
+        if (layout_.layout_vertex[v] >= 0 || place_[v].home >= 0 || !in_square(uv)) continue;
+        place_[v] = {static_cast<int>(q), clamp_to_square(uv)};
+      }
+  }
+}
+
+// Floater's mean-value weights from the 3D angles: positive, so the target
+// of every move is a convex combination of the neighbours.
+void Relaxer::compute_mean_value_weights() {
+  const auto& V = partition_.mesh.V;
+  const auto& F = partition_.mesh.F;
+  neighbours_.assign(V.rows(), {});
+  const auto add = [this](int i, int j, double w) {
+    for (auto& [n, weight] : neighbours_[i])
+      if (n == j) {
+        weight += w;
+        return;
+      }
+    neighbours_[i].emplace_back(j, w);
+  };
+  for (Eigen::Index t = 0; t < F.rows(); ++t)
+    for (int c = 0; c < 3; ++c) {
+      const int i = F(t, c), j = F(t, (c + 1) % 3), k = F(t, (c + 2) % 3);
+      const Eigen::Vector3d x = V.row(j) - V.row(i), y = V.row(k) - V.row(i);
+      const double denominator = x.norm() * y.norm() + x.dot(y);
+      const double half_tangent = denominator > 0 ? x.cross(y).norm() / denominator : 0.0;
+      add(i, j, half_tangent / std::max(x.norm(), 1e-300));
+      add(i, k, half_tangent / std::max(y.norm(), 1e-300));
+    }
+}
+
+std::array<int, 3> Relaxer::triangle(int t) const {
+  return {partition_.mesh.F(t, 0), partition_.mesh.F(t, 1), partition_.mesh.F(t, 2)};
+}
+
+template <class Ids>
+VertexSet Relaxer::gather(const Ids& ids) const {
+  VertexSet set;
+  for (int w : ids) {
+    if (layout_.layout_vertex[w] >= 0) set.corners.insert(layout_.layout_vertex[w]);
+    else if (place_[w].home < 0) set.unplaced = true;
+    else set.homes.insert(place_[w].home);
+  }
+  return set;
+}
+
+// q's square with its side neighbours around it is one consistent flat
+// chart unless two of those neighbours meet at an irregular corner of q.
+bool Relaxer::star_fits(int q, const VertexSet& set) const {
+  for (int h : set.homes)
+    if (h != q && side_towards(layout_, q, h) < 0) return false;
+  for (int a : set.homes)
+    for (int b : set.homes)
+      if (a < b && a != q && b != q && share_irregular_corner(layout_, q, a, b)) return false;
+  for (int c : set.corners) {
+    bool found = corner_index(layout_, q, c) >= 0;
+    for (int k = 0; k < 4 && !found; ++k) found = corner_index(layout_, layout_.across[q][k].quad, c) >= 0;
+    if (!found) return false;
+  }
+  return true;
+}
+
+// All homes (and q, if >= 0) are wedges of corner c, and every other
+// poly-pipe vertex in the set is a corner of one of those wedges.
+bool Relaxer::corner_fits(int c, const VertexSet& set, int q) const {
+  if (layout_.sectors[c].empty()) return false;
+  if (q >= 0 && sector_of(layout_, c, q) < 0) return false;
+  for (int h : set.homes)
+    if (sector_of(layout_, c, h) < 0) return false;
+  for (int other : set.corners) {
+    if (other == c) continue;
+    bool found = false;
+    for (const Sector& s : layout_.sectors[c]) found = found || corner_index(layout_, s.quad, other) >= 0;
+    if (!found) return false;
+  }
+  return true;
+}
+
+int Relaxer::common_corner(const VertexSet& set, int q) const {
+  const int base = q >= 0 ? q : (set.homes.size > 0 ? set.homes.items[0] : -1);
+  if (base < 0) return -1;
+  for (int c : layout_.corners[base])
+    if (corner_fits(c, set, q)) return c;
+  return -1;
+}
+
+// The corner of valence other than 4 that all the vertices' squares (and q,
+// if >= 0; at least two squares) are wedges of, the one they crowd, or -1.
+// Two wedges of such a corner can hold between them a triangle lying in a
+// third (its vertices on that wedge's sides): only the corner's chart shows
+// it whole, the rigid star would tear it.
+template <class Ids>
+int Relaxer::wrapping_corner(const Ids& ids, const VertexSet& set, int q) const {
+  SmallSet squares = set.homes;
+  if (q >= 0) squares.insert(q);
+  if (squares.size < 2) return -1;
+  int best = -1;
+  double best_score = std::numeric_limits<double>::infinity();
+  for (int c : layout_.corners[squares.items[0]]) {
+    if (layout_.valence[c] == 4 || !corner_fits(c, set, q)) continue;
+    double score = set.corners.contains(c) ? -1.0 : 0.0;  // a set holding the corner is round it
+    if (score == 0)
+      for (int w : ids)
+        if (layout_.layout_vertex[w] < 0)
+          score += (place_[w].uv - square_corner(corner_index(layout_, place_[w].home, c))).norm();
+    if (score < best_score) {
+      best_score = score;
+      best = c;
+    }
+  }
+  return best;
+}
+
+// The polar chart where the set wraps round an irregular corner, else the
+// plain (rigid) star of the preferred square or of another square nearby,
+// else the chart of a valence-4 corner they all touch.
+template <class Ids>
+Chart Relaxer::choose_chart(const Ids& ids, const VertexSet& set, int preferred) const {
+  if (set.unplaced || set.homes.overflow || set.corners.overflow || preferred < 0) return {};
+  const int wrapped = wrapping_corner(ids, set, -1);
+  if (wrapped >= 0) return {Chart::Kind::kCorner, -1, wrapped};
+  SmallSet bases;
+  bases.insert(preferred);
+  for (int h : set.homes) bases.insert(h);
+  for (int k = 0; k < 4; ++k) bases.insert(layout_.across[preferred][k].quad);
+  for (int q : bases)
+    if (star_fits(q, set)) return {Chart::Kind::kStar, q, -1};
+  const int c = common_corner(set, -1);
+  if (c >= 0) return {Chart::Kind::kCorner, -1, c};
+  return {};
+}
+
+std::optional<Vec2> Relaxer::star_position(int q, int w) const {
+  const int c = layout_.layout_vertex[w];
+  if (c >= 0) {
+    const int k = corner_index(layout_, q, c);
+    if (k >= 0) return square_corner(k);
+    for (int side = 0; side < 4; ++side) {
+      const SideLink& n = layout_.across[q][side];
+      const int kn = corner_index(layout_, n.quad, c);
+      if (kn >= 0) return across_map(layout_, n.quad, n.side, square_corner(kn));
+    }
+    return std::nullopt;
+  }
+  const Placement& p = place_[w];
+  if (p.home == q) return p.uv;
+  const int side = side_towards(layout_, q, p.home);
+  if (side < 0) return std::nullopt;
+  return across_map(layout_, p.home, layout_.across[q][side].side, p.uv);
+}
+
+std::optional<CornerPoint> Relaxer::corner_point(int c, int w) const {
+  const auto& fan = layout_.sectors[c];
+  const int other = layout_.layout_vertex[w];
+  if (other == c) return CornerPoint{};
+  if (other >= 0) {
+    for (size_t i = 0; i < fan.size(); ++i) {
+      const int k = corner_index(layout_, fan[i].quad, other);
+      if (k >= 0) return CornerPoint{static_cast<int>(i), to_corner_frame(fan[i].corner, square_corner(k))};
+    }
+    return std::nullopt;
+  }
+  const int i = sector_of(layout_, c, place_[w].home);
+  if (i < 0) return std::nullopt;
+  return CornerPoint{i, to_corner_frame(fan[i].corner, place_[w].uv)};
+}
+
+// Wedge i (90 degrees in its square) becomes [i, i+1) * 360/m degrees.
+Vec2 Relaxer::polar(int c, const CornerPoint& point) const {
+  if (point.sector < 0) return Vec2::Zero();
+  const double m = static_cast<double>(layout_.sectors[c].size());
+  const double radius = std::pow(point.zeta.norm(), 4.0 / m);
+  const double angle = (point.sector * 2 * kPi + 4 * std::atan2(point.zeta.y(), point.zeta.x())) / m;
+  return radius * Vec2(std::cos(angle), std::sin(angle));
+}
+
+std::optional<Placement> Relaxer::unpolar(int c, const Vec2& w) const {
+  const auto& fan = layout_.sectors[c];
+  const int m = static_cast<int>(fan.size());
+  double angle = std::atan2(w.y(), w.x());
+  if (angle < 0) angle += 2 * kPi;
+  const int i = std::clamp(static_cast<int>(std::floor(angle * m / (2 * kPi))), 0, m - 1);
+  const double local = (angle - i * 2 * kPi / m) * m / 4;
+  const double radius = std::pow(w.norm(), m / 4.0);
+  const Vec2 z = from_corner_frame(fan[i].corner, radius * Vec2(std::cos(local), std::sin(local)));
+  if (!in_square(z)) return std::nullopt;
+  return Placement{fan[i].quad, clamp_to_square(z)};
+}
+
+std::optional<Vec2> Relaxer::chart_position(const Chart& chart, int w) const {
+  if (chart.kind == Chart::Kind::kStar) return star_position(chart.quad, w);
+  const auto point = corner_point(chart.corner, w);
+  if (!point) return std::nullopt;
+  return polar(chart.corner, *point);
+}
+
+// Where a chart point lives: the square it falls in (re-homing the vertex
+// when that is not its old square), or nothing outside the chart's squares.
+std::optional<Placement> Relaxer::placement_at(const Chart& chart, const Vec2& p) const {
+  if (chart.kind == Chart::Kind::kCorner) return unpolar(chart.corner, p);
+  const int q = chart.quad;
+  if (in_square(p)) return Placement{q, clamp_to_square(p)};
+  for (int k = 0; k < 4; ++k) {
+    const Vec2 z = across_map(layout_, q, k, p);
+    if (in_square(z)) return Placement{layout_.across[q][k].quad, clamp_to_square(z)};
+  }
+  return std::nullopt;
+}
+
+// A triangle in q's chart. Near an irregular corner each triangle is laid
+// out around the wedge holding its polar centroid, so it stays whole; only
+// far from q, opposite it, do neighbouring triangles disagree (where the m
+// wedges cannot all fit in 360 degrees of q's chart).
+std::optional<Triangle2> Relaxer::unfold(const std::array<int, 3>& tri, int q) const {
+  const VertexSet set = gather(tri);
+  if (set.unplaced || set.homes.overflow || set.corners.overflow) return std::nullopt;
+  const int wrapped = wrapping_corner(tri, set, q);
+  if (wrapped >= 0) return corner_unfold(tri, wrapped, q);
+  if (star_fits(q, set)) {
+    Triangle2 uv;
+    for (int c = 0; c < 3; ++c) {
+      const auto p = star_position(q, tri[c]);
+      if (!p) return std::nullopt;
+      uv[c] = *p;
+    }
+    return uv;
+  }
+  const int c = common_corner(set, q);
+  if (c < 0) return std::nullopt;
+  return corner_unfold(tri, c, q);
+}
+
+std::optional<Triangle2> Relaxer::corner_unfold(const std::array<int, 3>& tri, int c, int q) const {
+  const auto& fan = layout_.sectors[c];
+  const int m = static_cast<int>(fan.size());
+  const int iq = sector_of(layout_, c, q);
+  std::array<CornerPoint, 3> points;
+  Vec2 centroid = Vec2::Zero();
+  for (int k = 0; k < 3; ++k) {
+    const auto point = corner_point(c, tri[k]);
+    if (!point) return std::nullopt;
+    points[k] = *point;
+    centroid += polar(c, *point);
+  }
+  const double sector_angle = 2 * kPi / m;
+  double psi = std::atan2(centroid.y(), centroid.x()) - (iq + 0.5) * sector_angle;
+  psi = std::remainder(psi, 2 * kPi);
+  const int reference_offset = static_cast<int>(std::lround(psi / sector_angle));
+  const int reference = ((iq + reference_offset) % m + m) % m;
+  Triangle2 uv;
+  for (int k = 0; k < 3; ++k) {
+    const int turns = points[k].sector < 0
+                          ? 0
+                          : reference_offset + wrap_offset(points[k].sector - reference, m);
+    uv[k] = from_corner_frame(fan[iq].corner, rotate_quarter(points[k].zeta, turns));
+  }
+  return uv;
+}
+
+bool Relaxer::included(const std::array<int, 3>& tri, int q, const Triangle2& uv) const {
+  for (int w : tri)
+    if (layout_.layout_vertex[w] < 0 && place_[w].home == q) return true;
+  return meets_square(uv);
+}
+
+// The triangle's uv in the one chart that represents it: where its squares
+// fit in one rigid chart, that chart (every output chart shows a rigid copy);
+// round an irregular corner, the wedge holding its polar centroid (where the
+// output's home chart shows it).
+std::optional<Triangle2> Relaxer::representative_uv(const std::array<int, 3>& tri, const Chart& chart) const {
+  if (chart.kind == Chart::Kind::kNone) return std::nullopt;
+  if (chart.kind == Chart::Kind::kStar || layout_.valence[chart.corner] == 4) {
+    Triangle2 uv;
+    for (int c = 0; c < 3; ++c) {
+      const auto p = chart_position(chart, tri[c]);
+      if (!p) return std::nullopt;
+      uv[c] = *p;
+    }
+    return uv;
+  }
+  const int m = static_cast<int>(layout_.sectors[chart.corner].size());
+  Vec2 centroid = Vec2::Zero();
+  for (int w : tri) centroid += *chart_position(chart, w);  // chart_for made them all
+  double angle = std::atan2(centroid.y(), centroid.x());
+  if (angle < 0) angle += 2 * kPi;
+  const int i = std::clamp(static_cast<int>(std::floor(angle * m / (2 * kPi))), 0, m - 1);
+  return corner_unfold(tri, chart.corner, layout_.sectors[chart.corner][i].quad);
+}
+
+Chart Relaxer::triangle_chart(const std::array<int, 3>& tri) const {
+  const VertexSet set = gather(tri);
+  if (set.homes.size == 0) return {};
+  return choose_chart(tri, set, set.homes.items[0]);
+}
+
+// Not flipped anywhere it will be shown. Round an irregular corner each
+// wedge's chart shows the triangle differently, so each is tested.
+bool Relaxer::triangle_valid(int t) const {
+  const std::array<int, 3> tri = triangle(t);
+  const Chart chart = triangle_chart(tri);
+  if (chart.kind == Chart::Kind::kNone) return gather(tri).homes.size == 0 && !gather(tri).unplaced;
+  const auto uv = representative_uv(tri, chart);
+  if (!uv || !(signed_area(*uv) > kMinArea)) return false;
+  if (chart.kind == Chart::Kind::kStar || layout_.valence[chart.corner] == 4) return true;
+  for (const Sector& s : layout_.sectors[chart.corner]) {
+    const auto shown = unfold(tri, s.quad);
+    if (shown && included(tri, s.quad, *shown) && !(signed_area(*shown) > kMinArea)) return false;
+  }
+  return true;
+}
+
+// L2(T)^2 A3(T) of triangle t where it is represented (what the output's
+// stretch sums); infinite when it is flat or flipped there.
+double Relaxer::triangle_energy(int t) const {
+  const std::array<int, 3> tri = triangle(t);
+  const auto uv = representative_uv(tri, triangle_chart(tri));
+  if (!uv || !(signed_area(*uv) > kMinArea)) return std::numeric_limits<double>::infinity();
+  return stretch_term(*uv, corners_3d(t, tri[0]), area_3d_[t]).energy;
+}
+
+double Relaxer::ring_energy(int v) const {
+  double sum = 0;
+  for (int t : vertex_faces_[v]) sum += triangle_energy(t);
+  return sum;
+}
+
+std::array<Eigen::Vector3d, 3> Relaxer::corners_3d(int t, int first) const {
+  std::array<Eigen::Vector3d, 3> x;
+  int c0 = 0;
+  while (partition_.mesh.F(t, c0) != first) ++c0;
+  for (int k = 0; k < 3; ++k) x[k] = partition_.mesh.V.row(partition_.mesh.F(t, (c0 + k) % 3)).transpose();
+  return x;
+}
+
+// The 1-ring's triangles in the local chart (ring_uv_), v first in each.
+Triangle2 Relaxer::local_triangle(int t, int v) const {
+  int c0 = 0;
+  while (partition_.mesh.F(t, c0) != v) ++c0;
+  Triangle2 uv;
+  for (int k = 0; k < 3; ++k) {
+    const int w = partition_.mesh.F(t, (c0 + k) % 3);
+    uv[k] = ring_uv_[std::find(ring_.begin(), ring_.end(), w) - ring_.begin()];
+  }
+  return uv;
+}
+
+bool Relaxer::ring_valid(int v) const {
+  for (int t : vertex_faces_[v])
+    if (!(signed_area(local_triangle(t, v)) > kMinArea) || !triangle_valid(t)) return false;
+  return true;
+}
+
+// A Newton step on the 1-ring's stretch in the local chart (a gradient
+// step where the Hessian is not positive definite), no longer than half
+// the ring's mean edge so one step cannot leap across the ring.
+Vec2 Relaxer::stretch_step(int v) const {
+  Vec2 gradient = Vec2::Zero();
+  Eigen::Matrix2d hessian = Eigen::Matrix2d::Zero();
+  for (int t : vertex_faces_[v]) {
+    const StretchTerm term = stretch_term(local_triangle(t, v), corners_3d(t, v), area_3d_[t]);
+    gradient += term.gradient;
+    hessian += term.hessian;
+  }
+  Vec2 step = -gradient;
+  if (hessian.determinant() > 0 && hessian.trace() > 0) step = -hessian.inverse() * gradient;
+  else if (hessian.norm() > 0) step = -gradient / hessian.norm();
+  double reach = 0;
+  for (size_t i = 1; i < ring_.size(); ++i) reach += (ring_uv_[i] - ring_uv_[0]).norm();
+  reach *= 0.5 / std::max<size_t>(1, ring_.size() - 1);
+  if (step.norm() > reach) step *= reach / step.norm();
+  return step.allFinite() ? step : Vec2::Zero();
+}
+
+// Towards the mean-value average of the neighbours (a convex combination).
+Vec2 Relaxer::mean_value_step(int v) const {
+  Vec2 sum = Vec2::Zero();
+  double total = 0.0;
+  for (size_t i = 1; i < ring_.size(); ++i) {
+    sum += neighbours_[v][i - 1].second * ring_uv_[i];
+    total += neighbours_[v][i - 1].second;
+  }
+  return total > 0 ? Vec2(sum / total - ring_uv_[0]) : Vec2::Zero();
+}
+
+// Tries start + step, halving it, until the vertex lands in a square,
+// nothing flips and the 1-ring's stretch goes down. Returns the distance
+// moved (0: v is back where it was).
+double Relaxer::try_step(int v, const Vec2& step, double energy_before, const RelaxOptions& options,
+                         RelaxStats& stats) {
+  if (!(step.norm() > options.tolerance)) return 0.0;  // converged here
+  const Placement old = place_[v];
+  const Vec2 start = ring_uv_[0];
+  double scale = 1.0;
+  for (int attempt = 0; attempt <= options.max_halvings; ++attempt, scale *= 0.5) {
+    const auto placement = placement_at(current_chart_, start + scale * step);
+    if (!placement) continue;
+    place_[v] = *placement;
+    ring_uv_[0] = start + scale * step;
+    if (ring_valid(v) && ring_energy(v) < energy_before) {
+      ++stats.moves;
+      if (placement->home != old.home) ++stats.rehomed;
+      return scale * step.norm();
+    }
+  }
+  place_[v] = old;
+  ring_uv_[0] = start;
+  return 0.0;
+}
+
+// One local step for v: lower the stretch of its 1-ring (Sander et al.
+// 2001, as Praun et al. 2001 do across patches), falling back on the
+// mean-value average; both only ever lower it, so the sweeps cannot undo
+// bijectivity or raise the total stretch.
+double Relaxer::relax_vertex(int v, const RelaxOptions& options, RelaxStats& stats) {
+  ring_.assign(1, v);
+  for (const auto& [w, weight] : neighbours_[v]) ring_.push_back(w);
+  current_chart_ = choose_chart(ring_, gather(ring_), place_[v].home);
+  if (current_chart_.kind == Chart::Kind::kNone) return 0.0;
+  ring_uv_.resize(ring_.size());
+  for (size_t i = 0; i < ring_.size(); ++i) {
+    const auto p = chart_position(current_chart_, ring_[i]);
+    if (!p) return 0.0;
+    ring_uv_[i] = *p;
+  }
+  const double energy = ring_energy(v);
+  if (!std::isfinite(energy)) return 0.0;
+  double moved = try_step(v, stretch_step(v), energy, options, stats);
+  if (moved == 0.0) moved = try_step(v, mean_value_step(v), energy, options, stats);
+  if (moved == 0.0) ++stats.rejected;
+  return moved;
+}
+
+double Relaxer::sweep(const RelaxOptions& options, RelaxStats& stats) {
+  double largest = 0.0;
+  for (int v = 0; v < static_cast<int>(place_.size()); ++v)
+    if (layout_.layout_vertex[v] < 0 && place_[v].home >= 0)
+      largest = std::max(largest, relax_vertex(v, options, stats));
+  return largest;
+}
+
+// q, its side neighbours and every quad round its corners: the only squares
+// whose vertices' triangles can reach q's square.
+std::vector<int> Relaxer::nearby_quads(int q) const {
+  std::vector<int> quads{q};
+  for (const SideLink& n : layout_.across[q]) quads.push_back(n.quad);
+  for (int c : layout_.corners[q])
+    for (const Sector& s : layout_.sectors[c]) quads.push_back(s.quad);
+  std::sort(quads.begin(), quads.end());
+  quads.erase(std::unique(quads.begin(), quads.end()), quads.end());
+  return quads;
+}
+
+Parameterization Relaxer::charts() const {
+  const int num_quads = static_cast<int>(layout_.corners.size());
+  const int num_triangles = static_cast<int>(partition_.mesh.F.rows());
+  std::vector<std::vector<int>> nearby(num_quads);
+  for (int q = 0; q < num_quads; ++q) nearby[q] = nearby_quads(q);
+
+  // Per triangle, the charts that show it, found in parallel, then gathered
+  // in triangle order so the result does not depend on scheduling.
+  std::vector<std::vector<std::pair<int, Triangle2>>> shown(num_triangles);
+  tbb::parallel_for(tbb::blocked_range<int>(0, num_triangles), [&](const tbb::blocked_range<int>& range) {
+    for (int t = range.begin(); t < range.end(); ++t) {
+      const std::array<int, 3> tri = triangle(t);
+      std::vector<int> candidates;
+      for (int w : tri) {
+        const int c = layout_.layout_vertex[w];
+        if (c >= 0)
+          for (const Sector& s : layout_.sectors[c]) candidates.push_back(s.quad);
+        else if (place_[w].home >= 0)
+          candidates.insert(candidates.end(), nearby[place_[w].home].begin(), nearby[place_[w].home].end());
+      }
+      std::sort(candidates.begin(), candidates.end());
+      candidates.erase(std::unique(candidates.begin(), candidates.end()), candidates.end());
+      for (int q : candidates) {
+        const auto uv = unfold(tri, q);
+        if (uv && included(tri, q, *uv)) shown[t].emplace_back(q, *uv);
+      }
+    }
+  });
+
+  std::vector<int> rows(num_quads, 0);
+  for (const auto& list : shown)
+    for (const auto& entry : list) ++rows[entry.first];
+  Parameterization result;
+  result.charts.resize(num_quads);
+  for (int q = 0; q < num_quads; ++q) {
+    result.charts[q].F.resize(rows[q], 3);
+    result.charts[q].UV.resize(rows[q], 6);
+    rows[q] = 0;
+  }
+  for (int t = 0; t < num_triangles; ++t)
+    for (const auto& [q, uv] : shown[t]) {
+      PatchChart& chart = result.charts[q];
+      const int r = rows[q]++;
+      for (int c = 0; c < 3; ++c) {
+        chart.F(r, c) = partition_.mesh.F(t, c);
+        chart.UV(r, 2 * c) = uv[c].x();
+        chart.UV(r, 2 * c + 1) = uv[c].y();
+      }
+    }
+  return result;
+}
+
+}  // namespace
+
+Parameterization relax_across_patches(const SurfacePartition& partition, const Parameterization& per_patch,
+                                      const RelaxOptions& options, const Progress& progress,
+                                      RelaxStats* stats) {
+  Relaxer relaxer(partition, per_patch);
+  RelaxStats local;
+  RelaxStats& s = stats ? *stats : local;
+  s = RelaxStats{};
+  progress.report("relax", 0.0);
+  for (int sweep = 0; sweep < options.iterations; ++sweep) {
+    s.last_max_move = relaxer.sweep(options, s);
+    ++s.sweeps;
+    progress.report("relax", static_cast<double>(sweep + 1) / (options.iterations + 1));
+    if (s.last_max_move < options.tolerance) break;
+  }
+  Parameterization result = relaxer.charts();
+  progress.report("relax", 1.0);
+  return result;
+}
+
+}  // namespace polypipe::detail

@@ -1,0 +1,44 @@
+// Internal: phase 2 of the parameterization, iterative local relaxation
+// across patches (Kraevoy, Sheffer 2004, section on smoothing; Khodakovsky,
+// Litke, Schroeder 2003). Every mesh vertex lives in one patch square (its
+// home); neighbours in other squares are brought into its chart by the
+// rigid transition maps between squares that share a side, or by a polar
+// chart z -> z^(4/m) around a poly-pipe corner of valence m, so patch
+// boundaries stop being kinks and vertices may cross them.
+#pragma once
+
+#include "polypipe/parameterize.h"
+#include "polypipe/partition.h"
+#include "polypipe/progress.h"
+
+namespace polypipe::detail {
+
+struct RelaxOptions {
+  int iterations = 50;       // Gauss-Seidel sweeps (0: only rebuild the charts)
+  double tolerance = 1e-7;   // stop when no vertex moved further (square units)
+  int max_halvings = 8;      // line search: a rejected move is halved this often
+};
+
+struct RelaxStats {
+  int sweeps = 0;
+  double last_max_move = 0.0;  // largest move of the last sweep
+  long moves = 0;              // accepted moves (all sweeps)
+  long rejected = 0;           // moves refused after every halving
+  long rehomed = 0;            // accepted moves into another square
+};
+
+// Relaxes `per_patch` (each triangle in the chart of its own patch, as phase
+// 1 makes it) and returns charts in the public format: chart q holds every
+// triangle with a vertex homed in q or whose image meets q's square, all
+// three corners in q's chart. Layout corners stay at their square corners.
+// A move is kept only if no triangle of the vertex's 1-ring is flipped in
+// its local chart or in any output chart that will show it. Reports stage
+// "relax" between sweeps (throws CancelledError when asked to stop); throws
+// Error if the layout is not a closed quad layout.
+Parameterization relax_across_patches(const SurfacePartition& partition,
+                                      const Parameterization& per_patch,
+                                      const RelaxOptions& options = {},
+                                      const Progress& progress = {},
+                                      RelaxStats* stats = nullptr);
+
+}  // namespace polypipe::detail
