@@ -55,6 +55,13 @@ void zigzag_side0(SyntheticLayout& layout, int n) {
   }
 }
 
+// The per-patch maps alone (parameterize's phase 1, its own defaults).
+Parameterization phase_one(const SurfacePartition& p) {
+  ParameterizeOptions options;
+  options.smoothing_iterations = 0;
+  return parameterize(p, options);
+}
+
 // ------------------------------------------------------------ chart checks --
 
 Triangle2 chart_triangle(const PatchChart& chart, Eigen::Index r) {
@@ -290,7 +297,7 @@ struct Comparison {
 // phase-1 state in the relaxed output's format (0 sweeps).
 Comparison compare(const SyntheticLayout& s, const std::string& name, int iterations = 50) {
   Comparison out;
-  const Parameterization phase1 = parameterize(s.partition, {0});
+  const Parameterization phase1 = phase_one(s.partition);
   out.before = home_stretch(s.partition, phase1);
   out.kinks_before = kinks(s.partition, detail::relax_across_patches(s.partition, phase1, {0}));
   const auto start = std::chrono::steady_clock::now();
@@ -313,7 +320,7 @@ Comparison compare(const SyntheticLayout& s, const std::string& name, int iterat
 
 TEST(Relax, ZeroSweepsReproducePhaseOneAndAddNeighbours) {
   const SyntheticLayout s = testing::cube_sphere({6});
-  const Parameterization phase1 = parameterize(s.partition, {0});
+  const Parameterization phase1 = phase_one(s.partition);
   const Parameterization same = detail::relax_across_patches(s.partition, phase1, {0});
   expect_bijective_charts(s, same);
   const auto before = home_stretch(s.partition, phase1), after = home_stretch(s.partition, same);
@@ -389,7 +396,7 @@ TEST(Relax, JitteredZigZagCubeSphereStaysBijective) {
 TEST(Relax, ReportsProgressAndCanBeCancelled) {
   SyntheticLayout s = testing::cube_sphere({6});
   zigzag_side0(s, 6);
-  const Parameterization phase1 = parameterize(s.partition, {0});
+  const Parameterization phase1 = phase_one(s.partition);
   std::vector<double> fractions;
   detail::relax_across_patches(s.partition, phase1, {5, 0.0}, Progress([&](const std::string& stage, double f) {
                                  EXPECT_EQ(stage, "relax");
@@ -406,7 +413,7 @@ TEST(Relax, ReportsProgressAndCanBeCancelled) {
 
 TEST(Relax, RejectsChartsOfAnotherLayout) {
   const SyntheticLayout s = testing::cube_sphere({4});
-  Parameterization phase1 = parameterize(s.partition, {0});
+  Parameterization phase1 = phase_one(s.partition);
   phase1.charts.pop_back();
   EXPECT_THROW(detail::relax_across_patches(s.partition, phase1), Error);
 }

@@ -319,13 +319,11 @@ class Relaxer {
   bool included(const std::array<int, 3>& tri, int q, const Triangle2& uv) const;
   std::optional<Triangle2> representative_uv(const std::array<int, 3>& tri, const Chart& chart) const;
   Chart triangle_chart(const std::array<int, 3>& tri) const;
-  bool triangle_valid(int t) const;
   double triangle_energy(int t) const;
   double ring_energy(int v) const;
   std::array<Eigen::Vector3d, 3> corners_3d(int t, int first) const;
 
   Triangle2 local_triangle(int t, int v) const;
-  bool ring_valid(int v) const;
   Vec2 stretch_step(int v) const;
   Vec2 mean_value_step(int v) const;
   double try_step(int v, const Vec2& step, double energy_before, const RelaxOptions& options, RelaxStats& stats);
@@ -667,24 +665,11 @@ Chart Relaxer::triangle_chart(const std::array<int, 3>& tri) const {
   return choose_chart(tri, set, set.homes.items[0]);
 }
 
-// Not flipped anywhere it will be shown. Round an irregular corner each
-// wedge's chart shows the triangle differently, so each is tested.
-bool Relaxer::triangle_valid(int t) const {
-  const std::array<int, 3> tri = triangle(t);
-  const Chart chart = triangle_chart(tri);
-  if (chart.kind == Chart::Kind::kNone) return gather(tri).homes.size == 0 && !gather(tri).unplaced;
-  const auto uv = representative_uv(tri, chart);
-  if (!uv || !(signed_area(*uv) > kMinArea)) return false;
-  if (chart.kind == Chart::Kind::kStar || layout_.valence[chart.corner] == 4) return true;
-  for (const Sector& s : layout_.sectors[chart.corner]) {
-    const auto shown = unfold(tri, s.quad);
-    if (shown && included(tri, s.quad, *shown) && !(signed_area(*shown) > kMinArea)) return false;
-  }
-  return true;
-}
-
 // L2(T)^2 A3(T) of triangle t where it is represented (what the output's
-// stretch sums); infinite when it is flat or flipped there.
+// stretch sums); infinite when it is flat or flipped there. Every output
+// chart shows a rigid copy of that representative (round an irregular
+// corner too: each is laid out about the wedge of its centroid), so this
+// one test keeps the triangle unflipped everywhere.
 double Relaxer::triangle_energy(int t) const {
   const std::array<int, 3> tri = triangle(t);
   const auto uv = representative_uv(tri, triangle_chart(tri));
@@ -692,9 +677,15 @@ double Relaxer::triangle_energy(int t) const {
   return stretch_term(*uv, corners_3d(t, tri[0]), area_3d_[t]).energy;
 }
 
+// The stretch of v's 1-ring, infinite if a triangle of it is flipped in the
+// local chart (which keeps v inside the kernel of its ring there) or where
+// it is represented.
 double Relaxer::ring_energy(int v) const {
   double sum = 0;
-  for (int t : vertex_faces_[v]) sum += triangle_energy(t);
+  for (int t : vertex_faces_[v]) {
+    if (!(signed_area(local_triangle(t, v)) > kMinArea)) return std::numeric_limits<double>::infinity();
+    sum += triangle_energy(t);
+  }
   return sum;
 }
 
@@ -716,12 +707,6 @@ Triangle2 Relaxer::local_triangle(int t, int v) const {
     uv[k] = ring_uv_[std::find(ring_.begin(), ring_.end(), w) - ring_.begin()];
   }
   return uv;
-}
-
-bool Relaxer::ring_valid(int v) const {
-  for (int t : vertex_faces_[v])
-    if (!(signed_area(local_triangle(t, v)) > kMinArea) || !triangle_valid(t)) return false;
-  return true;
 }
 
 // A Newton step on the 1-ring's stretch in the local chart (a gradient
@@ -770,7 +755,7 @@ double Relaxer::try_step(int v, const Vec2& step, double energy_before, const Re
     if (!placement) continue;
     place_[v] = *placement;
     ring_uv_[0] = start + scale * step;
-    if (ring_valid(v) && ring_energy(v) < energy_before) {
+    if (ring_energy(v) < energy_before) {
       ++stats.moves;
       if (placement->home != old.home) ++stats.rehomed;
       return scale * step.norm();
