@@ -295,7 +295,8 @@ struct Comparison {
 
 // Phase 1, then the relaxation; the "before" kinks are measured on the
 // phase-1 state in the relaxed output's format (0 sweeps).
-Comparison compare(const SyntheticLayout& s, const std::string& name, int iterations = 50) {
+Comparison compare(const SyntheticLayout& s, const std::string& name, int iterations = 50,
+                   int area_blend_rings = detail::RelaxOptions{}.area_blend_rings) {
   Comparison out;
   const Parameterization phase1 = phase_one(s.partition);
   out.before = home_stretch(s.partition, phase1);
@@ -303,6 +304,7 @@ Comparison compare(const SyntheticLayout& s, const std::string& name, int iterat
   const auto start = std::chrono::steady_clock::now();
   detail::RelaxOptions options;
   options.iterations = iterations;
+  options.area_blend_rings = area_blend_rings;
   out.relaxed = detail::relax_across_patches(s.partition, phase1, options, {}, &out.stats);
   out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   out.after = home_stretch(s.partition, out.relaxed);
@@ -365,11 +367,17 @@ TEST(Relax, ZigZagEllipsoidGetsSmoother) {
   EXPECT_LT(c.kinks_after.mean_deg, c.kinks_before.mean_deg);
 }
 
+// The torus's patches differ in 3D area (inner side smaller): keeping each
+// patch's share of area trades a little L2n for not migrating boundaries;
+// the unweighted descent never raises it.
 TEST(Relax, TorusStaysBijectiveAndDoesNotGetWorse) {
   const SyntheticLayout s = testing::torus({});
-  const Comparison c = compare(s, "torus");
-  expect_bijective_charts(s, c.relaxed);
-  EXPECT_LE(c.after.l2_normalized, c.before.l2_normalized + 1e-9);
+  const Comparison weighted = compare(s, "torus");
+  expect_bijective_charts(s, weighted.relaxed);
+  EXPECT_LE(weighted.after.l2_normalized, weighted.before.l2_normalized * (1 + 1e-3));
+  const Comparison plain = compare(s, "torus, plain L2", 50, 0);
+  expect_bijective_charts(s, plain.relaxed);
+  EXPECT_LE(plain.after.l2_normalized, plain.before.l2_normalized + 1e-9);
 }
 
 TEST(Relax, ZigZagTorusGetsSmoother) {

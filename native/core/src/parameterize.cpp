@@ -16,6 +16,7 @@
 #include "polypipe/errors.h"
 #include "polypipe/metrics.h"
 #include "quad_layout.h"
+#include "relax.h"
 
 namespace polypipe {
 
@@ -335,14 +336,18 @@ std::vector<PatchChart> map_patches_to_squares(const SurfacePartition& partition
 
 }  // namespace
 
-// Phase 2, cross-patch relaxation (options.smoothing_iterations), is not
-// implemented yet: it will run here, after the per-patch maps, on their
-// charts. Until then the result is the per-patch maps whatever the option.
+// Phase 1, the per-patch maps, then phase 2, cross-patch relaxation
+// (relax.h) when options.smoothing_iterations > 0.
 Parameterization parameterize(const SurfacePartition& partition, const ParameterizeOptions& options,
                               const Progress& progress) {
   check_partition_sizes(partition);
+  const bool relax = options.smoothing_iterations > 0;
   Parameterization result;
-  result.charts = map_patches_to_squares(partition, options.stretch_iterations, progress);
+  result.charts = map_patches_to_squares(partition, options.stretch_iterations,
+                                         relax ? progress.sub(0.0, 0.5) : progress);
+  if (relax)
+    result = detail::relax_across_patches(partition, result, {options.smoothing_iterations},
+                                          progress.sub(0.5, 1.0));
   return result;
 }
 

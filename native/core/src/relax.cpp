@@ -173,6 +173,14 @@ std::vector<std::array<SideLink, 4>> link_sides(const SurfacePartition& partitio
   return across;
 }
 
+// Every poly-pipe edge borders exactly two quad sides.
+bool is_closed_layout(const SurfacePartition& partition) {
+  std::vector<int> sides(partition.edges.rows(), 0);
+  for (Eigen::Index q = 0; q < partition.quad_edges.rows(); ++q)
+    for (int k = 0; k < 4; ++k) ++sides.at(partition.quad_edges(q, k));
+  return std::all_of(sides.begin(), sides.end(), [](int n) { return n == 2; });
+}
+
 // The next wedge counter-clockwise around a corner is across the side that
 // ends there (side k-1), where the neighbour's side starts at the corner.
 std::vector<Sector> walk_sectors(const Layout& layout, int c, Sector start) {
@@ -285,7 +293,7 @@ struct CornerPoint {
 
 class Relaxer {
  public:
-  Relaxer(const SurfacePartition& partition, const Parameterization& per_patch);
+  Relaxer(const SurfacePartition& partition, const Parameterization& per_patch, int area_blend_rings);
 
   // One Gauss-Seidel sweep over the free vertices; the largest move.
   double sweep(const RelaxOptions& options, RelaxStats& stats);
@@ -294,6 +302,7 @@ class Relaxer {
  private:
   void place_from_charts(const Parameterization& per_patch);
   void compute_mean_value_weights();
+  void compute_energy_weights(int blend_rings);
 
   std::array<int, 3> triangle(int t) const;
   template <class Ids>
@@ -336,6 +345,7 @@ class Relaxer {
   std::vector<std::vector<std::pair<int, double>>> neighbours_;  // #V  (vertex, mean-value weight)
   std::vector<std::vector<int>> vertex_faces_;                  // #V
   std::vector<double> area_3d_;                                 // #F
+  std::vector<double> energy_weight_;                           // #F
   // Scratch of relax_vertex: the 1-ring (vertex first), its local chart and
   // positions there.
   std::vector<int> ring_;
@@ -343,7 +353,7 @@ class Relaxer {
   std::vector<Vec2> ring_uv_;
 };
 
-Relaxer::Relaxer(const SurfacePartition& partition, const Parameterization& per_patch)
+Relaxer::Relaxer(const SurfacePartition& partition, const Parameterization& per_patch, int area_blend_rings)
     : partition_(partition), layout_(build_layout(partition)) {
   if (per_patch.charts.size() != layout_.corners.size())
     throw Error("relaxation: " + std::to_string(per_patch.charts.size()) + " charts for " +
@@ -359,6 +369,37 @@ Relaxer::Relaxer(const SurfacePartition& partition, const Parameterization& per_
                             .norm();
   place_from_charts(per_patch);
   compute_mean_value_weights();
+  compute_energy_weights(area_blend_rings);
+}
+
+// Triangle t's stretch counts with weight (mean patch area / area of its
+// patch)^2 - the 3D metric scaled so every patch has the same area, as its
+// square does - with log weights averaged over a few rings so the scale does
+// not jump at the boundaries. Without blending (0 rings) every weight is 1.
+void Relaxer::compute_energy_weights(int blend_rings) {
+  const auto& F = partition_.mesh.F;
+  energy_weight_.assign(F.rows(), 1.0);
+  if (blend_rings <= 0) return;
+  std::vector<double> patch_area(layout_.corners.size(), 0.0);
+  for (Eigen::Index t = 0; t < F.rows(); ++t) patch_area.at(partition_.face_patch[t]) += area_3d_[t];
+  double mean_area = 0;
+  for (double a : patch_area) mean_area += a / patch_area.size();
+  // Per vertex: mean log scale of its triangles, then Jacobi-smoothed.
+  std::vector<double> log_scale(place_.size(), 0.0), next(place_.size());
+  for (size_t v = 0; v < place_.size(); ++v) {
+    for (int t : vertex_faces_[v]) log_scale[v] += std::log(mean_area / patch_area[partition_.face_patch[t]]);
+    if (!vertex_faces_[v].empty()) log_scale[v] /= vertex_faces_[v].size();
+  }
+  for (int round = 0; round < blend_rings; ++round) {
+    for (size_t v = 0; v < place_.size(); ++v) {
+      double sum = log_scale[v];
+      for (const auto& [w, weight] : neighbours_[v]) sum += log_scale[w];
+      next[v] = sum / (1 + neighbours_[v].size());
+    }
+    log_scale.swap(next);
+  }
+  for (Eigen::Index t = 0; t < F.rows(); ++t)
+    energy_weight_[t] = std::exp(2 * (log_scale[F(t, 0)] + log_scale[F(t, 1)] + log_scale[F(t, 2)]) / 3);
 }
 
 // Every vertex starts where phase 1 put it: in the first square that holds it.
@@ -674,7 +715,7 @@ double Relaxer::triangle_energy(int t) const {
   const std::array<int, 3> tri = triangle(t);
   const auto uv = representative_uv(tri, triangle_chart(tri));
   if (!uv || !(signed_area(*uv) > kMinArea)) return std::numeric_limits<double>::infinity();
-  return stretch_term(*uv, corners_3d(t, tri[0]), area_3d_[t]).energy;
+  return stretch_term(*uv, corners_3d(t, tri[0]), area_3d_[t] * energy_weight_[t]).energy;
 }
 
 // The stretch of v's 1-ring, infinite if a triangle of it is flipped in the
@@ -716,7 +757,7 @@ Vec2 Relaxer::stretch_step(int v) const {
   Vec2 gradient = Vec2::Zero();
   Eigen::Matrix2d hessian = Eigen::Matrix2d::Zero();
   for (int t : vertex_faces_[v]) {
-    const StretchTerm term = stretch_term(local_triangle(t, v), corners_3d(t, v), area_3d_[t]);
+    const StretchTerm term = stretch_term(local_triangle(t, v), corners_3d(t, v), area_3d_[t] * energy_weight_[t]);
     gradient += term.gradient;
     hessian += term.hessian;
   }
@@ -866,7 +907,8 @@ Parameterization Relaxer::charts() const {
 Parameterization relax_across_patches(const SurfacePartition& partition, const Parameterization& per_patch,
                                       const RelaxOptions& options, const Progress& progress,
                                       RelaxStats* stats) {
-  Relaxer relaxer(partition, per_patch);
+  if (!is_closed_layout(partition)) return per_patch;
+  Relaxer relaxer(partition, per_patch, options.area_blend_rings);
   RelaxStats local;
   RelaxStats& s = stats ? *stats : local;
   s = RelaxStats{};

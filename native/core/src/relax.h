@@ -17,6 +17,12 @@ struct RelaxOptions {
   int iterations = 50;       // Gauss-Seidel sweeps (0: only rebuild the charts)
   double tolerance = 1e-7;   // stop when no vertex moved further (square units)
   int max_halvings = 8;      // line search: a rejected move is halved this often
+  // Weigh each triangle's stretch so that every patch keeps its share of the
+  // squares' area (weights blended over this many rings across patch
+  // boundaries; 0: plain L2 stretch). Unweighted, boundaries migrate to even
+  // out 3D area per square over the whole surface while the corners stay
+  // put, which crowds and folds the sampled quads next to the corners.
+  int area_blend_rings = 10;
 };
 
 struct RelaxStats {
@@ -33,8 +39,9 @@ struct RelaxStats {
 // three corners in q's chart. Layout corners stay at their square corners.
 // A move is kept only if no triangle of the vertex's 1-ring is flipped in
 // its local chart or in any output chart that will show it. Reports stage
-// "relax" between sweeps (throws CancelledError when asked to stop); throws
-// Error if the layout is not a closed quad layout.
+// "relax" between sweeps (throws CancelledError when asked to stop). A
+// layout with open sides (an edge not bordering exactly two quad sides) is
+// returned as it came: there is nothing to relax across there.
 Parameterization relax_across_patches(const SurfacePartition& partition,
                                       const Parameterization& per_patch,
                                       const RelaxOptions& options = {},
