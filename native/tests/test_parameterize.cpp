@@ -27,6 +27,14 @@ double uv_signed_area(const PatchChart& chart, Eigen::Index t) {
 
 // Every chart one-to-one onto the square: no flipped or flat triangle, total
 // area 1, every uv inside [0,1]^2, corner vertices at their square corners.
+// These check the per-patch maps (phase 1), before relaxation moves
+// vertices across patch boundaries.
+Parameterization per_patch_maps(const SurfacePartition& partition) {
+  ParameterizeOptions options;
+  options.smoothing_iterations = 0;
+  return parameterize(partition, options);
+}
+
 void expect_charts_cover_squares(const SyntheticLayout& layout, const Parameterization& param) {
   const SurfacePartition& p = layout.partition;
   ASSERT_EQ(param.charts.size(), static_cast<size_t>(layout.Q.rows()));
@@ -88,7 +96,7 @@ TEST(SyntheticPartition, MeshesAreClosedManifoldsOfTheRightGenus) {
 
 TEST(Parameterize, CubeSphereChartsCoverTheSquareOnce) {
   const SyntheticLayout s = testing::cube_sphere({12});
-  expect_charts_cover_squares(s, parameterize(s.partition));
+  expect_charts_cover_squares(s, per_patch_maps(s.partition));
 }
 
 TEST(Parameterize, JitteredCubeSphereChartsCoverTheSquareOnce) {
@@ -97,7 +105,7 @@ TEST(Parameterize, JitteredCubeSphereChartsCoverTheSquareOnce) {
   o.jitter = 0.2;
   o.seed = 7;
   const SyntheticLayout s = testing::cube_sphere(o);
-  expect_charts_cover_squares(s, parameterize(s.partition));
+  expect_charts_cover_squares(s, per_patch_maps(s.partition));
 }
 
 TEST(Parameterize, EllipsoidChartsCoverTheSquareOnce) {
@@ -105,17 +113,17 @@ TEST(Parameterize, EllipsoidChartsCoverTheSquareOnce) {
   o.n = 12;
   o.radii = {1.0, 0.6, 0.3};
   const SyntheticLayout s = testing::cube_sphere(o);
-  expect_charts_cover_squares(s, parameterize(s.partition));
+  expect_charts_cover_squares(s, per_patch_maps(s.partition));
 }
 
 TEST(Parameterize, TorusChartsCoverTheSquareOnce) {
   const SyntheticLayout s = testing::torus({});
-  expect_charts_cover_squares(s, parameterize(s.partition));
+  expect_charts_cover_squares(s, per_patch_maps(s.partition));
 }
 
 TEST(Parameterize, OneCellPerQuadHasNoInteriorVertices) {
   const SyntheticLayout s = testing::cube_sphere({1});
-  expect_charts_cover_squares(s, parameterize(s.partition));
+  expect_charts_cover_squares(s, per_patch_maps(s.partition));
 }
 
 // The reference is the construction's own grid chart (the cube grid pushed
