@@ -1,0 +1,66 @@
+// The whole pipeline on third-party meshes with authored skeletons: the
+// output must be a valid semi-regular quad mesh that follows the surface.
+// Bounds here guard what is achieved; the targets of the method are tracked
+// in docs/results.md.
+#include <gtest/gtest.h>
+
+#include "polypipe/pipeline.h"
+#include "polypipe/topology.h"
+#include "test_data.h"
+
+namespace polypipe {
+namespace {
+
+struct Case {
+  std::string mesh, skeleton;
+  int genus;
+};
+
+void PrintTo(const Case& c, std::ostream* os) { *os << c.mesh; }
+
+class Quadrangulate : public ::testing::TestWithParam<Case> {};
+
+TEST_P(Quadrangulate, ValidQuadMeshOnTheSurface) {
+  const Case& c = GetParam();
+  const ModelInput model = testing::fixture_model(c.mesh, c.skeleton);
+  QuadrangulateOptions options;
+  options.resample.target_quads = 6000;
+  options.distance.samples = 50000;
+  const QuadrangulationResult r = quadrangulate(model, options);
+  const QuadMesh& q = r.quads.mesh;
+
+  // Welded, closed, oriented 2-manifold of the input's genus.
+  const TopologyReport t = analyze_topology(q.Q, static_cast<int>(q.V.rows()));
+  EXPECT_TRUE(t.closed());
+  EXPECT_TRUE(t.manifold());
+  EXPECT_TRUE(t.oriented());
+  EXPECT_EQ(t.components, 1);
+  EXPECT_EQ(t.genus(), c.genus);
+  EXPECT_EQ(t.num_vertices, q.V.rows());  // no stray vertices
+
+  // Quad count near the target (chords round their counts).
+  EXPECT_NEAR(static_cast<double>(q.Q.rows()), 6000.0, 0.15 * 6000);
+
+  // Every patch chart is one-to-one: no flipped or flat triangle.
+  EXPECT_EQ(r.metrics.parameterization.flipped, 0);
+  EXPECT_EQ(r.metrics.parameterization.degenerate, 0);
+
+  // Follows the surface.
+  EXPECT_LT(r.metrics.distance.hausdorff_relative, 0.03);
+  EXPECT_LT(r.metrics.distance.rms_relative, 0.002);
+
+  // Quads: few inverted (the target is none), semi-regular (irregular
+  // vertices only where the poly-pipe has them).
+  EXPECT_LT(r.metrics.quads.inverted_quads, 0.015 * q.Q.rows());
+  const TopologyReport pt = analyze_topology(r.polypipe.polypipe.Q,
+                                             static_cast<int>(r.polypipe.polypipe.V.rows()));
+  EXPECT_LE(r.metrics.quads.irregular_vertices, pt.num_vertices);
+}
+
+INSTANTIATE_TEST_SUITE_P(CgalModels, Quadrangulate,
+                         ::testing::Values(Case{"man", "man.json", 0},
+                                           Case{"armadillo", "armadillo.json", 0}),
+                         [](const ::testing::TestParamInfo<Case>& info) { return info.param.mesh; });
+
+}  // namespace
+}  // namespace polypipe
