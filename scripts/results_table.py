@@ -1,0 +1,95 @@
+#!/usr/bin/env python3
+"""Runs the command-line pipeline on the CGAL models with skeleton fixtures and writes the per-model
+figures of ../shared/metrics.md as a Markdown table.
+
+    python3 scripts/results_table.py [--quads 8000] [--out docs/results.md] [--work out/results] [model ...]
+
+Needs the build (scripts/setup.sh). Models default to those listed in MODELS whose mesh and fixture exist.
+"""
+import argparse
+import json
+import os
+import subprocess
+import sys
+import time
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+CLI = os.path.join(ROOT, "build", "native", "cli", "polypipe")
+MODELS = ["man", "armadillo", "camel", "bunny00", "cow", "elk", "eight", "elephant"]
+
+
+def run_model(model, quads, work):
+    mesh = os.path.join(ROOT, "data", "meshes", model + ".off")
+    skeleton = os.path.join(ROOT, "data", "skeletons", model + ".json")
+    if not (os.path.exists(mesh) and os.path.exists(skeleton)):
+        return None, "no mesh or fixture"
+    out = os.path.join(work, model)
+    start = time.time()
+    proc = subprocess.run([CLI, "quad", "--mesh", mesh, "--skeleton", skeleton, "--quads", str(quads),
+                           "--out", out], capture_output=True, text=True)
+    wall = time.time() - start
+    if proc.returncode != 0:
+        return None, proc.stderr.strip().splitlines()[-1] if proc.stderr.strip() else "failed"
+    with open(os.path.join(out, "report.json")) as f:
+        report = json.load(f)["models"][0]
+    report["wall_seconds"] = wall
+    return report, None
+
+
+def validity(m):
+    v = m["validity"]
+    problems = [k for k in ("closed", "manifold", "oriented") if not v[k]]
+    if v["genus"] != v["expected_genus"]:
+        problems.append("genus %d" % v["genus"])
+    if m["quads"]["inverted_quads"]:
+        problems.append("inverted quads")
+    return "yes" if not problems else "no: " + ", ".join(problems)
+
+
+def row(model, r):
+    m = r["metrics"]
+    t = r["timings_seconds"]
+    pipeline = sum(v for k, v in t.items() if k != "metrics")
+    return ("| %s | %d | %d | %d | %s | %.3f | %.3f | %.2f%% | %.3f%% | %d | %.2f | %.2f | %d | %.2f |" % (
+        model, r["mesh_genus"], r["polypipe"]["quads"], r["quad_mesh"]["quads"],
+        validity(m),
+        m["parameterization_stretch"]["l2_normalized"], m["quad_mesh_stretch"]["l2_normalized"],
+        100 * m["distance"]["hausdorff_relative"], 100 * m["distance"]["rms_relative"],
+        m["quads"]["inverted_quads"], m["quads"]["mean_angle_deviation_degrees"],
+        m["quads"]["min_scaled_jacobian"], m["quads"]["irregular_vertices"], pipeline))
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--quads", type=int, default=8000)
+    ap.add_argument("--out", default=os.path.join(ROOT, "docs", "results.md"))
+    ap.add_argument("--work", default=os.path.join(ROOT, "out", "results"))
+    ap.add_argument("models", nargs="*")
+    args = ap.parse_args()
+    lines = ["# Results on the CGAL data set", "",
+             "Produced by `python3 scripts/results_table.py --quads %d` (target %d quads per model); "
+             "definitions in [metrics.md](metrics.md). Stretch is the normalized L2 stretch (1 is ideal); "
+             "distances are fractions of the input's bounding-box diagonal; time is the pipeline's wall time "
+             "without the metrics, on this project's 2-core machine." % (args.quads, args.quads), "",
+             "| model | genus | poly-pipe quads | output quads | valid | param. stretch | quad-mesh stretch "
+             "| Hausdorff | RMS | inverted quads | mean abs(angle-90) | min scaled Jacobian | irregular vertices "
+             "| time (s) |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    failures = []
+    for model in args.models or MODELS:
+        report, error = run_model(model, args.quads, args.work)
+        if report:
+            lines.append(row(model, report))
+            print(lines[-1])
+        else:
+            failures.append("- %s: %s" % (model, error))
+            print("%s: %s" % (model, error), file=sys.stderr)
+    if failures:
+        lines += ["", "Not run or failed:", ""] + failures
+    with open(args.out, "w") as f:
+        f.write("\n".join(lines) + "\n")
+    print("wrote", args.out)
+
+
+if __name__ == "__main__":
+    main()
