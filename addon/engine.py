@@ -7,6 +7,19 @@ Use it from background scripts, e.g.::
 or from plain Python with the add-on folder on ``sys.path`` (``import polypipe_blender.engine``) and the
 compiled module beside it or in ``$POLYPIPE_NATIVE_DIR``.
 
+Entry points: :func:`build_polypipe` / :func:`build_compatible_polypipes` (the coarse quad poly-pipe) and
+:func:`quadrangulate` / :func:`quadrangulate_compatible` (the whole pipeline down to a semi-regular quad
+mesh with quality metrics; :func:`quad_metrics` flattens its report).  A complete background script::
+
+    # blender -b --python quad_man.py
+    import polypipe_blender.engine as pp
+    V, F = pp.read_mesh("data/meshes/man.off")
+    bones = pp.load_skeleton("data/skeletons/man.json")["bones"]
+    res = pp.quadrangulate(V, F, bones, model="man", target_quads=4000)
+    print(pp.quad_metrics(res)["hausdorff"])
+
+(the add-on must be installed, or its parent folder on ``sys.path``).
+
 Every function checks its arguments before the core sees them and raises :class:`InputError` (a
 ``ValueError``) whose message names the model and, where one is to blame, the bone.  Errors the core raises
 are passed on unchanged; they are subclasses of ``PolyPipeError`` and are reachable here as
@@ -35,6 +48,7 @@ __all__ = [
     "native_module", "check_mesh", "check_bones", "check_options",
     "read_mesh", "skeleton_from_json", "skeleton_to_json", "load_skeleton", "save_skeleton",
     "build_polypipe", "build_compatible_polypipes", "summary",
+    "QUAD_DEFAULTS", "MAX_QUADS", "quadrangulate", "quadrangulate_compatible", "quad_metrics",
 ]
 
 DEFAULT_MERGE_TOLERANCE = 0.005
@@ -201,13 +215,103 @@ def _check_tolerance(value, model):
     return value
 
 
-_OPTION_CHECKS = {"merge_tolerance": _check_tolerance}
+MAX_QUADS = 5000000   # largest quad count a run may ask for (target_quads, or implied by an edge length)
+
+# Defaults of the core (native/core/include/polypipe/*.h), for documentation and the UI.
+QUAD_DEFAULTS = {
+    "merge_tolerance": DEFAULT_MERGE_TOLERANCE,
+    "hinge_box_aspect": 2.0,
+    "min_h": 0.2,
+    "max_h": 0.8,
+    "max_subdivision_depth": 8,
+    "guide_weight": 4.0,
+    "smoothing_iterations": 50,
+    "target_quads": 8000,
+    "target_edge_length": 0.0,
+    "compute_metrics": True,
+    "distance_samples": 200000,
+}
+
+
+def _real_option(key, lo, hi, lo_open=False, hi_open=False, what=""):
+    """A check for a finite number in [lo, hi] (open ends as flagged)."""
+    def check(value, model):
+        if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
+            raise InputError("%s%s must be a number, got %r" % (_where(model), key, value), model)
+        value = float(value)
+        ok = math.isfinite(value) and (value > lo if lo_open else value >= lo) \
+            and (value < hi if hi_open else value <= hi)
+        if not ok:
+            raise InputError("%s%s%s must lie in %s%g, %g%s, got %g"
+                             % (_where(model), key, (" (%s)" % what) if what else "",
+                                "(" if lo_open else "[", lo, hi, ")" if hi_open else "]", value), model)
+        return value
+    return check
+
+
+def _int_option(key, lo, hi, what=""):
+    """A check for an integer in [lo, hi] (Python or numpy integers; floats with an integral value too)."""
+    def check(value, model):
+        if isinstance(value, (bool, np.bool_)):
+            raise InputError("%s%s must be an integer, got %r" % (_where(model), key, value), model)
+        if isinstance(value, numbers.Real) and not isinstance(value, numbers.Integral):
+            f = float(value)
+            if not (math.isfinite(f) and f == int(f)):
+                raise InputError("%s%s must be an integer, got %r" % (_where(model), key, value), model)
+            value = int(f)
+        if not isinstance(value, numbers.Integral):
+            raise InputError("%s%s must be an integer, got %r" % (_where(model), key, value), model)
+        value = int(value)
+        if not lo <= value <= hi:
+            raise InputError("%s%s%s must lie in %d..%d, got %d"
+                             % (_where(model), key, (" (%s)" % what) if what else "", lo, hi, value), model)
+        return value
+    return check
+
+
+def _bool_option(key):
+    def check(value, model):
+        if isinstance(value, (bool, np.bool_)):
+            return bool(value)
+        raise InputError("%s%s must be true or false, got %r" % (_where(model), key, value), model)
+    return check
+
+
+_OPTION_CHECKS = {
+    "merge_tolerance": _check_tolerance,
+    "hinge_box_aspect": _real_option("hinge_box_aspect", 0.0, 100.0, lo_open=True,
+                                     what="half-length over half-width of a hinge box"),
+    "min_h": _real_option("min_h", 0.0, 1.0, lo_open=True, hi_open=True),
+    "max_h": _real_option("max_h", 0.0, 1.0, lo_open=True, hi_open=True),
+    "max_subdivision_depth": _int_option("max_subdivision_depth", 0, 32),
+    "guide_weight": _real_option("guide_weight", 0.0, 1000.0),
+    "smoothing_iterations": _int_option("smoothing_iterations", 0, 100000,
+                                        what="sweeps of cross-patch relaxation"),
+    "target_quads": _int_option("target_quads", 1, MAX_QUADS),
+    "target_edge_length": _real_option("target_edge_length", 0.0, 1e30,
+                                       what="mesh units; 0 uses target_quads"),
+    "compute_metrics": _bool_option("compute_metrics"),
+    "distance_samples": _int_option("distance_samples", 0, 100000000),
+}
 
 
 def check_options(options=None, model="", **overrides):
     """Return a checked copy of ``options`` updated with the non-None ``overrides``.
 
-    Known keys: ``merge_tolerance`` (fraction of the bounding-box diagonal, default 0.005)."""
+    Known keys (defaults in :data:`QUAD_DEFAULTS`; ``build_polypipe`` uses the first five):
+
+    * ``merge_tolerance`` -- bone joints closer than this fraction of the bounding-box diagonal are one
+      node, in (0, 1), default 0.005;
+    * ``hinge_box_aspect`` -- half-length over half-width of a branching node's box, in (0, 100];
+    * ``min_h``, ``max_h`` -- range of the inner-quad scale of hinge subdivision, in (0, 1),
+      ``min_h <= max_h``;
+    * ``max_subdivision_depth`` -- hinge subdivision levels, 0..32;
+    * ``guide_weight`` -- pull of partition paths towards the poly-pipe edges, in [0, 1000];
+    * ``smoothing_iterations`` -- sweeps of cross-patch relaxation, 0..100000 (0: per-patch maps only);
+    * ``target_quads`` -- wanted output quad count, 1..MAX_QUADS, default 8000;
+    * ``target_edge_length`` -- wanted edge length in mesh units, >= 0 (0: use ``target_quads``);
+    * ``compute_metrics`` -- bool, default True;
+    * ``distance_samples`` -- random points per surface for the Hausdorff/RMS distance, 0..1e8."""
     if options is None:
         options = {}
     if not isinstance(options, dict):
@@ -221,6 +325,10 @@ def check_options(options=None, model="", **overrides):
             raise InputError("%sunknown option %r (known: %s)"
                              % (_where(model), key, ", ".join(sorted(_OPTION_CHECKS))), model)
         out[key] = check(value, model)
+    lo = out.get("min_h", QUAD_DEFAULTS["min_h"])
+    hi = out.get("max_h", QUAD_DEFAULTS["max_h"])
+    if ("min_h" in out or "max_h" in out) and lo > hi:
+        raise InputError("%smin_h (%g) must not exceed max_h (%g)" % (_where(model), lo, hi), model)
     return out
 
 
@@ -329,11 +437,8 @@ def build_polypipe(vertices, triangles, bones, model="", options=None, progress=
     return _check_result(res, model)
 
 
-def build_compatible_polypipes(models, reference=0, options=None, progress=None, merge_tolerance=None):
-    """Build poly-pipes with identical connectivity (same ``quads``) for several models.
-
-    ``models``: list of dicts ``{"name", "vertices", "triangles", "bones"}``; every model must have the
-    same bone names.  ``reference``: index of the model whose layout the others follow."""
+def _check_models(models, reference):
+    """Checked copies of the model dicts of a compatible run (same bone names as the reference)."""
     if isinstance(models, dict) or not hasattr(models, "__iter__"):
         raise InputError("models must be a list of model dicts")
     models = list(models)
@@ -369,6 +474,15 @@ def build_compatible_polypipes(models, reference=0, options=None, progress=None,
             if extra:
                 msg += "; extra: " + ", ".join(extra)
             raise InputError(msg, m["name"], (lacks or extra)[0])
+    return checked
+
+
+def build_compatible_polypipes(models, reference=0, options=None, progress=None, merge_tolerance=None):
+    """Build poly-pipes with identical connectivity (same ``quads``) for several models.
+
+    ``models``: list of dicts ``{"name", "vertices", "triangles", "bones"}``; every model must have the
+    same bone names.  ``reference``: index of the model whose layout the others follow."""
+    checked = _check_models(models, reference)
     opts = check_options(options, merge_tolerance=merge_tolerance)
     callback, state = _wrap_progress(progress)
     results = _call(native.load().build_compatible_polypipes, state, checked, int(reference), opts, callback)
@@ -379,3 +493,161 @@ def summary(result):
     """Counts for display: ``{"vertices", "quads", "genus", "rings"}`` of a build result."""
     return {"vertices": int(len(result["vertices"])), "quads": int(len(result["quads"])),
             "genus": int(result.get("genus", 0)), "rings": int(result.get("rings", 0))}
+
+
+# ------------------------------------------------------------------------------------ quadrangulation
+
+def _surface_area(V, F):
+    e1 = V[F[:, 1]] - V[F[:, 0]]
+    e2 = V[F[:, 2]] - V[F[:, 0]]
+    return 0.5 * float(np.linalg.norm(np.cross(e1, e2), axis=1).sum())
+
+
+def _check_edge_length(opts, V, F, model):
+    """Reject a target edge length that would ask for more than MAX_QUADS quads on this surface."""
+    length = opts.get("target_edge_length", 0.0)
+    if length > 0.0:
+        estimate = _surface_area(V, F) / (length * length)
+        if estimate > MAX_QUADS:
+            raise InputError("%starget_edge_length %g is too small for this mesh: about %.3g quads "
+                             "(at most %d)" % (_where(model), length, estimate, MAX_QUADS), model)
+
+
+def _check_quad_result(res, model):
+    if not isinstance(res, dict) or "vertices" not in res or "quads" not in res or "polypipe" not in res:
+        raise RuntimeError("%sthe core returned an unexpected result: %r" % (_where(model), type(res)))
+    out = dict(res)
+    out["vertices"] = np.asarray(res["vertices"], dtype=np.float64).reshape(-1, 3)
+    out["quads"] = np.asarray(res["quads"], dtype=np.int32).reshape(-1, 4)
+    out["quad_patch"] = np.asarray(res.get("quad_patch", ()), dtype=np.int32).reshape(-1)
+    out["edge_segments"] = np.asarray(res.get("edge_segments", ()), dtype=np.int32).reshape(-1)
+    out["polypipe"] = _check_result(res["polypipe"], model)
+    out["report"] = dict(res.get("report") or {})
+    q = out["quads"]
+    if q.size and (q.min() < 0 or q.max() >= len(out["vertices"])):
+        raise RuntimeError("%sthe core returned quads indexing past its %d vertices"
+                           % (_where(model), len(out["vertices"])))
+    if len(out["quad_patch"]) != len(q):
+        raise RuntimeError("%sthe core returned %d quad_patch entries for %d quads"
+                           % (_where(model), len(out["quad_patch"]), len(q)))
+    return out
+
+
+def quadrangulate(vertices, triangles, bones, model="", options=None, progress=None, **overrides):
+    """Quadrangulate a closed triangle mesh along the poly-pipe of ``bones`` (the full pipeline: skeleton,
+    poly-pipe, surface partition, parameterization, resampling, metrics).
+
+    ``options`` is a dict of the keys listed in :func:`check_options`; keyword ``overrides`` (any of those
+    keys, ``None`` meaning "not given") win over it.  ``progress(stage, fraction)`` is called from the
+    thread running the core (the GIL is released in between, so another thread may poll or cancel);
+    ``fraction`` runs from 0 to 1 over the whole run, ``stage`` is one of "skeleton", "poly-pipe",
+    "partition", "parameterize", "relax", "resample", "metrics", "done".  Returning False raises
+    ``engine.CancelledError``.
+
+    Returns a dict:
+
+    * ``vertices`` float64 (n, 3), ``quads`` int32 (q, 4) -- the semi-regular quad mesh, CCW seen from
+      outside, welded and closed, in the input's frame;
+    * ``quad_patch`` int32 (q,) -- the poly-pipe quad (patch) each output quad lies in;
+    * ``edge_segments`` int32 -- segments per poly-pipe edge;
+    * ``polypipe`` -- the :func:`build_polypipe` result;
+    * ``report`` -- counts, ``metrics`` (``parameterization_stretch``, ``quad_mesh_stretch``,
+      ``distance``, ``quads``, ``validity``; zeros when ``compute_metrics`` is False) and
+      ``timings_seconds`` per stage.  :func:`quad_metrics` flattens the key figures.
+
+    Example (background Blender, ``blender -b --python script.py``, or plain Python)::
+
+        import polypipe_blender.engine as pp
+        V, F = pp.read_mesh("data/meshes/man.off")
+        sk = pp.load_skeleton("data/skeletons/man.json")
+        res = pp.quadrangulate(V, F, sk["bones"], model="man", target_quads=2000,
+                               progress=lambda stage, f: print("%-12s %3.0f%%" % (stage, 100 * f)))
+        print(pp.quad_metrics(res))      # quads, hausdorff, inverted_quads, ...
+    """
+    model = str(model or "")
+    V, F = check_mesh(vertices, triangles, model)
+    checked = check_bones(bones, model)
+    opts = check_options(options, model, **overrides)
+    _check_edge_length(opts, V, F, model)
+    callback, state = _wrap_progress(progress)
+    res = _call(native.load().quadrangulate, state, V, F, checked, model, opts, callback)
+    return _check_quad_result(res, model)
+
+
+def quadrangulate_compatible(models, reference=0, options=None, progress=None, **overrides):
+    """Quadrangulate several models with one quad layout: every result has the same ``quads`` array (and
+    ``quad_patch``), so vertex ``i`` corresponds across models (blend shapes, morphing, transfer).
+
+    ``models``: list of dicts ``{"name", "vertices", "triangles", "bones"}`` with the same bone names;
+    ``reference``: index of the model whose poly-pipe layout the others follow.  Options, overrides and
+    ``progress`` as in :func:`quadrangulate` (one progress range for the whole group).  Returns a list of
+    :func:`quadrangulate` result dicts, in the order of ``models``.
+
+    Example::
+
+        import polypipe_blender.engine as pp
+        models = []
+        for name in ("man", "man_posed"):
+            V, F = pp.read_mesh(name + ".off")
+            models.append({"name": name, "vertices": V, "triangles": F,
+                           "bones": pp.load_skeleton(name + ".json")["bones"]})
+        a, b = pp.quadrangulate_compatible(models, reference=0, target_quads=2000)
+        assert (a["quads"] == b["quads"]).all()
+    """
+    checked = _check_models(models, reference)
+    opts = check_options(options, **overrides)
+    for m in checked:
+        _check_edge_length(opts, m["vertices"], m["triangles"], m["name"])
+    callback, state = _wrap_progress(progress)
+    results = _call(native.load().quadrangulate_compatible, state, checked, int(reference), opts, callback)
+    return [_check_quad_result(r, m["name"]) for r, m in zip(results, checked)]
+
+
+def _get(d, *keys, default=None):
+    for k in keys:
+        if not isinstance(d, dict) or k not in d:
+            return default
+        d = d[k]
+    return d
+
+
+def quad_metrics(result):
+    """Key figures of a :func:`quadrangulate` result as a flat dict of plain numbers (what the add-on
+    stores as ``polypipe_<key>`` custom properties on the result object):
+
+    ``vertices``, ``quads``, ``patches`` (poly-pipe quads), ``genus``, ``seconds`` (total) always;
+    when the metrics were computed also ``parameterization_stretch`` and ``quad_mesh_stretch``
+    (normalized L2 stretch, 1 is ideal), ``hausdorff`` and ``rms`` (fractions of the input's
+    bounding-box diagonal), ``inverted_quads``, ``irregular_vertices``, ``min_scaled_jacobian``,
+    ``mean_angle_deviation`` (degrees), ``valid`` (bool).  See docs/metrics.md."""
+    report = result.get("report") or {}
+    pipe = result.get("polypipe") or {}
+    out = {
+        "vertices": int(len(result["vertices"])),
+        "quads": int(len(result["quads"])),
+        "patches": int(len(pipe["quads"])) if "quads" in pipe else int(_get(report, "polypipe", "quads",
+                                                                                default=0)),
+        "genus": int(_get(report, "mesh_genus", default=pipe.get("genus", 0))),
+    }
+    timings = report.get("timings_seconds") or {}
+    try:
+        out["seconds"] = float(sum(float(v) for v in timings.values()))
+    except (TypeError, ValueError, AttributeError):
+        out["seconds"] = 0.0
+    m = report.get("metrics") or {}
+    computed = int(_get(m, "validity", "components", default=0)) > 0
+    if computed:
+        out.update({
+            "genus": int(_get(m, "validity", "genus", default=out["genus"])),
+            "parameterization_stretch": float(_get(m, "parameterization_stretch", "l2_normalized",
+                                                   default=0.0)),
+            "quad_mesh_stretch": float(_get(m, "quad_mesh_stretch", "l2_normalized", default=0.0)),
+            "hausdorff": float(_get(m, "distance", "hausdorff_relative", default=0.0)),
+            "rms": float(_get(m, "distance", "rms_relative", default=0.0)),
+            "inverted_quads": int(_get(m, "quads", "inverted_quads", default=0)),
+            "irregular_vertices": int(_get(m, "quads", "irregular_vertices", default=0)),
+            "min_scaled_jacobian": float(_get(m, "quads", "min_scaled_jacobian", default=0.0)),
+            "mean_angle_deviation": float(_get(m, "quads", "mean_angle_deviation_degrees", default=0.0)),
+            "valid": bool(_get(m, "validity", "valid", default=False)),
+        })
+    return out

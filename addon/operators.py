@@ -1,13 +1,17 @@
-"""PolyPipe operators: build the poly-pipe, import/export skeleton JSON, import OFF/OBJ/PLY meshes.
+"""PolyPipe operators: build the poly-pipe, quadrangulate, import/export skeleton JSON, import OFF/OBJ/PLY
+meshes.
 
 Every failure is reported with ``self.report({'ERROR'}, ...)`` and the operator returns {'CANCELLED'};
 the source mesh and armature are only read.
 """
 
+import json
 import os
+import threading
 import traceback
 
 import bpy
+import numpy as np
 from bpy.props import BoolProperty, StringProperty
 from bpy_extras.io_utils import ExportHelper, ImportHelper
 
@@ -100,7 +104,7 @@ def _report_exception(op, exc):
     known = (engine.InputError, bridge.BridgeError, TargetError, native.NativeModuleError, OSError)
     mod = native.load() if native.available() else None
     if not isinstance(exc, known) and not (mod is not None and isinstance(exc, mod.PolyPipeError)):
-        traceback.print_exc()
+        traceback.print_exception(type(exc), exc, exc.__traceback__)
     op.report({'ERROR'}, error_message(exc))
     return {'CANCELLED'}
 
@@ -176,6 +180,351 @@ class POLYPIPE_OT_build_polypipe(bpy.types.Operator):
         self.report({'INFO'}, "PolyPipe: %s: %d vertices, %d quads, genus %d, %d ring(s)"
                     % (obj.name, s["vertices"], s["quads"], s["genus"], s["rings"]))
         return {'FINISHED'}
+
+
+# ------------------------------------------------------------------------------------ quadrangulate
+
+QUADS_SUFFIX = ".quads"
+QUADS_KIND = "quads"            # value of the "polypipe_kind" custom property of quadrangulation results
+PATCH_ATTRIBUTE = "polypipe_patch"
+# custom properties written from engine.quad_metrics (prefixed "polypipe_"); removed before a re-run so
+# a run without metrics leaves none of the previous run's figures behind
+METRIC_KEYS = ("vertices", "quads", "patches", "genus", "seconds", "parameterization_stretch",
+               "quad_mesh_stretch", "hausdorff", "rms", "inverted_quads", "irregular_vertices",
+               "min_scaled_jacobian", "mean_angle_deviation", "valid")
+
+
+def is_cancelled(exc):
+    """Whether ``exc`` is the core's CancelledError."""
+    try:
+        mod = native.load() if native.available() else None
+    except Exception:  # noqa: BLE001
+        return False
+    return mod is not None and isinstance(exc, getattr(mod, "CancelledError", ()))
+
+
+def quads_result_name(source):
+    return source.name + QUADS_SUFFIX
+
+
+def is_quads_result(obj):
+    return obj is not None and obj.get("polypipe_kind") == QUADS_KIND
+
+
+def find_quads_object(source):
+    """The object an earlier quadrangulation of ``source`` made (by name and tag), or None."""
+    obj = bpy.data.objects.get(quads_result_name(source))
+    if obj is not None and obj.type == 'MESH' and is_quads_result(obj):
+        return obj
+    return None
+
+
+def _collection_for(source, context):
+    if source.users_collection:
+        return source.users_collection[0]
+    context = context or bpy.context
+    return context.collection or context.scene.collection
+
+
+def quads_to_object(source, result, armature=None, options=None, context=None):
+    """Store an ``engine.quadrangulate`` result as the mesh object ``"<source>.quads"``.
+
+    An earlier result object of ``source`` keeps its identity and gets new mesh data (the old data is
+    freed); otherwise a new object is linked to the source's first collection.  The object gets the
+    source's world matrix, the face attribute ``polypipe_patch`` (int: the poly-pipe quad each quad lies
+    in), and custom properties: ``polypipe_source``, ``polypipe_armature``, ``polypipe_kind`` ("quads"),
+    ``polypipe_<key>`` for every key of ``engine.quad_metrics`` (booleans as 0/1), ``polypipe_options``
+    and ``polypipe_report`` (JSON text).  Nothing is left behind if this fails."""
+    name = quads_result_name(source)
+    metrics = engine.quad_metrics(result)
+    me = bridge.new_mesh_data(name, result["vertices"], result["quads"])
+    created = None
+    try:
+        patch = result["quad_patch"]
+        if len(patch) != len(me.polygons):
+            raise RuntimeError("%d quad_patch entries for %d faces" % (len(patch), len(me.polygons)))
+        attr = me.attributes.new(PATCH_ATTRIBUTE, 'INT', 'FACE')
+        attr.data.foreach_set("value", np.ascontiguousarray(patch, dtype=np.int32))
+        obj = find_quads_object(source)
+        if obj is None:
+            obj = created = bpy.data.objects.new(name, me)
+            _collection_for(source, context).objects.link(obj)
+        else:
+            old = obj.data
+            obj.data = me
+            if old is not None and old.users == 0:
+                bpy.data.meshes.remove(old)
+            if not obj.users_collection:
+                _collection_for(source, context).objects.link(obj)
+    except BaseException:
+        if created is not None:
+            bpy.data.objects.remove(created)
+        bpy.data.meshes.remove(me)
+        raise
+    if me.name != name and name not in bpy.data.meshes:
+        me.name = name
+    obj.parent = None
+    obj.matrix_world = source.matrix_world.copy()
+    obj[bridge.RESULT_TAG] = source.name
+    obj["polypipe_kind"] = QUADS_KIND
+    obj["polypipe_armature"] = armature.name if armature is not None else ""
+    for key in METRIC_KEYS:
+        if ("polypipe_" + key) in obj:
+            del obj["polypipe_" + key]
+    for key, value in metrics.items():
+        obj["polypipe_" + key] = int(value) if isinstance(value, bool) else value
+    obj["polypipe_options"] = json.dumps(options or {}, sort_keys=True)
+    try:
+        obj["polypipe_report"] = json.dumps(result.get("report") or {}, sort_keys=True)
+    except (TypeError, ValueError):
+        pass
+    return obj
+
+
+def _done_message(obj):
+    msg = "PolyPipe: %s: %d vertices, %d quads" % (obj.name, obj["polypipe_vertices"], obj["polypipe_quads"])
+    if "polypipe_hausdorff" in obj:
+        msg += ", Hausdorff %.2f%%, %d inverted quad(s)" % (100.0 * obj["polypipe_hausdorff"],
+                                                           obj["polypipe_inverted_quads"])
+    return msg + ", %.1f s" % obj.get("polypipe_seconds", 0.0)
+
+
+class QuadJob:
+    """One ``engine.quadrangulate`` run on a worker thread (inputs are plain arrays; no bpy in the thread).
+
+    ``stage``/``fraction`` follow the core's progress; :meth:`cancel` makes the next progress callback
+    return False, so the core stops at its next safe point and the job ends with ``CancelledError`` in
+    ``error``.  After :meth:`done` is true, exactly one of ``result`` and ``error`` is set."""
+
+    def __init__(self, vertices, triangles, bones, model="", options=None):
+        self._args = (vertices, triangles, bones)
+        self.model = model
+        self.options = dict(options or {})
+        self.stage = "starting"
+        self.fraction = 0.0
+        self.result = None
+        self.error = None
+        self._cancel = threading.Event()
+        self._thread = threading.Thread(target=self._run, name="polypipe-quadrangulate", daemon=True)
+
+    def _progress(self, stage, fraction):
+        self.stage = str(stage)
+        try:
+            self.fraction = min(max(float(fraction), 0.0), 1.0)
+        except (TypeError, ValueError):
+            pass
+        return not self._cancel.is_set()
+
+    def _run(self):
+        try:
+            V, F, bones = self._args
+            self.result = engine.quadrangulate(V, F, bones, model=self.model, options=self.options,
+                                               progress=self._progress)
+        except BaseException as exc:  # noqa: BLE001 - handed to the main thread
+            self.error = exc
+        finally:
+            self._args = None
+
+    def start(self):
+        self._thread.start()
+        return self
+
+    def cancel(self):
+        self._cancel.set()
+
+    @property
+    def cancel_requested(self):
+        return self._cancel.is_set()
+
+    @property
+    def cancelled(self):
+        return self.error is not None and is_cancelled(self.error)
+
+    def done(self):
+        return not self._thread.is_alive()
+
+    def join(self, timeout=None):
+        self._thread.join(timeout)
+        return self.done()
+
+
+class POLYPIPE_OT_quadrangulate(bpy.types.Operator):
+    """Quadrangulate the mesh along the armature's poly-pipe into a semi-regular quad mesh (a new object
+    "<mesh>.quads"; the source is left unchanged). Esc or right-click cancels"""
+    bl_idname = "polypipe.quadrangulate"
+    bl_label = "Quadrangulate"
+    bl_options = {'REGISTER', 'UNDO'}
+
+    mesh_name: StringProperty(name="Mesh", default="", options={'SKIP_SAVE'},
+                              description="Mesh object (empty: panel setting, else the active mesh)")
+    armature_name: StringProperty(name="Armature", default="", options={'SKIP_SAVE'},
+                                  description="Armature object (empty: panel setting, else a selected "
+                                              "armature)")
+
+    TIMER_STEP = 0.1
+    PROGRESS_STEPS = 1000
+    running = None          # the QuadJob of the modal run in progress (one at a time)
+
+    @classmethod
+    def poll(cls, context):
+        return context.scene is not None and hasattr(context.scene, "polypipe")
+
+    def _prepare(self, context):
+        settings = context.scene.polypipe
+        mesh = resolve_mesh(context, self.mesh_name)
+        if mesh is None:
+            raise TargetError("no mesh: pick one in the PolyPipe panel or make a mesh active")
+        if is_quads_result(mesh):
+            raise TargetError("'%s' is a quadrangulation result; pick its source mesh" % mesh.name)
+        arm = resolve_armature(context, self.armature_name, mesh)
+        if arm is None:
+            raise TargetError("no armature: pick one in the PolyPipe panel or select an armature")
+        options = engine.check_options(settings.quad_options(), mesh.name)
+        V, F = bridge.mesh_to_arrays(mesh, use_modifiers=settings.use_modifiers)
+        bones = bridge.armature_to_bones(arm, mesh)
+        return mesh, arm, V, F, bones, options
+
+    # -------------------------------------------------------------------------- synchronous (background)
+    def execute(self, context):
+        progress = None
+        try:
+            mesh, arm, V, F, bones, options = self._prepare(context)
+            progress = _Progress(context)
+            result = engine.quadrangulate(V, F, bones, model=mesh.name, options=options, progress=progress)
+            obj = quads_to_object(mesh, result, armature=arm, options=options, context=context)
+        except Exception as exc:  # noqa: BLE001 - everything becomes a report, never a traceback dialog
+            if is_cancelled(exc):
+                self.report({'WARNING'}, "PolyPipe: cancelled")
+                return {'CANCELLED'}
+            return _report_exception(self, exc)
+        finally:
+            if progress is not None:
+                progress.end()
+        self.report({'INFO'}, _done_message(obj))
+        return {'FINISHED'}
+
+    # ------------------------------------------------------------------------------ modal (interactive)
+    def invoke(self, context, event):
+        if bpy.app.background or getattr(context, "window", None) is None \
+                or context.window_manager is None:
+            return self.execute(context)
+        job = type(self).running
+        if job is not None and not job.done():
+            self.report({'WARNING'}, "PolyPipe: a quadrangulation is already running (Esc cancels it)")
+            return {'CANCELLED'}
+        try:
+            mesh, arm, V, F, bones, options = self._prepare(context)
+        except Exception as exc:  # noqa: BLE001
+            return _report_exception(self, exc)
+        self._mesh_name = mesh.name
+        self._armature_name = arm.name
+        self._job = QuadJob(V, F, bones, model=mesh.name, options=options).start()
+        type(self).running = self._job
+        wm = context.window_manager
+        self._window = context.window
+        self._workspace = context.workspace
+        self._area = context.area
+        self._timer = wm.event_timer_add(self.TIMER_STEP, window=context.window)
+        wm.progress_begin(0, self.PROGRESS_STEPS)
+        wm.modal_handler_add(self)
+        self._show(context)
+        return {'RUNNING_MODAL'}
+
+    def _text(self):
+        job = self._job
+        if job.cancel_requested:
+            return "PolyPipe: cancelling %s..." % self._mesh_name
+        return "PolyPipe: quadrangulating %s: %s %d%%  (Esc/right-click: cancel)" % (
+            self._mesh_name, job.stage, int(round(100.0 * job.fraction)))
+
+    def _show(self, context):
+        text = self._text()
+        try:
+            context.window_manager.progress_update(int(self._job.fraction * self.PROGRESS_STEPS))
+        except (AttributeError, ReferenceError, RuntimeError):
+            pass
+        for target in (self._workspace, self._area):
+            if target is None:
+                continue
+            try:
+                if target is self._area:
+                    target.header_text_set(text)
+                else:
+                    target.status_text_set(text)
+            except (AttributeError, ReferenceError, RuntimeError, TypeError):
+                pass
+        if self._area is not None:
+            try:
+                self._area.tag_redraw()   # the sidebar shows the stage too
+            except (AttributeError, ReferenceError, RuntimeError):
+                pass
+
+    def _end_ui(self, context):
+        wm = context.window_manager
+        if getattr(self, "_timer", None) is not None:
+            try:
+                wm.event_timer_remove(self._timer)
+            except (ReferenceError, RuntimeError, ValueError):
+                pass
+            self._timer = None
+        try:
+            wm.progress_end()
+        except (AttributeError, ReferenceError, RuntimeError):
+            pass
+        for target, method in ((getattr(self, "_workspace", None), "status_text_set"),
+                               (getattr(self, "_area", None), "header_text_set")):
+            if target is None:
+                continue
+            try:
+                getattr(target, method)(None)
+            except (AttributeError, ReferenceError, RuntimeError, TypeError):
+                pass
+        if type(self).running is getattr(self, "_job", None):
+            type(self).running = None
+
+    def modal(self, context, event):
+        job = self._job
+        if event.type in {'ESC', 'RIGHTMOUSE'} and event.value == 'PRESS':
+            if not job.cancel_requested:
+                job.cancel()
+                self._show(context)
+            return {'RUNNING_MODAL'}
+        if event.type != 'TIMER':
+            return {'PASS_THROUGH'}   # navigation and the rest of the UI stay usable
+        if not job.done():
+            self._show(context)
+            return {'PASS_THROUGH'}
+        job.join()
+        self._end_ui(context)
+        return self._finish(context, job)
+
+    def _finish(self, context, job):
+        """Main thread, after the worker ended: report, and create the object on success."""
+        # cancelled, or asked to cancel after the core's last safe point: either way no object
+        if job.cancelled or (job.cancel_requested and job.error is None):
+            self.report({'WARNING'}, "PolyPipe: cancelled")
+            return {'CANCELLED'}
+        if job.error is not None:
+            return _report_exception(self, job.error)
+        mesh = bpy.data.objects.get(self._mesh_name)
+        if mesh is None or mesh.type != 'MESH':
+            self.report({'ERROR'}, "PolyPipe: mesh '%s' disappeared while it was being quadrangulated"
+                        % self._mesh_name)
+            return {'CANCELLED'}
+        arm = bpy.data.objects.get(self._armature_name)
+        try:
+            obj = quads_to_object(mesh, job.result, armature=arm, options=job.options, context=context)
+        except Exception as exc:  # noqa: BLE001
+            return _report_exception(self, exc)
+        self.report({'INFO'}, _done_message(obj))
+        return {'FINISHED'}
+
+    def cancel(self, context):
+        # Blender ends the modal run (window closed, file loaded): stop the worker, leave the scene alone.
+        job = getattr(self, "_job", None)
+        if job is not None:
+            job.cancel()
+        self._end_ui(context)
 
 
 def _default_json_name(context):
@@ -317,8 +666,8 @@ def _menu_import(self, _context):
     self.layout.operator(POLYPIPE_OT_import_mesh_file.bl_idname, text="PolyPipe Mesh (.off/.obj/.ply)")
 
 
-_classes = (POLYPIPE_OT_build_polypipe, POLYPIPE_OT_export_skeleton_json, POLYPIPE_OT_import_skeleton_json,
-            POLYPIPE_OT_import_mesh_file)
+_classes = (POLYPIPE_OT_build_polypipe, POLYPIPE_OT_quadrangulate, POLYPIPE_OT_export_skeleton_json,
+            POLYPIPE_OT_import_skeleton_json, POLYPIPE_OT_import_mesh_file)
 
 
 def register():

@@ -2,7 +2,7 @@
 
 import bpy
 
-from . import bridge, native
+from . import bridge, native, operators
 
 
 class POLYPIPE_PT_main(bpy.types.Panel):
@@ -50,12 +50,112 @@ class POLYPIPE_PT_main(bpy.types.Panel):
 
 def _result_object(context):
     obj = context.active_object
+    if operators.is_quads_result(obj):
+        # a quadrangulation result: show the poly-pipe of its source here
+        source = bpy.data.objects.get(str(obj.get(bridge.RESULT_TAG, "")))
+        return bridge.find_result_object(source) if source is not None else None
     if obj is not None and bridge.RESULT_TAG in obj:
         return obj
     mesh = context.scene.polypipe.mesh
     if mesh is None and obj is not None and obj.type == 'MESH':
         mesh = obj
     return bridge.find_result_object(mesh) if mesh is not None else None
+
+
+def _quads_object(context):
+    """The quadrangulation result to show: the active object if it is one, else that of the panel's mesh
+    (or of the active mesh)."""
+    obj = context.active_object
+    if operators.is_quads_result(obj):
+        return obj
+    if obj is not None and bridge.RESULT_TAG in obj:   # a poly-pipe: its source's quads
+        source = bpy.data.objects.get(str(obj.get(bridge.RESULT_TAG, "")))
+        return operators.find_quads_object(source) if source is not None else None
+    mesh = context.scene.polypipe.mesh
+    if mesh is None and obj is not None and obj.type == 'MESH':
+        mesh = obj
+    return operators.find_quads_object(mesh) if mesh is not None else None
+
+
+# (label, custom property, format); the fraction-of-diagonal distances are shown in percent
+QUAD_RESULT_ROWS = (
+    ("Quads", "polypipe_quads", "%d"),
+    ("Vertices", "polypipe_vertices", "%d"),
+    ("Genus", "polypipe_genus", "%d"),
+    ("Param. Stretch (L2)", "polypipe_parameterization_stretch", "%.3f"),
+    ("Quad Stretch (L2)", "polypipe_quad_mesh_stretch", "%.3f"),
+    ("Hausdorff", "polypipe_hausdorff", "%.3f %%"),
+    ("RMS Distance", "polypipe_rms", "%.3f %%"),
+    ("Inverted Quads", "polypipe_inverted_quads", "%d"),
+    ("Irregular Vertices", "polypipe_irregular_vertices", "%d"),
+    ("Min Scaled Jacobian", "polypipe_min_scaled_jacobian", "%.3f"),
+    ("Total Time", "polypipe_seconds", "%.2f s"),
+)
+PERCENT_KEYS = ("polypipe_hausdorff", "polypipe_rms")
+
+
+def quad_result_rows(obj):
+    """``[(label, text)]`` of the Result box for a quadrangulation result object (missing figures
+    are left out)."""
+    rows = []
+    for label, key, fmt in QUAD_RESULT_ROWS:
+        if key not in obj:
+            continue
+        value = obj[key]
+        try:
+            value = 100.0 * float(value) if key in PERCENT_KEYS else value
+            text = fmt % value
+        except (TypeError, ValueError):
+            text = str(value)
+        rows.append((label, text))
+    return rows
+
+
+class POLYPIPE_PT_quadrangulate(bpy.types.Panel):
+    bl_label = "Quadrangulate"
+    bl_idname = "POLYPIPE_PT_quadrangulate"
+    bl_space_type = 'VIEW_3D'
+    bl_region_type = 'UI'
+    bl_category = "PolyPipe"
+    bl_parent_id = "POLYPIPE_PT_main"
+
+    def draw(self, context):
+        layout = self.layout
+        settings = context.scene.polypipe
+        col = layout.column(align=True)
+        row = col.row()
+        row.enabled = not settings.use_target_edge_length
+        row.prop(settings, "target_quads")
+        row = col.row(align=True)
+        row.prop(settings, "use_target_edge_length", text="")
+        sub = row.row()
+        sub.enabled = settings.use_target_edge_length
+        sub.prop(settings, "target_edge_length")
+        layout.prop(settings, "smoothing_iterations")
+        layout.prop(settings, "compute_metrics")
+        row = layout.row()
+        row.enabled = settings.compute_metrics
+        row.prop(settings, "distance_samples")
+
+        job = operators.POLYPIPE_OT_quadrangulate.running
+        if job is not None and not job.done():
+            box = layout.box()
+            box.label(text="%s: %d%%" % (job.stage, int(round(100.0 * job.fraction))), icon='TIME')
+            box.label(text="Esc or right-click cancels")
+        row = layout.row()
+        row.scale_y = 1.4
+        row.operator("polypipe.quadrangulate", icon='MOD_REMESH')
+
+        obj = _quads_object(context)
+        if obj is not None:
+            box = layout.box()
+            box.label(text="Result: " + obj.name, icon='MESH_GRID')
+            grid = box.grid_flow(columns=2, align=True)
+            for label, text in quad_result_rows(obj):
+                grid.label(text=label)
+                grid.label(text=text)
+            if "polypipe_hausdorff" not in obj:
+                box.label(text="Metrics not computed")
 
 
 class POLYPIPE_PT_bone_axes(bpy.types.Panel):
@@ -82,7 +182,7 @@ class POLYPIPE_PT_bone_axes(bpy.types.Panel):
         layout.label(text="or none for the most collinear pair.")
 
 
-_classes = (POLYPIPE_PT_main, POLYPIPE_PT_bone_axes)
+_classes = (POLYPIPE_PT_main, POLYPIPE_PT_quadrangulate, POLYPIPE_PT_bone_axes)
 
 
 def register():

@@ -1,7 +1,8 @@
-"""Properties PolyPipe stores in the .blend: per-bone axis flags and the scene's build settings."""
+"""Properties PolyPipe stores in the .blend: per-bone axis flags and the scene's build and quadrangulation
+settings."""
 
 import bpy
-from bpy.props import BoolProperty, FloatProperty, PointerProperty
+from bpy.props import BoolProperty, FloatProperty, IntProperty, PointerProperty
 
 from . import engine
 
@@ -41,6 +42,44 @@ class PolyPipeSettings(bpy.types.PropertyGroup):
     use_modifiers: BoolProperty(
         name="Apply Modifiers", default=True,
         description="Use the mesh with its modifiers evaluated (the source is never changed)")
+
+    # Quadrangulate (defaults are the core's: engine.QUAD_DEFAULTS)
+    target_quads: IntProperty(
+        name="Target Quads", default=engine.QUAD_DEFAULTS["target_quads"], min=1, max=engine.MAX_QUADS,
+        soft_min=100, soft_max=200000,
+        description="About how many quads the output mesh gets (unless a target edge length is used)")
+    use_target_edge_length: BoolProperty(
+        name="Use Edge Length", default=False,
+        description="Size the output by a target edge length instead of a quad count")
+    target_edge_length: FloatProperty(
+        name="Edge Length", default=0.01, min=0.0, soft_min=1e-4, soft_max=10.0, precision=4, step=0.1,
+        description="Wanted quad edge length in the mesh's own (local, unscaled) coordinates")
+    smoothing_iterations: IntProperty(
+        name="Smoothing Sweeps", default=engine.QUAD_DEFAULTS["smoothing_iterations"], min=0, max=100000,
+        soft_max=500,
+        description="Sweeps of cross-patch relaxation of the parameterization (0: per-patch maps only)")
+    compute_metrics: BoolProperty(
+        name="Compute Metrics", default=True,
+        description="Measure stretch, distance to the input and quad quality after the run")
+    distance_samples: IntProperty(
+        name="Distance Samples", default=engine.QUAD_DEFAULTS["distance_samples"], min=0,
+        max=100000000, soft_min=1000, soft_max=2000000,
+        description="Random points per surface for the Hausdorff and RMS distances (more: slower, "
+                    "more exact)")
+
+    def quad_options(self):
+        """The engine options these settings stand for (checked by engine.check_options)."""
+        opts = {
+            "merge_tolerance": self.merge_tolerance,
+            "target_quads": self.target_quads,
+            "smoothing_iterations": self.smoothing_iterations,
+            "compute_metrics": self.compute_metrics,
+        }
+        if self.use_target_edge_length and self.target_edge_length > 0.0:
+            opts["target_edge_length"] = self.target_edge_length
+        if self.compute_metrics:
+            opts["distance_samples"] = self.distance_samples
+        return opts
 
 
 _classes = (PolyPipeSettings,)
