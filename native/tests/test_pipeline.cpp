@@ -62,5 +62,31 @@ INSTANTIATE_TEST_SUITE_P(CgalModels, Quadrangulate,
                                            Case{"armadillo", "armadillo.json", 0}),
                          [](const ::testing::TestParamInfo<Case>& info) { return info.param.mesh; });
 
+// Compatible quadrangulation of the humanoid group (man, armadillo, homer):
+// identical quads for all, each a valid mesh on its own surface.
+TEST(QuadrangulateCompatible, HumanoidsShareQuads) {
+  std::vector<ModelInput> models;
+  for (const std::string name : {"armadillo", "homer", "man"})
+    models.push_back(testing::fixture_model(name, "humanoid/" + name + ".json"));
+  QuadrangulateOptions options;
+  options.resample.target_quads = 3000;
+  options.parameterize.smoothing_iterations = 20;
+  options.distance.samples = 20000;
+  const std::vector<QuadrangulationResult> results = quadrangulate_compatible(models, 2, options);
+  ASSERT_EQ(results.size(), 3u);
+  for (const QuadrangulationResult& r : results) {
+    SCOPED_TRACE(r.polypipe.model);
+    EXPECT_TRUE(r.quads.mesh.Q == results[2].quads.mesh.Q);
+    EXPECT_EQ(r.quads.mesh.V.rows(), results[2].quads.mesh.V.rows());
+    const TopologyReport t = analyze_topology(r.quads.mesh.Q, static_cast<int>(r.quads.mesh.V.rows()));
+    EXPECT_TRUE(t.closed() && t.manifold() && t.oriented());
+    EXPECT_EQ(t.genus(), 0);
+    EXPECT_EQ(r.metrics.parameterization.flipped, 0);
+    EXPECT_LT(r.metrics.distance.hausdorff_relative, 0.04);
+  }
+  // Same quads, different shapes.
+  EXPECT_GT((results[0].quads.mesh.V - results[2].quads.mesh.V).norm(), 1e-3);
+}
+
 }  // namespace
 }  // namespace polypipe

@@ -91,7 +91,7 @@ INSTANTIATE_TEST_SUITE_P(
                       Fixture{"elephant", "elephant.json", 3}),
     [](const ::testing::TestParamInfo<Fixture>& info) { return info.param.mesh; });
 
-// The quadruped group: differently shaped animals with equal connectivity.
+// Groups of differently shaped models with equal skeleton connectivity.
 std::vector<ModelInput> group(const std::string& folder) {
   std::vector<ModelInput> models;
   const std::string dir = testing::data_path("skeletons/" + folder);
@@ -103,8 +103,8 @@ std::vector<ModelInput> group(const std::string& folder) {
   return models;
 }
 
-TEST(CompatiblePolyPipes, QuadrupedsShareFaceArrays) {
-  const std::vector<ModelInput> models = group("quadruped");
+TEST(CompatiblePolyPipes, HumanoidsShareFaceArrays) {
+  const std::vector<ModelInput> models = group("humanoid");
   ASSERT_GE(models.size(), 2u);
   const std::vector<PolyPipeResult> results = build_compatible_polypipes(models, 0);
   ASSERT_EQ(results.size(), models.size());
@@ -122,7 +122,7 @@ TEST(CompatiblePolyPipes, QuadrupedsShareFaceArrays) {
 }
 
 TEST(CompatiblePolyPipes, MismatchedConnectivityNamesModelAndBone) {
-  std::vector<ModelInput> models = group("quadruped");
+  std::vector<ModelInput> models = group("humanoid");
   ASSERT_GE(models.size(), 2u);
   // Rename one bone of the second model.
   models[1].bones[0].name += "_renamed";

@@ -235,17 +235,27 @@ Skeleton build_skeleton(std::vector<Bone> bones, const SkeletonOptions& options)
 
 void match_skeleton(Skeleton& skeleton, const Skeleton& reference, const std::string& model) {
   const std::string who = "model '" + model + "'";
-  for (size_t b = 0; b < std::max(skeleton.bones.size(), reference.bones.size()); ++b) {
-    if (b >= skeleton.bones.size())
-      throw CompatibilityError(who + " has no bone '" + reference.bones[b].name +
-                               "' (the reference has it)");
-    if (b >= reference.bones.size() || skeleton.bones[b].name != reference.bones[b].name) {
-      const bool extra = b >= reference.bones.size() ||
-                         skeleton.bones[b].name < reference.bones[b].name;
-      throw CompatibilityError(
-          extra ? who + " has bone '" + skeleton.bones[b].name + "' that the reference lacks"
-                : who + " has no bone '" + reference.bones[b].name + "' (the reference has it)");
+  // Bones are sorted by name in both: walk them together to find the first
+  // missing and the first extra name.
+  std::string missing, extra;
+  for (size_t i = 0, j = 0; i < skeleton.bones.size() || j < reference.bones.size();) {
+    const bool ours_left = i < skeleton.bones.size(), theirs_left = j < reference.bones.size();
+    if (ours_left && theirs_left && skeleton.bones[i].name == reference.bones[j].name) {
+      ++i, ++j;
+    } else if (!ours_left || (theirs_left && reference.bones[j].name < skeleton.bones[i].name)) {
+      if (missing.empty()) missing = reference.bones[j].name;
+      ++j;
+    } else {
+      if (extra.empty()) extra = skeleton.bones[i].name;
+      ++i;
     }
+  }
+  if (!missing.empty() || !extra.empty()) {
+    std::string msg = who;
+    if (!missing.empty()) msg += " has no bone '" + missing + "' (the reference has it)";
+    if (!missing.empty() && !extra.empty()) msg += " and";
+    if (!extra.empty()) msg += " has bone '" + extra + "' that the reference lacks";
+    throw CompatibilityError(msg + "; bones correspond by name");
   }
   if (skeleton.nodes.size() != reference.nodes.size() ||
       skeleton.arcs.size() != reference.arcs.size()) {
