@@ -67,9 +67,12 @@ class TestRoundTrip(helpers.BlenderTestCase):
         for label, bones in _fixture_sets():
             with self.subTest(label):
                 arm, new, doc = self._roundtrip(bones)
-                self.assertBonesClose(bridge.armature_to_bones(new), bones, tol=1e-6, msg=label)
+                # Blender keeps bones in single precision: 1e-6 of the skeleton's size.
+                pts = np.array([b["head"] for b in bones] + [b["tail"] for b in bones], dtype=float)
+                tol = 1e-6 * max(1.0, float(np.linalg.norm(pts.max(0) - pts.min(0))))
+                self.assertBonesClose(bridge.armature_to_bones(new), bones, tol=tol, msg=label)
                 self.assertBonesClose(bridge.armature_to_bones(new), bridge.armature_to_bones(arm),
-                                      tol=1e-6, msg=label)
+                                      tol=tol, msg=label)
                 self.assertEqual(len(doc["bones"]), len(bones))
 
     def test_roundtrip_mesh_frame(self):
