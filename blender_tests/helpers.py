@@ -121,6 +121,8 @@ def skeleton_fixtures():
     The mesh is the file named by the fixture's ``model`` (or its file stem) + ".off"."""
     out = []
     for p in sorted(glob.glob(os.path.join(SKELETON_DIR, "**", "*.json"), recursive=True)):
+        if os.path.relpath(p, SKELETON_DIR).split(os.sep)[0] == "drafts":
+            continue  # not yet valid: see docs/fixtures.md
         try:
             with open(p, encoding="utf-8") as fh:
                 data = json.load(fh)

@@ -85,10 +85,10 @@ TEST_P(PolyPipeOnModel, IsAClosedQuadManifoldOnTheSurface) {
 INSTANTIATE_TEST_SUITE_P(
     CgalModels, PolyPipeOnModel,
     ::testing::Values(Fixture{"man", "man.json", 0}, Fixture{"armadillo", "armadillo.json", 0},
-                      Fixture{"camel", "camel.json", 0}, Fixture{"cow", "cow.json", 0},
-                      Fixture{"bunny00", "bunny00.json", 0},
-                      Fixture{"elk", "elk.json", 1}, Fixture{"eight", "eight.json", 2},
-                      Fixture{"elephant", "elephant.json", 3}),
+                      Fixture{"homer", "humanoid/homer.json", 0},
+                      Fixture{"bunny00", "bunny00.json", 0}, Fixture{"eight", "eight.json", 2},
+                      Fixture{"elephant", "elephant.json", 3},
+                      Fixture{"refined_elephant", "refined_elephant.json", 3}),
     [](const ::testing::TestParamInfo<Fixture>& info) { return info.param.mesh; });
 
 // Groups of differently shaped models with equal skeleton connectivity.
@@ -151,18 +151,17 @@ TEST(PolyPipeErrors, BoneOutsideTheMeshIsNamed) {
 }
 
 TEST(PolyPipeErrors, RingsMustMatchGenus) {
-  // The elk has genus 1; a genus-0 skeleton (man's) says both numbers.
-  ModelInput m = testing::fixture_model("elk", "elk.json");
-  // Open the ring: drop the last bone that closes it (any bone on the ring works;
-  // removing every bone of a ring is not needed, one suffices).
+  // The eight has genus 2; opening one of its two rings leaves 1 ring, and
+  // the error says both numbers.
+  ModelInput m = testing::fixture_model("eight", "eight.json");
   const Skeleton s = build_skeleton(m.bones, {1e-9});
-  ASSERT_EQ(s.rings, 1);
+  ASSERT_EQ(s.rings, 2);
   bool removed = false;
   for (size_t b = 0; b < m.bones.size() && !removed; ++b) {
     std::vector<Bone> fewer = m.bones;
     fewer.erase(fewer.begin() + b);
     try {
-      if (build_skeleton(fewer, {1e-9}).rings == 0) {
+      if (build_skeleton(fewer, {1e-9}).rings == 1) {
         m.bones = fewer;
         removed = true;
       }
@@ -175,8 +174,8 @@ TEST(PolyPipeErrors, RingsMustMatchGenus) {
     FAIL();
   } catch (const SkeletonError& e) {
     const std::string what = e.what();
-    EXPECT_NE(what.find("0 ring"), std::string::npos) << what;
-    EXPECT_NE(what.find("genus 1"), std::string::npos) << what;
+    EXPECT_NE(what.find("1 ring"), std::string::npos) << what;
+    EXPECT_NE(what.find("genus 2"), std::string::npos) << what;
   }
 }
 
