@@ -149,6 +149,32 @@ py::dict quadrangulation_to_dict(const QuadrangulationResult& r) {
   return d;
 }
 
+// Parses the options, runs `compute` with the GIL released (the progress
+// callback takes it back for each call) and converts the result with the
+// GIL held.
+template <typename Convert, typename Compute>
+py::object run_without_gil(const py::dict& options, const py::object& progress, Convert convert,
+                           Compute compute) {
+  const QuadrangulateOptions o = options_from_dict(options);
+  const Progress pr = progress_from(progress);
+  decltype(compute(o, pr)) result;
+  {
+    py::gil_scoped_release release;
+    result = compute(o, pr);
+  }
+  return convert(result);
+}
+
+// A converter of one result made into one of a vector of them.
+template <typename Convert>
+auto list_of(Convert convert) {
+  return [convert](const auto& results) {
+    py::list out;
+    for (const auto& r : results) out.append(convert(r));
+    return out;
+  };
+}
+
 void register_exceptions(py::module_& m) {
   static py::exception<Error> base(m, "PolyPipeError");
   static py::exception<MeshError> mesh(m, "MeshError", base.ptr());
@@ -205,30 +231,20 @@ PYBIND11_MODULE(polypipe_native, m) {
                              const std::string& model, const py::dict& options,
                              const py::object& progress) {
     const ModelInput input = model_input(V, F, bones, model);
-    const QuadrangulateOptions o = options_from_dict(options);
-    const Progress pr = progress_from(progress);
-    PolyPipeResult r;
-    {
-      py::gil_scoped_release release;
-      r = build_polypipe(input, o.polypipe, pr);
-    }
-    return result_to_dict(r);
+    return run_without_gil(options, progress, result_to_dict,
+                           [&](const QuadrangulateOptions& o, const Progress& pr) {
+                             return build_polypipe(input, o.polypipe, pr);
+                           });
   }, py::arg("vertices"), py::arg("triangles"), py::arg("bones"), py::arg("model") = "model",
      py::arg("options") = py::dict(), py::arg("progress") = py::none());
 
   m.def("build_compatible_polypipes", [](const py::list& models, int reference,
                                          const py::dict& options, const py::object& progress) {
     const std::vector<ModelInput> inputs = model_inputs(models);
-    const QuadrangulateOptions o = options_from_dict(options);
-    const Progress pr = progress_from(progress);
-    std::vector<PolyPipeResult> results;
-    {
-      py::gil_scoped_release release;
-      results = build_compatible_polypipes(inputs, reference, o.polypipe, pr);
-    }
-    py::list out;
-    for (const auto& r : results) out.append(result_to_dict(r));
-    return out;
+    return run_without_gil(options, progress, list_of(result_to_dict),
+                           [&](const QuadrangulateOptions& o, const Progress& pr) {
+                             return build_compatible_polypipes(inputs, reference, o.polypipe, pr);
+                           });
   }, py::arg("models"), py::arg("reference") = 0, py::arg("options") = py::dict(),
      py::arg("progress") = py::none());
 
@@ -236,30 +252,20 @@ PYBIND11_MODULE(polypipe_native, m) {
                             const std::string& model, const py::dict& options,
                             const py::object& progress) {
     const ModelInput input = model_input(V, F, bones, model);
-    const QuadrangulateOptions o = options_from_dict(options);
-    const Progress pr = progress_from(progress);
-    QuadrangulationResult r;
-    {
-      py::gil_scoped_release release;
-      r = quadrangulate(input, o, pr);
-    }
-    return quadrangulation_to_dict(r);
+    return run_without_gil(options, progress, quadrangulation_to_dict,
+                           [&](const QuadrangulateOptions& o, const Progress& pr) {
+                             return quadrangulate(input, o, pr);
+                           });
   }, py::arg("vertices"), py::arg("triangles"), py::arg("bones"), py::arg("model") = "model",
      py::arg("options") = py::dict(), py::arg("progress") = py::none());
 
   m.def("quadrangulate_compatible", [](const py::list& models, int reference,
                                        const py::dict& options, const py::object& progress) {
     const std::vector<ModelInput> inputs = model_inputs(models);
-    const QuadrangulateOptions o = options_from_dict(options);
-    const Progress pr = progress_from(progress);
-    std::vector<QuadrangulationResult> results;
-    {
-      py::gil_scoped_release release;
-      results = quadrangulate_compatible(inputs, reference, o, pr);
-    }
-    py::list out;
-    for (const auto& r : results) out.append(quadrangulation_to_dict(r));
-    return out;
+    return run_without_gil(options, progress, list_of(quadrangulation_to_dict),
+                           [&](const QuadrangulateOptions& o, const Progress& pr) {
+                             return quadrangulate_compatible(inputs, reference, o, pr);
+                           });
   }, py::arg("models"), py::arg("reference") = 0, py::arg("options") = py::dict(),
      py::arg("progress") = py::none());
 }

@@ -34,6 +34,20 @@ inline ModelInput fixture_model(const std::string& mesh, const std::string& skel
   return m;
 }
 
+// A CGAL mesh, its skeleton fixture (relative to data/skeletons) and its genus,
+// for parameterized tests.
+struct ModelCase {
+  std::string mesh;
+  std::string skeleton;
+  int genus;
+};
+
+inline void PrintTo(const ModelCase& c, std::ostream* os) { *os << c.mesh; }
+
+inline std::string case_name(const ::testing::TestParamInfo<ModelCase>& info) {
+  return info.param.mesh;
+}
+
 inline Bone bone(const std::string& name, const Eigen::Vector3d& head, const Eigen::Vector3d& tail) {
   Bone b;
   b.name = name;

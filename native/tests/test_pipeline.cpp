@@ -11,17 +11,12 @@
 namespace polypipe {
 namespace {
 
-struct Case {
-  std::string mesh, skeleton;
-  int genus;
-};
+using testing::ModelCase;
 
-void PrintTo(const Case& c, std::ostream* os) { *os << c.mesh; }
-
-class Quadrangulate : public ::testing::TestWithParam<Case> {};
+class Quadrangulate : public ::testing::TestWithParam<ModelCase> {};
 
 TEST_P(Quadrangulate, ValidQuadMeshOnTheSurface) {
-  const Case& c = GetParam();
+  const ModelCase& c = GetParam();
   const ModelInput model = testing::fixture_model(c.mesh, c.skeleton);
   QuadrangulateOptions options;
   options.resample.target_quads = 6000;
@@ -58,9 +53,10 @@ TEST_P(Quadrangulate, ValidQuadMeshOnTheSurface) {
 }
 
 INSTANTIATE_TEST_SUITE_P(CgalModels, Quadrangulate,
-                         ::testing::Values(Case{"man", "man.json", 0},
-                                           Case{"armadillo", "armadillo.json", 0}),
-                         [](const ::testing::TestParamInfo<Case>& info) { return info.param.mesh; });
+                         ::testing::Values(ModelCase{"man", "man.json", 0},
+                                           ModelCase{"armadillo", "armadillo.json", 0},
+                                           ModelCase{"eight", "eight.json", 2}),
+                         testing::case_name);
 
 // Compatible quadrangulation of the humanoid group (man, armadillo, homer):
 // identical quads for all, each a valid mesh on its own surface.

@@ -12,18 +12,12 @@
 namespace polypipe {
 namespace {
 
-struct Fixture {
-  std::string mesh;
-  std::string skeleton;
-  int genus;
-};
+using testing::ModelCase;
 
-void PrintTo(const Fixture& f, std::ostream* os) { *os << f.mesh; }
-
-class PolyPipeOnModel : public ::testing::TestWithParam<Fixture> {};
+class PolyPipeOnModel : public ::testing::TestWithParam<ModelCase> {};
 
 TEST_P(PolyPipeOnModel, IsAClosedQuadManifoldOnTheSurface) {
-  const Fixture& fx = GetParam();
+  const ModelCase& fx = GetParam();
   const ModelInput model = testing::fixture_model(fx.mesh, fx.skeleton);
   const PolyPipeResult r = build_polypipe(model);
   const PolyPipe& p = r.polypipe;
@@ -84,12 +78,12 @@ TEST_P(PolyPipeOnModel, IsAClosedQuadManifoldOnTheSurface) {
 
 INSTANTIATE_TEST_SUITE_P(
     CgalModels, PolyPipeOnModel,
-    ::testing::Values(Fixture{"man", "man.json", 0}, Fixture{"armadillo", "armadillo.json", 0},
-                      Fixture{"homer", "humanoid/homer.json", 0},
-                      Fixture{"bunny00", "bunny00.json", 0}, Fixture{"eight", "eight.json", 2},
-                      Fixture{"elephant", "elephant.json", 3},
-                      Fixture{"refined_elephant", "refined_elephant.json", 3}),
-    [](const ::testing::TestParamInfo<Fixture>& info) { return info.param.mesh; });
+    ::testing::Values(ModelCase{"man", "man.json", 0}, ModelCase{"armadillo", "armadillo.json", 0},
+                      ModelCase{"homer", "humanoid/homer.json", 0},
+                      ModelCase{"bunny00", "bunny00.json", 0}, ModelCase{"eight", "eight.json", 2},
+                      ModelCase{"elephant", "elephant.json", 3},
+                      ModelCase{"refined_elephant", "refined_elephant.json", 3}),
+    testing::case_name);
 
 // Groups of differently shaped models with equal skeleton connectivity.
 std::vector<ModelInput> group(const std::string& folder) {
