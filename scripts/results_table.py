@@ -15,7 +15,7 @@ import time
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 CLI = os.path.join(ROOT, "build", "native", "cli", "polypipe")
-MODELS = ["man", "armadillo", "camel", "bunny00", "cow", "elk", "eight", "elephant"]
+MODELS = ["man", "armadillo", "bunny00", "eight", "elephant", "refined_elephant", "camel", "cow", "elk"]
 
 
 def run_model(model, quads, work):
