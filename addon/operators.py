@@ -138,12 +138,8 @@ class _Progress:
             self.active = False
 
 
-class POLYPIPE_OT_build_polypipe(bpy.types.Operator):
-    """Inflate the armature's bones inside the mesh into a quad poly-pipe (a new object; the source is
-    left unchanged)"""
-    bl_idname = "polypipe.build_polypipe"
-    bl_label = "Build Poly-Pipe"
-    bl_options = {'REGISTER', 'UNDO'}
+class _TargetOperator:
+    """Mix-in of the operators that read a mesh and an armature: their name properties and poll."""
 
     mesh_name: StringProperty(name="Mesh", default="", options={'SKIP_SAVE'},
                               description="Mesh object (empty: panel setting, else the active mesh)")
@@ -155,18 +151,38 @@ class POLYPIPE_OT_build_polypipe(bpy.types.Operator):
     def poll(cls, context):
         return context.scene is not None and hasattr(context.scene, "polypipe")
 
+    def _targets(self, context, source_only=False):
+        """(mesh, armature) to work on; ``source_only``: refuse a quadrangulation result as the mesh."""
+        mesh = resolve_mesh(context, self.mesh_name)
+        if mesh is None:
+            raise TargetError("no mesh: pick one in the PolyPipe panel or make a mesh active")
+        if source_only and is_quads_result(mesh):
+            raise TargetError("'%s' is a quadrangulation result; pick its source mesh" % mesh.name)
+        arm = resolve_armature(context, self.armature_name, mesh)
+        if arm is None:
+            raise TargetError("no armature: pick one in the PolyPipe panel or select an armature")
+        return mesh, arm
+
+
+def _read_targets(mesh, arm, settings):
+    """The mesh's (V, F) arrays and the armature's bones in the mesh's frame."""
+    V, F = bridge.mesh_to_arrays(mesh, use_modifiers=settings.use_modifiers)
+    return V, F, bridge.armature_to_bones(arm, mesh)
+
+
+class POLYPIPE_OT_build_polypipe(_TargetOperator, bpy.types.Operator):
+    """Inflate the armature's bones inside the mesh into a quad poly-pipe (a new object; the source is
+    left unchanged)"""
+    bl_idname = "polypipe.build_polypipe"
+    bl_label = "Build Poly-Pipe"
+    bl_options = {'REGISTER', 'UNDO'}
+
     def execute(self, context):
         settings = context.scene.polypipe
         progress = None
         try:
-            mesh = resolve_mesh(context, self.mesh_name)
-            if mesh is None:
-                raise TargetError("no mesh: pick one in the PolyPipe panel or make a mesh active")
-            arm = resolve_armature(context, self.armature_name, mesh)
-            if arm is None:
-                raise TargetError("no armature: pick one in the PolyPipe panel or select an armature")
-            V, F = bridge.mesh_to_arrays(mesh, use_modifiers=settings.use_modifiers)
-            bones = bridge.armature_to_bones(arm, mesh)
+            mesh, arm = self._targets(context)
+            V, F, bones = _read_targets(mesh, arm, settings)
             progress = _Progress(context)
             result = engine.build_polypipe(V, F, bones, model=mesh.name,
                                            merge_tolerance=settings.merge_tolerance, progress=progress)
@@ -348,40 +364,22 @@ class QuadJob:
         return self.done()
 
 
-class POLYPIPE_OT_quadrangulate(bpy.types.Operator):
+class POLYPIPE_OT_quadrangulate(_TargetOperator, bpy.types.Operator):
     """Quadrangulate the mesh along the armature's poly-pipe into a semi-regular quad mesh (a new object
     "<mesh>.quads"; the source is left unchanged). Esc or right-click cancels"""
     bl_idname = "polypipe.quadrangulate"
     bl_label = "Quadrangulate"
     bl_options = {'REGISTER', 'UNDO'}
 
-    mesh_name: StringProperty(name="Mesh", default="", options={'SKIP_SAVE'},
-                              description="Mesh object (empty: panel setting, else the active mesh)")
-    armature_name: StringProperty(name="Armature", default="", options={'SKIP_SAVE'},
-                                  description="Armature object (empty: panel setting, else a selected "
-                                              "armature)")
-
     TIMER_STEP = 0.1
     PROGRESS_STEPS = 1000
     running = None          # the QuadJob of the modal run in progress (one at a time)
 
-    @classmethod
-    def poll(cls, context):
-        return context.scene is not None and hasattr(context.scene, "polypipe")
-
     def _prepare(self, context):
         settings = context.scene.polypipe
-        mesh = resolve_mesh(context, self.mesh_name)
-        if mesh is None:
-            raise TargetError("no mesh: pick one in the PolyPipe panel or make a mesh active")
-        if is_quads_result(mesh):
-            raise TargetError("'%s' is a quadrangulation result; pick its source mesh" % mesh.name)
-        arm = resolve_armature(context, self.armature_name, mesh)
-        if arm is None:
-            raise TargetError("no armature: pick one in the PolyPipe panel or select an armature")
+        mesh, arm = self._targets(context, source_only=True)
         options = engine.check_options(settings.quad_options(), mesh.name)
-        V, F = bridge.mesh_to_arrays(mesh, use_modifiers=settings.use_modifiers)
-        bones = bridge.armature_to_bones(arm, mesh)
+        V, F, bones = _read_targets(mesh, arm, settings)
         return mesh, arm, V, F, bones, options
 
     # -------------------------------------------------------------------------- synchronous (background)

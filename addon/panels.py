@@ -5,12 +5,16 @@ import bpy
 from . import bridge, native, operators
 
 
-class POLYPIPE_PT_main(bpy.types.Panel):
-    bl_label = "PolyPipe"
-    bl_idname = "POLYPIPE_PT_main"
+class _SidebarPanel:
+    """Where the PolyPipe panels live: View3D > Sidebar > PolyPipe."""
     bl_space_type = 'VIEW_3D'
     bl_region_type = 'UI'
     bl_category = "PolyPipe"
+
+
+class POLYPIPE_PT_main(_SidebarPanel, bpy.types.Panel):
+    bl_label = "PolyPipe"
+    bl_idname = "POLYPIPE_PT_main"
 
     def draw(self, context):
         layout = self.layout
@@ -48,18 +52,26 @@ class POLYPIPE_PT_main(bpy.types.Panel):
                 grid.label(text="%.2f s" % float(result["polypipe_seconds"]))
 
 
-def _result_object(context):
-    obj = context.active_object
-    if operators.is_quads_result(obj):
-        # a quadrangulation result: show the poly-pipe of its source here
-        source = bpy.data.objects.get(str(obj.get(bridge.RESULT_TAG, "")))
-        return bridge.find_result_object(source) if source is not None else None
-    if obj is not None and bridge.RESULT_TAG in obj:
-        return obj
+def _source_mesh(context, obj, of_result):
+    """The mesh whose results to show: with ``of_result``, the source ``obj`` (a PolyPipe result) was
+    made from; else the panel's mesh, or the active object ``obj`` if that is a mesh."""
+    if of_result:
+        return bpy.data.objects.get(str(obj.get(bridge.RESULT_TAG, "")))
     mesh = context.scene.polypipe.mesh
     if mesh is None and obj is not None and obj.type == 'MESH':
         mesh = obj
-    return bridge.find_result_object(mesh) if mesh is not None else None
+    return mesh
+
+
+def _result_object(context):
+    """The poly-pipe to show: the active object if it is one, else that of the source of the active
+    quadrangulation result, else that of the panel's mesh (or of the active mesh)."""
+    obj = context.active_object
+    is_quads = operators.is_quads_result(obj)
+    if not is_quads and obj is not None and bridge.RESULT_TAG in obj:
+        return obj
+    source = _source_mesh(context, obj, is_quads)
+    return bridge.find_result_object(source) if source is not None else None
 
 
 def _quads_object(context):
@@ -68,13 +80,9 @@ def _quads_object(context):
     obj = context.active_object
     if operators.is_quads_result(obj):
         return obj
-    if obj is not None and bridge.RESULT_TAG in obj:   # a poly-pipe: its source's quads
-        source = bpy.data.objects.get(str(obj.get(bridge.RESULT_TAG, "")))
-        return operators.find_quads_object(source) if source is not None else None
-    mesh = context.scene.polypipe.mesh
-    if mesh is None and obj is not None and obj.type == 'MESH':
-        mesh = obj
-    return operators.find_quads_object(mesh) if mesh is not None else None
+    # a poly-pipe: its source's quads
+    source = _source_mesh(context, obj, obj is not None and bridge.RESULT_TAG in obj)
+    return operators.find_quads_object(source) if source is not None else None
 
 
 # (label, custom property, format); the fraction-of-diagonal distances are shown in percent
@@ -111,12 +119,9 @@ def quad_result_rows(obj):
     return rows
 
 
-class POLYPIPE_PT_quadrangulate(bpy.types.Panel):
+class POLYPIPE_PT_quadrangulate(_SidebarPanel, bpy.types.Panel):
     bl_label = "Quadrangulate"
     bl_idname = "POLYPIPE_PT_quadrangulate"
-    bl_space_type = 'VIEW_3D'
-    bl_region_type = 'UI'
-    bl_category = "PolyPipe"
     bl_parent_id = "POLYPIPE_PT_main"
 
     def draw(self, context):
@@ -158,12 +163,9 @@ class POLYPIPE_PT_quadrangulate(bpy.types.Panel):
                 box.label(text="Metrics not computed")
 
 
-class POLYPIPE_PT_bone_axes(bpy.types.Panel):
+class POLYPIPE_PT_bone_axes(_SidebarPanel, bpy.types.Panel):
     bl_label = "Bone Axes"
     bl_idname = "POLYPIPE_PT_bone_axes"
-    bl_space_type = 'VIEW_3D'
-    bl_region_type = 'UI'
-    bl_category = "PolyPipe"
     bl_parent_id = "POLYPIPE_PT_main"
 
     @classmethod

@@ -248,6 +248,26 @@ class BlenderTestCase(unittest.TestCase):
     def tearDown(self):
         clear_scene()
 
+    def assertMeshDataUnchanged(self, before, mesh):
+        """``mesh``'s data is as ``before`` (a ``bridge.mesh_data_snapshot``) recorded it."""
+        after = addon_module("bridge").mesh_data_snapshot(mesh.data)
+        for k in before:
+            self.assertEqual(before[k].tobytes(), after[k].tobytes(), k)
+
+    def assertUndoRemovesResult(self, run, mesh, result_name):
+        """``run()`` (an operator call, undo pushed) makes ``result_name``; one undo removes it again and
+        leaves ``mesh`` and the armature "rig" as they were."""
+        import bpy
+        mesh_name, before = mesh.name, addon_module("bridge").mesh_data_snapshot(mesh.data)
+        bpy.ops.ed.undo_push(message="before PolyPipe")
+        self.assertEqual(run(), {'FINISHED'})
+        self.assertIn(result_name, bpy.data.objects)
+        bpy.ops.ed.undo()
+        self.assertNotIn(result_name, bpy.data.objects)
+        # undo reloaded the data: fetch the mesh again
+        self.assertMeshDataUnchanged(before, bpy.data.objects[mesh_name])
+        self.assertIn("rig", bpy.data.objects)
+
     def assertBonesClose(self, a, b, tol=1e-6, msg=""):
         """Same bones (matched by name; Blender lists bones in hierarchy order) within ``tol``."""
         a = sorted(a, key=lambda x: x["name"])
@@ -261,3 +281,17 @@ class BlenderTestCase(unittest.TestCase):
                 self.assertEqual(x.get(key, "" if key == "parent" else False),
                                  y.get(key, "" if key == "parent" else False),
                                  "%s bone %s %s" % (msg, x["name"], key))
+
+
+class NativeTempDirTestCase(BlenderTestCase):
+    """A BlenderTestCase that needs the native module (skipped without) and a temporary folder
+    ``self.tmp`` (a TemporaryDirectory, removed after the test)."""
+
+    def setUp(self):
+        super().setUp()
+        require_native(self)
+        self.tmp = tempfile.TemporaryDirectory()
+
+    def tearDown(self):
+        self.tmp.cleanup()
+        super().tearDown()

@@ -14,10 +14,7 @@ Started without that sandbox, this script re-runs itself in a fresh Blender with
 
 import argparse
 import os
-import shutil
-import subprocess
 import sys
-import tempfile
 import time
 import traceback
 import unittest
@@ -25,6 +22,9 @@ import unittest
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(HERE)
 ADDON = "polypipe_blender"
+
+sys.path.append(os.path.join(ROOT, "scripts"))
+import blender_script  # noqa: E402  (scripts/blender_script.py; shared with the demo scripts)
 
 
 def _args():
@@ -43,39 +43,19 @@ def _sandboxed():
 
 
 def _rerun_in_sandbox(argv):
-    import bpy
-    tmp = tempfile.mkdtemp(prefix="polypipe-blender-tests-")
-    env = dict(os.environ)
-    env.update(BLENDER_USER_SCRIPTS=os.path.join(tmp, "scripts"),
-               BLENDER_USER_CONFIG=os.path.join(tmp, "config"),
-               BLENDER_USER_DATAFILES=os.path.join(tmp, "datafiles"),
-               POLYPIPE_TEST_SANDBOX="1")
-    print("run.py: no test sandbox set; re-running Blender with user dirs in %s" % tmp, flush=True)
-    try:
-        return subprocess.call([bpy.app.binary_path, "-b", "--factory-startup", "--python-exit-code", "1",
-                                "--python", os.path.abspath(__file__), "--"] + argv, env=env)
-    finally:
-        shutil.rmtree(tmp, ignore_errors=True)
+    return blender_script.rerun_in_sandbox(
+        __file__, argv, "polypipe-blender-tests-", "POLYPIPE_TEST_SANDBOX",
+        note="run.py: no test sandbox set; re-running Blender with user dirs in %s")
 
 
 def _install(zip_path):
     """Install and enable the add-on; return an error text or None."""
-    import addon_utils
-    import bpy
     if not os.path.isfile(zip_path):
         return "add-on zip %s not found (run scripts/package_addon.sh)" % zip_path
-    for d in ("BLENDER_USER_SCRIPTS", "BLENDER_USER_CONFIG"):
-        os.makedirs(os.environ[d], exist_ok=True)
-    os.makedirs(os.path.join(os.environ["BLENDER_USER_SCRIPTS"], "addons"), exist_ok=True)
-    res = bpy.ops.preferences.addon_install(filepath=os.path.abspath(zip_path), overwrite=True)
-    if 'FINISHED' not in res:
-        return "addon_install returned %s" % (res,)
-    errors = []
-    mod = addon_utils.enable(ADDON, default_set=True,
-                             handle_error=lambda exc: errors.append("".join(
-                                 traceback.format_exception(type(exc), exc, exc.__traceback__))))
-    if mod is None:
-        return "enabling %s failed:\n%s" % (ADDON, "".join(errors) or "(no details)")
+    try:
+        blender_script.install_and_enable(zip_path, ADDON)
+    except blender_script.InstallError as exc:
+        return str(exc)
     return None
 
 

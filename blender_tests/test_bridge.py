@@ -31,9 +31,7 @@ class TestMeshExport(helpers.BlenderTestCase):
         # orientation is kept: each file triangle appears as a rotation of itself
         rot = lambda t: min(tuple(t[i:] + t[:i]) for i in range(3))  # noqa: E731
         self.assertEqual({rot(list(t)) for t in F.tolist()}, {rot(f) for f in faces})
-        after = bridge.mesh_data_snapshot(obj.data)
-        for k in before:
-            self.assertEqual(before[k].tobytes(), after[k].tobytes(), k)
+        self.assertMeshDataUnchanged(before, obj)
 
     def test_matches_native_reader(self):
         native = helpers.require_native(self)

@@ -50,9 +50,7 @@ class BuildCase(helpers.BlenderTestCase):
             self.assertIn(bone, msg)
         self.assertEqual(set(bpy.data.objects.keys()), objects, "no new object on failure")
         self.assertEqual(len(bpy.data.meshes), meshes)
-        after = self.bridge.mesh_data_snapshot(self.mesh.data)
-        for k in before:
-            self.assertEqual(before[k].tobytes(), after[k].tobytes(), k)
+        self.assertMeshDataUnchanged(before, self.mesh)
         return msg
 
 
@@ -127,17 +125,8 @@ class TestBuild(BuildCase):
     def test_undo_removes_result(self):
         arm = self.rig(self.bones)
         self.use(arm)
-        mesh_name, before = self.mesh.name, self.bridge.mesh_data_snapshot(self.mesh.data)
-        bpy.ops.ed.undo_push(message="before PolyPipe")
-        self.assertEqual(bpy.ops.polypipe.build_polypipe('EXEC_DEFAULT', True), {'FINISHED'})
-        self.assertIn(self.result_name, bpy.data.objects)
-        bpy.ops.ed.undo()
-        self.assertNotIn(self.result_name, bpy.data.objects)
-        mesh = bpy.data.objects[mesh_name]   # undo reloaded the data: fetch again
-        after = self.bridge.mesh_data_snapshot(mesh.data)
-        for k in before:
-            self.assertEqual(before[k].tobytes(), after[k].tobytes(), k)
-        self.assertIn("rig", bpy.data.objects)
+        self.assertUndoRemovesResult(lambda: bpy.ops.polypipe.build_polypipe('EXEC_DEFAULT', True),
+                                     self.mesh, self.result_name)
 
 
 class TestBuildErrors(BuildCase):

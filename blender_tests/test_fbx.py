@@ -3,7 +3,6 @@ skeleton JSON, then bring it back."""
 
 import json
 import os
-import tempfile
 import unittest
 
 import bpy
@@ -14,16 +13,7 @@ import helpers
 RIGS = ("huesitos.fbx", "animation_with_skeleton.fbx")
 
 
-class TestFbxRig(helpers.BlenderTestCase):
-    def setUp(self):
-        super().setUp()
-        helpers.require_native(self)
-        self.tmp = tempfile.TemporaryDirectory()
-
-    def tearDown(self):
-        self.tmp.cleanup()
-        super().tearDown()
-
+class TestFbxRig(helpers.NativeTempDirTestCase):
     def _import(self, name):
         path = os.path.join(helpers.FBX_DIR, name)
         if not os.path.isfile(path):

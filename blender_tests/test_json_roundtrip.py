@@ -2,7 +2,6 @@
 
 import json
 import os
-import tempfile
 import unittest
 
 import bpy
@@ -30,16 +29,7 @@ def _fixture_sets():
     return sets
 
 
-class TestRoundTrip(helpers.BlenderTestCase):
-    def setUp(self):
-        super().setUp()
-        helpers.require_native(self)
-        self.tmp = tempfile.TemporaryDirectory()
-
-    def tearDown(self):
-        self.tmp.cleanup()
-        super().tearDown()
-
+class TestRoundTrip(helpers.NativeTempDirTestCase):
     def _roundtrip(self, bones, mesh=None):
         bridge = helpers.addon_module("bridge")
         arm = bridge.bones_to_armature(bones, name="src", mesh_obj=mesh)

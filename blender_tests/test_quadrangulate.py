@@ -237,17 +237,8 @@ class TestQuadrangulateOperator(QuadCase):
 
     def test_undo_removes_result(self):
         self.rig()
-        mesh_name, before = self.mesh.name, self.bridge.mesh_data_snapshot(self.mesh.data)
-        bpy.ops.ed.undo_push(message="before PolyPipe")
-        self.assertEqual(bpy.ops.polypipe.quadrangulate('EXEC_DEFAULT', True), {'FINISHED'})
-        self.assertIn(self.result_name, bpy.data.objects)
-        bpy.ops.ed.undo()
-        self.assertNotIn(self.result_name, bpy.data.objects)
-        mesh = bpy.data.objects[mesh_name]   # undo reloaded the data: fetch again
-        after = self.bridge.mesh_data_snapshot(mesh.data)
-        for k in before:
-            self.assertEqual(before[k].tobytes(), after[k].tobytes(), k)
-        self.assertIn("rig", bpy.data.objects)
+        self.assertUndoRemovesResult(lambda: bpy.ops.polypipe.quadrangulate('EXEC_DEFAULT', True),
+                                     self.mesh, self.result_name)
 
     def test_invoke_in_background_runs_synchronously_and_panel_shows_result(self):
         self.rig()
@@ -301,9 +292,7 @@ class TestQuadrangulateOperator(QuadCase):
         self.assertNotIn("internal error", msg)
         self.assertEqual(set(bpy.data.objects.keys()), objects, "no new object on failure")
         self.assertEqual(len(bpy.data.meshes), meshes, "no leftover mesh data on failure")
-        after = self.bridge.mesh_data_snapshot(self.mesh.data)
-        for k in before:
-            self.assertEqual(before[k].tobytes(), after[k].tobytes(), k)
+        self.assertMeshDataUnchanged(before, self.mesh)
         self.assertEqual(arm_before, _armature_snapshot(arm))
 
     def test_bad_setting_is_an_error(self):

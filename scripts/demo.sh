@@ -69,13 +69,9 @@ rm -f "$CLI_LOG"
 [ -f "$OUT/report.json" ] || fail "the polypipe command wrote no $OUT/report.json"
 
 # 2. Blender, in a throw-away user config (as scripts/run_blender_tests.sh)
-SANDBOX="$(mktemp -d "${TMPDIR:-/tmp}/polypipe-demo.XXXXXX")"
-trap 'rm -rf "$SANDBOX"' EXIT
-export BLENDER_USER_SCRIPTS="$SANDBOX/scripts"
-export BLENDER_USER_CONFIG="$SANDBOX/config"
-export BLENDER_USER_DATAFILES="$SANDBOX/datafiles"
-export POLYPIPE_DEMO_SANDBOX=1
-mkdir -p "$BLENDER_USER_SCRIPTS/addons" "$BLENDER_USER_CONFIG" "$BLENDER_USER_DATAFILES"
+# shellcheck source=scripts/blender_sandbox.sh
+. "$ROOT/scripts/blender_sandbox.sh"
+blender_sandbox polypipe-demo POLYPIPE_DEMO_SANDBOX
 
 echo "demo.sh: $BLENDER -b --factory-startup --python scripts/demo_blender.py"
 LOG="$SANDBOX/demo_blender.log"

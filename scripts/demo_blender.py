@@ -22,13 +22,12 @@ import argparse
 import colorsys
 import math
 import os
-import shutil
-import subprocess
 import sys
-import tempfile
-import traceback
 
 HERE = os.path.dirname(os.path.abspath(__file__))
+sys.path.insert(0, HERE)
+import blender_script  # noqa: E402  (scripts/blender_script.py)
+
 ROOT = os.path.dirname(HERE)
 ADDON = "polypipe_blender"
 SANDBOX_ENV = "POLYPIPE_DEMO_SANDBOX"
@@ -59,39 +58,20 @@ def parse_args(argv):
 # ------------------------------------------------------------------------------------- sandbox/add-on
 
 def _rerun_in_sandbox(argv):
-    import bpy
-    tmp = tempfile.mkdtemp(prefix="polypipe-demo-")
-    env = dict(os.environ)
-    env.update(BLENDER_USER_SCRIPTS=os.path.join(tmp, "scripts"),
-               BLENDER_USER_CONFIG=os.path.join(tmp, "config"),
-               BLENDER_USER_DATAFILES=os.path.join(tmp, "datafiles"))
-    env[SANDBOX_ENV] = "1"
-    try:
-        return subprocess.call([bpy.app.binary_path, "-b", "--factory-startup", "--python-exit-code", "1",
-                                "--python", os.path.abspath(__file__), "--"] + argv, env=env)
-    finally:
-        shutil.rmtree(tmp, ignore_errors=True)
+    return blender_script.rerun_in_sandbox(__file__, argv, "polypipe-demo-", SANDBOX_ENV)
 
 
 def install_addon(zip_path):
     """Install the zip into the (sandboxed) user scripts folder and enable it."""
-    import addon_utils
-    import bpy
     if not os.path.isfile(zip_path):
         raise DemoError("add-on zip %s not found (run scripts/setup.sh or scripts/package_addon.sh)"
                         % zip_path)
-    for d in ("BLENDER_USER_SCRIPTS", "BLENDER_USER_CONFIG"):
-        os.makedirs(os.environ[d], exist_ok=True)
-    os.makedirs(os.path.join(os.environ["BLENDER_USER_SCRIPTS"], "addons"), exist_ok=True)
-    res = bpy.ops.preferences.addon_install(filepath=os.path.abspath(zip_path), overwrite=True)
-    if 'FINISHED' not in res:
-        raise DemoError("installing %s failed: %s" % (zip_path, res))
-    errors = []
-    mod = addon_utils.enable(ADDON, default_set=True,
-                             handle_error=lambda exc: errors.append("".join(
-                                 traceback.format_exception(type(exc), exc, exc.__traceback__))))
-    if mod is None:
-        raise DemoError("enabling %s failed:\n%s" % (ADDON, "".join(errors) or "(no details)"))
+    try:
+        mod = blender_script.install_and_enable(zip_path, ADDON)
+    except blender_script.InstallError as exc:
+        if exc.result is not None:
+            raise DemoError("installing %s failed: %s" % (zip_path, exc.result)) from None
+        raise DemoError(str(exc)) from None
     native = sys.modules[ADDON + ".native"]
     if not native.available(retry=True):
         raise DemoError("the add-on has no usable native module: %s" % native.status())
@@ -292,17 +272,4 @@ def main():
 
 
 if __name__ == "__main__":
-    try:
-        code = main()
-    except DemoError as exc:
-        print(PREFIX + "error: %s" % exc, file=sys.stderr, flush=True)
-        code = 1
-    except SystemExit:
-        raise
-    except BaseException:  # noqa: BLE001
-        traceback.print_exc()
-        print(PREFIX + "error: unexpected failure (traceback above)", file=sys.stderr, flush=True)
-        code = 1
-    sys.stdout.flush()
-    sys.stderr.flush()
-    sys.exit(code)
+    blender_script.run_main(main, DemoError, PREFIX)

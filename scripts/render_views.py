@@ -18,12 +18,14 @@ import argparse
 import math
 import os
 import sys
-import traceback
 
 import bpy
 import bmesh
 import numpy as np
 from mathutils import Matrix, Vector
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import blender_script  # noqa: E402  (scripts/blender_script.py)
 
 PREFIX = "render_views.py: "
 RESULT_TAG = "polypipe_source"
@@ -330,17 +332,4 @@ def main():
 
 
 if __name__ == "__main__":
-    try:
-        code = main()
-    except RenderError as exc:
-        print(PREFIX + "error: %s" % exc, file=sys.stderr, flush=True)
-        code = 1
-    except SystemExit:
-        raise
-    except BaseException:  # noqa: BLE001
-        traceback.print_exc()
-        print(PREFIX + "error: unexpected failure (traceback above)", file=sys.stderr, flush=True)
-        code = 1
-    sys.stdout.flush()
-    sys.stderr.flush()
-    sys.exit(code)
+    blender_script.run_main(main, RenderError, PREFIX)

@@ -31,13 +31,9 @@ if [ "$PACKAGE" = 1 ]; then
   fi
 fi
 
-SANDBOX="$(mktemp -d "${TMPDIR:-/tmp}/polypipe-blender-tests.XXXXXX")"
-trap 'rm -rf "$SANDBOX"' EXIT
-export BLENDER_USER_SCRIPTS="$SANDBOX/scripts"
-export BLENDER_USER_CONFIG="$SANDBOX/config"
-export BLENDER_USER_DATAFILES="$SANDBOX/datafiles"
-export POLYPIPE_TEST_SANDBOX=1
-mkdir -p "$BLENDER_USER_SCRIPTS/addons" "$BLENDER_USER_CONFIG" "$BLENDER_USER_DATAFILES"
+# shellcheck source=scripts/blender_sandbox.sh
+. "$ROOT/scripts/blender_sandbox.sh"
+blender_sandbox polypipe-blender-tests POLYPIPE_TEST_SANDBOX
 
 cd "$ROOT"
 set +e
