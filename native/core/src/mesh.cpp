@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <fstream>
+#include <sstream>
 
 #include <OpenMesh/Core/IO/MeshIO.hh>
 #include <OpenMesh/Core/Mesh/PolyMesh_ArrayKernelT.hh>
@@ -13,13 +14,63 @@ namespace polypipe {
 
 namespace {
 using OMPolyMesh = OpenMesh::PolyMesh_ArrayKernelT<>;
+
+
+// OFF files may start with comment lines (CGAL writes them), which
+// OpenMesh's reader rejects. This reader skips '#' comments and ignores
+// per-element colours; polygons are kept as index lists.
+bool read_off_with_comments(const std::string& path, OMPolyMesh& om) {
+  std::ifstream in(path);
+  if (!in) return false;
+  std::vector<std::string> lines;
+  for (std::string line; std::getline(in, line);) {
+    line = line.substr(0, line.find('#'));
+    if (line.find_first_not_of(" \t\r") != std::string::npos) lines.push_back(line);
+  }
+  if (lines.empty()) return false;
+  std::istringstream header(lines[0]);
+  std::string magic;
+  header >> magic;
+  if (magic.size() < 3 || magic.compare(magic.size() - 3, 3, "OFF") != 0) return false;
+  size_t next = 1;
+  long nv = -1, nf = -1;
+  if (!(header >> nv >> nf)) {
+    if (lines.size() < 2) return false;
+    std::istringstream counts(lines[next++]);
+    if (!(counts >> nv >> nf)) return false;
+  }
+  if (nv < 0 || nf < 0 || lines.size() < next + static_cast<size_t>(nv + nf)) return false;
+  for (long v = 0; v < nv; ++v) {
+    std::istringstream row(lines[next++]);
+    double x, y, z;
+    if (!(row >> x >> y >> z)) return false;
+    om.add_vertex(OMPolyMesh::Point(x, y, z));
+  }
+  for (long f = 0; f < nf; ++f) {
+    std::istringstream row(lines[next++]);
+    long n;
+    if (!(row >> n) || n < 3) return false;
+    std::vector<OMPolyMesh::VertexHandle> ids;
+    for (long k = 0; k < n; ++k) {
+      long id;
+      if (!(row >> id) || id < 0 || id >= nv) return false;
+      ids.emplace_back(static_cast<int>(id));
+    }
+    om.add_face(ids);  // a non-manifold face is skipped by OpenMesh and reported by validation
+  }
+  return true;
 }
+}  // namespace
 
 TriMesh read_mesh(const std::string& path) {
   OMPolyMesh om;
   OpenMesh::IO::Options opt;
-  if (!OpenMesh::IO::read_mesh(om, path, opt))
-    throw MeshError("cannot read mesh file '" + path + "' (OFF, OBJ and PLY are supported)");
+  const bool is_off = path.size() >= 4 && path.compare(path.size() - 4, 4, ".off") == 0;
+  if (!OpenMesh::IO::read_mesh(om, path, opt)) {
+    om.clear();
+    if (!is_off || !read_off_with_comments(path, om))
+      throw MeshError("cannot read mesh file '" + path + "' (OFF, OBJ and PLY are supported)");
+  }
   TriMesh mesh;
   mesh.V.resize(static_cast<Eigen::Index>(om.n_vertices()), 3);
   for (auto v : om.vertices()) {
