@@ -1,6 +1,10 @@
 #include "polypipe/pipeline.h"
 
+#include <algorithm>
+#include <array>
 #include <chrono>
+#include <cstdint>
+#include <unordered_set>
 
 #include "polypipe/errors.h"
 
@@ -94,24 +98,50 @@ std::vector<QuadrangulationResult> quadrangulate_compatible(const std::vector<Mo
   return results;
 }
 
+namespace {
+
+// After relaxation a triangle near a patch boundary appears in the charts of
+// every patch it meets; it is measured once, in the chart whose square holds
+// its uv centroid (its home).
+std::vector<std::pair<int, Eigen::Index>> home_triangles(const Parameterization& param) {
+  std::vector<std::pair<int, Eigen::Index>> home;
+  std::unordered_set<std::uint64_t> seen;
+  for (size_t c = 0; c < param.charts.size(); ++c) {
+    const PatchChart& chart = param.charts[c];
+    for (Eigen::Index k = 0; k < chart.F.rows(); ++k) {
+      const double u = (chart.UV(k, 0) + chart.UV(k, 2) + chart.UV(k, 4)) / 3;
+      const double v = (chart.UV(k, 1) + chart.UV(k, 3) + chart.UV(k, 5)) / 3;
+      if (u < 0 || u > 1 || v < 0 || v > 1) continue;
+      std::array<std::uint64_t, 3> ids = {static_cast<std::uint64_t>(chart.F(k, 0)),
+                                          static_cast<std::uint64_t>(chart.F(k, 1)),
+                                          static_cast<std::uint64_t>(chart.F(k, 2))};
+      std::sort(ids.begin(), ids.end());
+      if (seen.insert((ids[0] << 42) | (ids[1] << 21) | ids[2]).second) home.emplace_back(c, k);
+    }
+  }
+  return home;
+}
+
+}  // namespace
+
 QualityReport measure(const TriMesh& input, const QuadrangulationResult& r,
                       const SurfaceDistanceOptions& distance) {
   QualityReport q;
-  // Each surface triangle once, in the chart of the patch it belongs to.
   const SurfacePartition& p = r.partition;
-  Eigen::Index count = 0;
-  for (size_t c = 0; c < r.parameterization.charts.size(); ++c) count += r.parameterization.charts[c].F.rows();
+  const auto home = home_triangles(r.parameterization);
+  const Eigen::Index count = static_cast<Eigen::Index>(home.size());
   RowMatrix3d V3(3 * count, 3);
   RowMatrix2d UV(3 * count, 2);
   RowMatrix3i F(count, 3);
-  Eigen::Index t = 0;
-  for (const PatchChart& chart : r.parameterization.charts)
-    for (Eigen::Index k = 0; k < chart.F.rows(); ++k, ++t)
-      for (int j = 0; j < 3; ++j) {
-        V3.row(3 * t + j) = p.mesh.V.row(chart.F(k, j));
-        UV.row(3 * t + j) << chart.UV(k, 2 * j), chart.UV(k, 2 * j + 1);
-        F(t, j) = static_cast<int>(3 * t + j);
-      }
+  for (Eigen::Index t = 0; t < count; ++t) {
+    const PatchChart& chart = r.parameterization.charts[home[t].first];
+    const Eigen::Index k = home[t].second;
+    for (int j = 0; j < 3; ++j) {
+      V3.row(3 * t + j) = p.mesh.V.row(chart.F(k, j));
+      UV.row(3 * t + j) << chart.UV(k, 2 * j), chart.UV(k, 2 * j + 1);
+      F(t, j) = static_cast<int>(3 * t + j);
+    }
+  }
   q.parameterization = parameterization_stretch(V3, UV, F);
   q.quad_mesh = quad_mesh_stretch(r.quads.mesh);
   q.distance = surface_distance(input, r.quads.mesh, distance);
