@@ -178,7 +178,7 @@ std::vector<Eigen::Triplet<double>> mean_value_weights(const SurfacePartition& p
 // weighted mean of its neighbours (one sparse solve, two right-hand sides).
 //   result  #n by 2
 //   divisor  #n  per-vertex factor dividing the weights of edges towards it (1: plain mean value)
-RowMatrix2d solve_weighted_map(const SurfacePartition& partition, int q, const PatchDisk& disk,
+RowMatrix2d solve_weighted_map(int q, const PatchDisk& disk,
                                const std::vector<Eigen::Triplet<double>>& weights,
                                const Eigen::VectorXd& divisor) {
   const int n = static_cast<int>(disk.vertices.size());
@@ -242,7 +242,7 @@ RowMatrix2d stretch_minimizing_map(const SurfacePartition& partition, int q, con
   const auto weights = mean_value_weights(partition, disk);
   const Eigen::Index n = static_cast<Eigen::Index>(disk.vertices.size());
   Eigen::VectorXd divisor = Eigen::VectorXd::Ones(n);
-  RowMatrix2d best = solve_weighted_map(partition, q, disk, weights, divisor);
+  RowMatrix2d best = solve_weighted_map(q, disk, weights, divisor);
   StretchResult best_stretch = patch_stretch(partition, disk, best);
   RowMatrix2d uv = best;
   StretchResult stretch = best_stretch;
@@ -263,7 +263,7 @@ RowMatrix2d stretch_minimizing_map(const SurfacePartition& partition, int q, con
     for (Eigen::Index v = 0; v < n; ++v)
       if (area[v] > 0 && sum[v] > 0) divisor[v] *= std::sqrt(sum[v] / area[v]);
     divisor /= divisor.maxCoeff();  // only ratios matter; keep numbers tame
-    uv = solve_weighted_map(partition, q, disk, weights, divisor);
+    uv = solve_weighted_map(q, disk, weights, divisor);
     stretch = patch_stretch(partition, disk, uv);
     if (stretch.flipped == 0 && stretch.degenerate == 0 &&
         stretch.l2_normalized < best_stretch.l2_normalized) {
