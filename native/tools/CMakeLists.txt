@@ -1,6 +1,5 @@
 # Developer tools for authoring test fixtures.  Not part of the default build:
-#  - from the top-level project: configure with -DPOLYPIPE_BUILD_TOOLS=ON (the top-level
-#    CMakeLists.txt needs: if(POLYPIPE_BUILD_TOOLS) add_subdirectory(native/tools) endif())
+#  - from the top-level project: configure with -DPOLYPIPE_BUILD_TOOLS=ON
 #  - stand-alone: cmake -S native/tools -B build-tools && cmake --build build-tools
 cmake_minimum_required(VERSION 3.18)
 if(CMAKE_SOURCE_DIR STREQUAL CMAKE_CURRENT_SOURCE_DIR)
