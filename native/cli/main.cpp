@@ -107,7 +107,7 @@ int reference_index(const Arguments& a, const std::vector<polypipe::ModelInput>&
   throw std::invalid_argument("no model named '" + a.reference + "'");
 }
 
-// Writes one OBJ and returns its report entry.
+// Writes one OBJ, says where, and returns its path for the report.
 fs::path write_mesh(const fs::path& dir, const std::string& name, const polypipe::QuadMesh& mesh) {
   const fs::path path = dir / name;
   polypipe::write_obj(path.string(), mesh);

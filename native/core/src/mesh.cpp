@@ -101,6 +101,18 @@ void write_obj(const std::string& path, const QuadMesh& mesh) {
   if (!out) throw Error("cannot write '" + path + "'");
 }
 
+std::optional<Eigen::Vector3d> barycentric_coordinates(const Eigen::Vector3d& a,
+                                                       const Eigen::Vector3d& b,
+                                                       const Eigen::Vector3d& c,
+                                                       const Eigen::Vector3d& p) {
+  const Eigen::Vector3d n = (b - a).cross(c - a);
+  const double nn = n.squaredNorm();
+  if (nn <= 0) return std::nullopt;
+  const double wa = (c - b).cross(p - b).dot(n) / nn;
+  const double wb = (a - c).cross(p - c).dot(n) / nn;
+  return Eigen::Vector3d(wa, wb, 1.0 - wa - wb);
+}
+
 double bounding_box_diagonal(const RowMatrix3d& V) {
   if (V.rows() == 0) return 0.0;
   return (V.colwise().maxCoeff() - V.colwise().minCoeff()).norm();

@@ -163,12 +163,8 @@ class Tracer {
     Eigen::Vector3d x[3];
     int k = 0;
     for (VH v : mesh_.fv_range(f)) x[k++] = to_eigen(mesh_.point(v));
-    const Eigen::Vector3d n = (x[1] - x[0]).cross(x[2] - x[0]);
-    const double nn = n.squaredNorm();
-    if (nn <= 0) return Eigen::Vector3d::Constant(-1);
-    const double w0 = (x[2] - x[1]).cross(p - x[1]).dot(n) / nn;
-    const double w1 = (x[0] - x[2]).cross(p - x[2]).dot(n) / nn;
-    return {w0, w1, 1 - w0 - w1};
+    // A degenerate sliver never wins the search for the containing face.
+    return barycentric_coordinates(x[0], x[1], x[2], p).value_or(Eigen::Vector3d::Constant(-1));
   }
 
   HH halfedge_between(VH a, VH b) const { return mesh_.find_halfedge(a, b); }

@@ -43,14 +43,9 @@ SurfaceQuery::~SurfaceQuery() = default;
 
 namespace {
 Eigen::Vector3d barycentric_of(const TriMesh& mesh, int f, const Eigen::Vector3d& p) {
-  const Eigen::Vector3d a = mesh.V.row(mesh.F(f, 0)), b = mesh.V.row(mesh.F(f, 1)),
-                        c = mesh.V.row(mesh.F(f, 2));
-  const Eigen::Vector3d n = (b - a).cross(c - a);
-  const double nn = n.squaredNorm();
-  if (nn <= 0) return {1.0 / 3, 1.0 / 3, 1.0 / 3};
-  const double wa = (c - b).cross(p - b).dot(n) / nn;
-  const double wb = (a - c).cross(p - c).dot(n) / nn;
-  return {wa, wb, 1.0 - wa - wb};
+  return barycentric_coordinates(mesh.V.row(mesh.F(f, 0)), mesh.V.row(mesh.F(f, 1)),
+                                 mesh.V.row(mesh.F(f, 2)), p)
+      .value_or(Eigen::Vector3d::Constant(1.0 / 3));
 }
 }  // namespace
 

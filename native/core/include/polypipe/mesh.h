@@ -1,6 +1,7 @@
 // Triangle and quad meshes as plain Eigen arrays, and reading them from files.
 #pragma once
 
+#include <optional>
 #include <string>
 
 #include <Eigen/Core>
@@ -36,6 +37,13 @@ TriMesh read_mesh(const std::string& path);
 
 // Writes a quad mesh as OBJ. Throws Error if the file cannot be written.
 void write_obj(const std::string& path, const QuadMesh& mesh);
+
+// Barycentric weights of p projected onto the plane of triangle (a, b, c);
+// nullopt for a degenerate triangle.
+std::optional<Eigen::Vector3d> barycentric_coordinates(const Eigen::Vector3d& a,
+                                                       const Eigen::Vector3d& b,
+                                                       const Eigen::Vector3d& c,
+                                                       const Eigen::Vector3d& p);
 
 // Length of the diagonal of the axis-aligned bounding box of V.
 double bounding_box_diagonal(const RowMatrix3d& V);
