@@ -32,8 +32,8 @@ Eigen::Vector3d corner_direction(const Frame& f, int k) {
 class Assembler {
  public:
   Assembler(const Skeleton& s, const SurfaceQuery& surface, const PolyPipeOptions& options,
-            const PolyPipeLayout* reference)
-      : s_(s), surface_(surface), options_(options), reference_(reference),
+            const PolyPipeLayout* reference, const std::map<int, Eigen::Vector3d>& placed)
+      : s_(s), surface_(surface), options_(options), reference_(reference), placed_(placed),
         hinge_face_(s.nodes.size()), hinge_arc_(s.nodes.size(), -1) {}
 
   PolyPipe run(PolyPipeLayout& layout, std::map<int, HingeFrame>& frames) {
@@ -45,8 +45,18 @@ class Assembler {
 
  private:
   int add_vertex(const ProjectionRay& ray, int arc) {
-    const SurfacePoint p = project_radially(surface_, ray, s_.bones[s_.arcs[arc].bone].name);
-    out_.push_back({p, ray});
+    const SurfacePoint radial = project_radially(surface_, ray, s_.bones[s_.arcs[arc].bone].name);
+    const auto placed = placed_.find(static_cast<int>(out_.size()));
+    if (placed == placed_.end()) {
+      out_.push_back({radial, ray, radial.position});
+    } else {
+      // The ray is turned towards the placed point so that the guide curves
+      // of partition (radial images of the edges) end there too.
+      const SurfacePoint p = surface_.closest_point(placed->second);
+      const Eigen::Vector3d d = p.position - ray.center;
+      out_.push_back({p, {ray.center, d.norm() > 0 ? Eigen::Vector3d(d.normalized()) : ray.direction},
+                      radial.position});
+    }
     return static_cast<int>(out_.size()) - 1;
   }
 
@@ -142,9 +152,10 @@ class Assembler {
       }
   }
 
-  // u of the frame whose squares have corners ids (CCW about t).
+  // u of the frame whose squares have corners ids (CCW about t). From the
+  // radial projections, so that a placed vertex moves only itself.
   Eigen::Vector3d square_u(const Square& ids, const Eigen::Vector3d& t) const {
-    const auto p = [&](int k) { return out_[ids[k]].point.position; };
+    const auto p = [&](int k) { return out_[ids[k]].radial; };
     const Eigen::Vector3d d = (p(0) - p(2)) - (p(1) - p(3));
     return d - d.dot(t) * t;
   }
@@ -305,12 +316,14 @@ class Assembler {
   struct Placed {
     SurfacePoint point;
     ProjectionRay ray;
+    Eigen::Vector3d radial;  // the radial projection, even where the artist placed the vertex
   };
 
   const Skeleton& s_;
   const SurfaceQuery& surface_;
   const PolyPipeOptions& options_;
   const PolyPipeLayout* reference_;
+  const std::map<int, Eigen::Vector3d>& placed_;
   std::vector<Square> hinge_face_;  // per node next to a hinge: that hinge's face for it
   std::vector<int> hinge_arc_;      // per node next to a hinge: the arc to it, else -1
   std::vector<Placed> out_;
@@ -360,11 +373,18 @@ PolyPipeResult assemble(const ModelInput& model, PreparedModel& prepared,
   r.genus = prepared.genus;
   const auto start = Clock::now();
   try {
-    Assembler assembler(prepared.skeleton, *prepared.surface, options, reference);
+    Assembler assembler(prepared.skeleton, *prepared.surface, options, reference,
+                        model.placed_vertices);
     r.polypipe = assembler.run(r.layout, r.hinge_frames);
   } catch (const SkeletonError& e) {
     throw SkeletonError("model '" + model.name + "': " + e.what(), e.bone());
   }
+  const auto nv = static_cast<int>(r.polypipe.V.rows());
+  for (const auto& [index, position] : model.placed_vertices)
+    if (index < 0 || index >= nv)
+      throw Error("model '" + model.name + "': placed poly-pipe vertex " + std::to_string(index) +
+                  " does not exist (the poly-pipe has " + std::to_string(nv) +
+                  " vertices; was the skeleton changed? rebuild the poly-pipe)");
   timings["polypipe"] = seconds_since(start);
   const TopologyReport t = analyze_topology(r.polypipe.Q, static_cast<int>(r.polypipe.V.rows()));
   if (!t.closed() || !t.manifold() || !t.oriented() || t.genus() != prepared.skeleton.rings)

@@ -70,10 +70,15 @@ struct ModelInput {
   std::string name;
   TriMesh mesh;
   std::vector<Bone> bones;
+  // Feature alignment (paper, Fig. 8): poly-pipe vertex index -> where the
+  // artist put it. Each is snapped to the closest surface point and used
+  // instead of its radial projection; indices follow the reference's layout,
+  // so the same index means the same vertex on every model of a group.
+  std::map<int, Eigen::Vector3d> placed_vertices;
 };
 
 // Validates the mesh and skeleton (MeshError, SkeletonError), then builds the
-// poly-pipe. With `reference`, its layout is used instead of a new one (the
+// poly-pipe (Error naming the model for a placed vertex index it lacks). With `reference`, its layout is used instead of a new one (the
 // skeleton must already be matched to the reference's).
 PolyPipeResult build_polypipe(const ModelInput& model, const PolyPipeOptions& options = {},
                               const Progress& progress = {});
