@@ -9,10 +9,12 @@
 
 #include "polypipe/errors.h"
 #include "polypipe/mesh.h"
+#include "polypipe/metrics.h"
 #include "polypipe/pipeline.h"
 #include "polypipe/polypipe.h"
 #include "polypipe/report.h"
 #include "polypipe/skeleton_json.h"
+#include "polypipe/surface.h"
 
 namespace py = pybind11;
 using namespace polypipe;  // bindings file only, not a header
@@ -68,13 +70,23 @@ QuadrangulateOptions options_from_dict(const py::dict& d) {
   return o;
 }
 
+// {poly-pipe vertex index: (x, y, z)} as the artist placed them (feature alignment).
+std::map<int, Eigen::Vector3d> placed_from(const py::object& placed) {
+  std::map<int, Eigen::Vector3d> out;
+  if (placed.is_none()) return out;
+  for (const auto& [index, position] : py::cast<py::dict>(placed))
+    out[py::cast<int>(index)] = py::cast<Eigen::Vector3d>(position);
+  return out;
+}
+
 ModelInput model_input(const RowMatrix3d& V, const RowMatrix3i& F, const py::list& bones,
-                       const std::string& name) {
+                       const std::string& name, const py::object& placed = py::none()) {
   ModelInput m;
   m.name = name;
   m.mesh.V = V;
   m.mesh.F = F;
   m.bones = bones_from_list(bones);
+  m.placed_vertices = placed_from(placed);
   return m;
 }
 
@@ -85,7 +97,9 @@ std::vector<ModelInput> model_inputs(const py::list& models) {
     const py::dict d = py::cast<py::dict>(item);
     inputs.push_back(model_input(py::cast<RowMatrix3d>(d["vertices"]),
                                  py::cast<RowMatrix3i>(d["triangles"]),
-                                 py::cast<py::list>(d["bones"]), py::cast<std::string>(d["name"])));
+                                 py::cast<py::list>(d["bones"]), py::cast<std::string>(d["name"]),
+                                 d.contains("placed_vertices") ? py::object(d["placed_vertices"])
+                                                               : py::object(py::none())));
   }
   return inputs;
 }
@@ -250,14 +264,15 @@ PYBIND11_MODULE(polypipe_native, m) {
 
   m.def("quadrangulate", [](const RowMatrix3d& V, const RowMatrix3i& F, const py::list& bones,
                             const std::string& model, const py::dict& options,
-                            const py::object& progress) {
-    const ModelInput input = model_input(V, F, bones, model);
+                            const py::object& progress, const py::object& placed) {
+    const ModelInput input = model_input(V, F, bones, model, placed);
     return run_without_gil(options, progress, quadrangulation_to_dict,
                            [&](const QuadrangulateOptions& o, const Progress& pr) {
                              return quadrangulate(input, o, pr);
                            });
   }, py::arg("vertices"), py::arg("triangles"), py::arg("bones"), py::arg("model") = "model",
-     py::arg("options") = py::dict(), py::arg("progress") = py::none());
+     py::arg("options") = py::dict(), py::arg("progress") = py::none(),
+     py::arg("placed_vertices") = py::none());
 
   m.def("quadrangulate_compatible", [](const py::list& models, int reference,
                                        const py::dict& options, const py::object& progress) {
@@ -268,4 +283,34 @@ PYBIND11_MODULE(polypipe_native, m) {
                            });
   }, py::arg("models"), py::arg("reference") = 0, py::arg("options") = py::dict(),
      py::arg("progress") = py::none());
+
+  m.def("locate_on_surface", [](const RowMatrix3d& V, const RowMatrix3i& F, const RowMatrix3d& points) {
+    TriMesh mesh{V, F};
+    Eigen::VectorXi faces(points.rows());
+    RowMatrix3d barycentric(points.rows(), 3);
+    {
+      py::gil_scoped_release release;
+      const SurfaceQuery surface(mesh);
+      for (Eigen::Index i = 0; i < points.rows(); ++i) {
+        const SurfacePoint p = surface.closest_point(points.row(i).transpose());
+        faces[i] = p.face;
+        barycentric.row(i) = p.barycentric;
+      }
+    }
+    return py::make_tuple(faces, barycentric);
+  }, py::arg("vertices"), py::arg("triangles"), py::arg("points"),
+     "Closest surface point of each point: (triangle int32 (k,), barycentric float64 (k,3)).");
+
+  m.def("quad_quality", [](const RowMatrix3d& V, const RowMatrix4i& Q) {
+    const QuadQualityResult r = quad_quality(QuadMesh{V, Q});
+    py::dict d;
+    d["inverted_quads"] = r.inverted_quads;
+    d["degenerate_quads"] = r.degenerate_quads;
+    d["min_scaled_jacobian"] = r.min_scaled_jacobian;
+    d["mean_angle_deviation"] = r.mean_angle_deviation;
+    d["per_quad_scaled_jacobian"] = py::array(py::cast(r.per_quad_scaled_jacobian));
+    return d;
+  }, py::arg("vertices"), py::arg("quads"),
+     "Shape quality of a quad mesh (docs/metrics.md): inverted and degenerate quad counts, minimum and "
+     "per-quad scaled Jacobian, mean |angle - 90| in degrees.");
 }
