@@ -23,8 +23,8 @@ try:
 except ImportError:  # plain Python: no UI, engine only
     _modules = ()
 else:
-    from . import bridge, properties, operators, panels  # noqa: F401
-    _modules = (properties, operators, panels)
+    from . import bridge, properties, operators, group_operators, panels  # noqa: F401
+    _modules = (properties, operators, group_operators, panels)
 
 
 def register():

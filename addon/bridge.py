@@ -14,6 +14,9 @@ from mathutils import Matrix
 
 RESULT_SUFFIX = ".polypipe"
 RESULT_TAG = "polypipe_source"      # custom property marking objects made by a PolyPipe run
+LAYOUT_TAG = "polypipe_layout"      # on a poly-pipe object: the group reference it follows ("" for its own)
+PLACED_ATTRIBUTE = "polypipe_placed"    # point attribute: where the core put each poly-pipe vertex
+PINNED_ATTRIBUTE = "polypipe_pinned"    # point attribute: 1 where the artist placed the vertex
 COUNT_KEYS = ("polypipe_vertices", "polypipe_quads", "polypipe_genus", "polypipe_rings")
 
 
@@ -64,6 +67,13 @@ def mesh_to_arrays(obj, use_modifiers=True, depsgraph=None):
     if m == 0:
         raise BridgeError("mesh '%s' has no faces" % obj.name)
     return co.astype(np.float64).reshape(n, 3), tri.reshape(m, 3)
+
+
+def mesh_vertices(me):
+    """Vertex coordinates of a Mesh datablock: float64 (n, 3)."""
+    co = np.empty(len(me.vertices) * 3, dtype=np.float32)
+    me.vertices.foreach_get("co", co)
+    return co.astype(np.float64).reshape(-1, 3)
 
 
 def mesh_data_snapshot(mesh):
@@ -131,6 +141,34 @@ def new_mesh_object(name, vertices, faces, collection=None, matrix_world=None, c
     return obj
 
 
+def put_mesh_object(obj, name, me, source, collection=None, context=None):
+    """Give ``obj`` (an earlier result, or None for a new object called ``name``) the new mesh data ``me``,
+    freeing its old data, and place it like ``source`` (its world matrix, no parent, in its first
+    collection unless ``collection``).  If this fails, nothing new is left behind (``me`` included)."""
+    created = None
+    try:
+        if obj is None:
+            obj = created = bpy.data.objects.new(name, me)
+            _target_collection(source, collection, context).objects.link(obj)
+        else:
+            old = obj.data
+            obj.data = me
+            if old is not None and old.users == 0:
+                bpy.data.meshes.remove(old)
+            if not obj.users_collection:
+                _target_collection(source, collection, context).objects.link(obj)
+    except BaseException:
+        if created is not None:
+            bpy.data.objects.remove(created)
+        bpy.data.meshes.remove(me)
+        raise
+    if me.name != name and name not in bpy.data.meshes:
+        me.name = name
+    obj.parent = None
+    obj.matrix_world = source.matrix_world.copy()
+    return obj
+
+
 def result_name(source):
     return source.name + RESULT_SUFFIX
 
@@ -143,12 +181,15 @@ def find_result_object(source):
     return None
 
 
-def quads_to_object(source, result, armature=None, collection=None, context=None):
+def quads_to_object(source, result, armature=None, collection=None, context=None, layout="", pinned=()):
     """Store a build result as the mesh object ``"<source>.polypipe"``.
 
     If a result object of an earlier run exists, its mesh data is replaced (no duplicate objects).
-    The object gets the source's world matrix, a face attribute ``polypipe_part`` (int), a point
-    attribute ``polypipe_center`` (vector) and custom properties with the counts."""
+    The object gets the source's world matrix, a face attribute ``polypipe_part`` (int), point
+    attributes ``polypipe_center`` (vector), ``polypipe_placed`` (the vertex positions as made, to see
+    later which ones the artist moved) and ``polypipe_pinned`` (1 at the ``pinned`` vertex indices: placed
+    by the artist), and custom properties with the counts and ``polypipe_layout`` (``layout``: the group
+    reference whose layout it follows, "" for its own)."""
     V = np.asarray(result["vertices"], dtype=np.float64).reshape(-1, 3)
     Q = np.asarray(result["quads"], dtype=np.int32).reshape(-1, 4)
     name = result_name(source)
@@ -161,23 +202,15 @@ def quads_to_object(source, result, armature=None, collection=None, context=None
     if centers is not None and len(centers) == len(me.vertices):
         attr = me.attributes.new("polypipe_center", 'FLOAT_VECTOR', 'POINT')
         attr.data.foreach_set("vector", np.ascontiguousarray(centers, dtype=np.float32).ravel())
+    attr = me.attributes.new(PLACED_ATTRIBUTE, 'FLOAT_VECTOR', 'POINT')
+    attr.data.foreach_set("vector", np.ascontiguousarray(V, dtype=np.float32).ravel())
+    flags = np.zeros(len(V), dtype=np.int32)
+    flags[np.asarray(list(pinned), dtype=np.int64)] = 1
+    me.attributes.new(PINNED_ATTRIBUTE, 'INT', 'POINT').data.foreach_set("value", flags)
 
-    obj = find_result_object(source)
-    if obj is not None:
-        old = obj.data
-        obj.data = me
-        if old.users == 0:
-            bpy.data.meshes.remove(old)
-        if not obj.users_collection:
-            _target_collection(source, collection, context).objects.link(obj)
-    else:
-        obj = bpy.data.objects.new(name, me)
-        _target_collection(source, collection, context).objects.link(obj)
-    if me.name != name and name not in bpy.data.meshes:
-        me.name = name
-    obj.parent = None
-    obj.matrix_world = source.matrix_world.copy()
+    obj = put_mesh_object(find_result_object(source), name, me, source, collection, context)
     obj[RESULT_TAG] = source.name
+    obj[LAYOUT_TAG] = layout
     obj["polypipe_armature"] = armature.name if armature is not None else ""
     obj["polypipe_vertices"] = len(me.vertices)
     obj["polypipe_quads"] = len(me.polygons)
@@ -189,6 +222,99 @@ def quads_to_object(source, result, armature=None, collection=None, context=None
     except (TypeError, ValueError):
         pass
     return obj
+
+
+def placed_vertices(pipe):
+    """``{vertex index: [x, y, z]}`` of a poly-pipe object's vertices the artist placed (feature
+    alignment): those moved away from where the core put them, and those pinned by an earlier run, at
+    their current positions (in the source mesh's frame: the poly-pipe has the source's transform)."""
+    _load_edit_mode(pipe)
+    me = pipe.data
+    n = len(me.vertices)
+    placed = me.attributes.get(PLACED_ATTRIBUTE)
+    if placed is None or len(placed.data) != n:
+        return {}
+    co = np.empty(n * 3, dtype=np.float32)
+    me.vertices.foreach_get("co", co)
+    made = np.empty(n * 3, dtype=np.float32)
+    placed.data.foreach_get("vector", made)
+    co, made = co.reshape(n, 3), made.reshape(n, 3)
+    pinned = np.zeros(n, dtype=np.int32)
+    flags = me.attributes.get(PINNED_ATTRIBUTE)
+    if flags is not None and len(flags.data) == n:
+        flags.data.foreach_get("value", pinned)
+    # both arrays are float32 copies of the same float64 numbers unless the vertex was moved
+    size = float(np.linalg.norm(made.max(axis=0) - made.min(axis=0))) if n else 0.0
+    moved = np.linalg.norm(co - made, axis=1) > 1e-6 * size
+    return {int(i): co[i].astype(np.float64).tolist() for i in np.flatnonzero(moved | (pinned != 0))}
+
+
+# ---------------------------------------------------------------------------------- vertex groups
+
+def vertex_group_weights(obj, use_modifiers=True, depsgraph=None):
+    """The vertex groups (skin weights) of a mesh object on the same vertices as :func:`mesh_to_arrays`
+    with the same arguments: ``(names list, weights float64 (n, k))``, 0 where a vertex is not in a group."""
+    names = [g.name for g in obj.vertex_groups]
+    if not names:
+        return [], None
+    _load_edit_mode(obj)
+    if use_modifiers:
+        owner = obj.evaluated_get(depsgraph or bpy.context.evaluated_depsgraph_get())
+        me = owner.to_mesh()
+    else:
+        owner = obj
+        me = obj.to_mesh()
+    try:
+        W = np.zeros((len(me.vertices), len(names)), dtype=np.float64)
+        for v in me.vertices:
+            for g in v.groups:
+                if g.group < len(names):
+                    W[v.index, g.group] = g.weight
+    finally:
+        owner.to_mesh_clear()
+    return names, W
+
+
+def set_vertex_groups(obj, names, weights, threshold=1e-6):
+    """Replace the vertex groups of ``obj`` by ``names`` with ``weights`` (n, k); entries at or below
+    ``threshold`` are left out."""
+    obj.vertex_groups.clear()
+    for k, name in enumerate(names):
+        group = obj.vertex_groups.new(name=name)
+        column = weights[:, k]
+        for i in np.flatnonzero(column > threshold):
+            group.add([int(i)], float(column[i]), 'REPLACE')
+
+
+def set_shape_keys(obj, keys):
+    """Give ``obj`` (with new mesh data: no keys yet) a basis and one relative shape key per
+    ``(name, vertices (n, 3))`` of ``keys``; returns the key blocks after the basis."""
+    obj.shape_key_add(name="Basis", from_mix=False)
+    blocks = []
+    for name, V in keys:
+        kb = obj.shape_key_add(name=name, from_mix=False)
+        if kb.name != name:
+            raise BridgeError("shape key '%s': Blender cannot use this name (too long or duplicate)" % name)
+        kb.data.foreach_set("co", np.ascontiguousarray(V, dtype=np.float32).ravel())
+        blocks.append(kb)
+    return blocks
+
+
+def keyframe_shape_keys(obj, keyframes):
+    """Replace the shape-key animation of ``obj`` by ``{key name: [(frame, value), ...]}``, linear
+    between keyframes."""
+    key = obj.data.shape_keys
+    if key.animation_data is not None:
+        key.animation_data_clear()
+    for name, points in keyframes.items():
+        kb = key.key_blocks[name]
+        for frame, value in points:
+            kb.value = value
+            kb.keyframe_insert("value", frame=frame)
+    if key.animation_data is not None and key.animation_data.action is not None:
+        for fc in key.animation_data.action.fcurves:
+            for kp in fc.keyframe_points:
+                kp.interpolation = 'LINEAR'
 
 
 # --------------------------------------------------------------------------------------- armatures

@@ -49,6 +49,7 @@ __all__ = [
     "read_mesh", "skeleton_from_json", "skeleton_to_json", "load_skeleton", "save_skeleton",
     "build_polypipe", "build_compatible_polypipes", "summary",
     "QUAD_DEFAULTS", "MAX_QUADS", "quadrangulate", "quadrangulate_compatible", "quad_metrics",
+    "check_placed_vertices", "locate_on_surface", "interpolate_on_surface", "quad_quality",
 ]
 
 DEFAULT_MERGE_TOLERANCE = 0.005
@@ -202,6 +203,26 @@ def check_bones(bones, model=""):
         if b["parent"] and b["parent"] not in seen:
             raise InputError("%sparent '%s' is not a bone of the skeleton"
                              % (_where(model, b["name"]), b["parent"]), model, b["name"])
+    return out
+
+
+def check_placed_vertices(placed, model=""):
+    """Return ``{int: [x, y, z]}`` from ``placed`` (a dict of poly-pipe vertex index -> position, or None).
+
+    These are the artist's placements of poly-pipe vertices (feature alignment): the core snaps each onto
+    the surface (closest point) instead of projecting it radially.  Indices are those of the poly-pipe's
+    ``vertices``; with a group, of the reference's layout (the same on every model)."""
+    if placed is None:
+        return {}
+    if not isinstance(placed, dict):
+        raise InputError("%splaced_vertices must be a dict {vertex index: (x, y, z)}, got %s"
+                         % (_where(model), type(placed).__name__), model)
+    out = {}
+    for index, position in placed.items():
+        if isinstance(index, (bool, np.bool_)) or not isinstance(index, numbers.Integral) or index < 0:
+            raise InputError("%splaced vertex index must be a non-negative integer, got %r"
+                             % (_where(model), index), model)
+        out[int(index)] = _point(position, "placed vertex %d" % index, model, None)
     return out
 
 
@@ -460,7 +481,8 @@ def _check_models(models, reference):
             raise InputError("model '%s': duplicate model name" % name, name)
         names.add(name)
         V, F = check_mesh(m["vertices"], m["triangles"], name)
-        checked.append({"name": name, "vertices": V, "triangles": F, "bones": check_bones(m["bones"], name)})
+        checked.append({"name": name, "vertices": V, "triangles": F, "bones": check_bones(m["bones"], name),
+                        "placed_vertices": check_placed_vertices(m.get("placed_vertices"), name)})
     ref = checked[int(reference)]
     ref_names = {b["name"] for b in ref["bones"]}
     for m in checked:
@@ -533,7 +555,8 @@ def _check_quad_result(res, model):
     return out
 
 
-def quadrangulate(vertices, triangles, bones, model="", options=None, progress=None, **overrides):
+def quadrangulate(vertices, triangles, bones, model="", options=None, progress=None, placed_vertices=None,
+                  **overrides):
     """Quadrangulate a closed triangle mesh along the poly-pipe of ``bones`` (the full pipeline: skeleton,
     poly-pipe, surface partition, parameterization, resampling, metrics).
 
@@ -542,7 +565,7 @@ def quadrangulate(vertices, triangles, bones, model="", options=None, progress=N
     thread running the core (the GIL is released in between, so another thread may poll or cancel);
     ``fraction`` runs from 0 to 1 over the whole run, ``stage`` is one of "skeleton", "poly-pipe",
     "partition", "parameterize", "relax", "resample", "metrics", "done".  Returning False raises
-    ``engine.CancelledError``.
+    ``engine.CancelledError``.  ``placed_vertices``: see :func:`check_placed_vertices`.
 
     Returns a dict:
 
@@ -569,8 +592,9 @@ def quadrangulate(vertices, triangles, bones, model="", options=None, progress=N
     checked = check_bones(bones, model)
     opts = check_options(options, model, **overrides)
     _check_edge_length(opts, V, F, model)
+    placed = check_placed_vertices(placed_vertices, model)
     callback, state = _wrap_progress(progress)
-    res = _call(native.load().quadrangulate, state, V, F, checked, model, opts, callback)
+    res = _call(native.load().quadrangulate, state, V, F, checked, model, opts, callback, placed)
     return _check_quad_result(res, model)
 
 
@@ -578,7 +602,8 @@ def quadrangulate_compatible(models, reference=0, options=None, progress=None, *
     """Quadrangulate several models with one quad layout: every result has the same ``quads`` array (and
     ``quad_patch``), so vertex ``i`` corresponds across models (blend shapes, morphing, transfer).
 
-    ``models``: list of dicts ``{"name", "vertices", "triangles", "bones"}`` with the same bone names;
+    ``models``: list of dicts ``{"name", "vertices", "triangles", "bones"}`` with the same bone names, and
+    optionally ``"placed_vertices"`` (see :func:`check_placed_vertices`);
     ``reference``: index of the model whose poly-pipe layout the others follow.  Options, overrides and
     ``progress`` as in :func:`quadrangulate` (one progress range for the whole group).  Returns a list of
     :func:`quadrangulate` result dicts, in the order of ``models``.
@@ -651,3 +676,41 @@ def quad_metrics(result):
             "valid": bool(_get(m, "validity", "valid", default=False)),
         })
     return out
+
+
+# ------------------------------------------------------------------------------- carrying data across
+
+def locate_on_surface(vertices, triangles, points, model=""):
+    """Where on the mesh each point is: ``(triangle int32 (k,), barycentric float64 (k, 3))`` of its
+    closest surface point.  Quad mesh vertices lie on their input surface, so this finds the triangle and
+    weights they were interpolated from."""
+    V, F = check_mesh(vertices, triangles, model)
+    P = np.asarray(points, dtype=np.float64).reshape(-1, 3)
+    if not np.isfinite(P).all():
+        raise InputError("%spoints must be finite" % _where(model), model)
+    faces, bary = native.load().locate_on_surface(V, F, np.ascontiguousarray(P))
+    return np.asarray(faces, dtype=np.int32), np.asarray(bary, dtype=np.float64).reshape(-1, 3)
+
+
+def interpolate_on_surface(triangles, faces, barycentric, values):
+    """Per-vertex ``values`` (n, k) of a mesh interpolated at surface locations (``faces``, ``barycentric``
+    as :func:`locate_on_surface` gives them): (len(faces), k), e.g. skin weights of a quad mesh."""
+    F = np.asarray(triangles, dtype=np.int64).reshape(-1, 3)
+    values = np.asarray(values, dtype=np.float64)
+    flat = values.ndim == 1
+    values = values.reshape(len(values), -1)
+    corners = values[F[np.asarray(faces, dtype=np.int64)]]        # (k, 3, c)
+    out = np.einsum("kj,kjc->kc", np.asarray(barycentric, dtype=np.float64), corners)
+    return out[:, 0] if flat else out
+
+
+def quad_quality(vertices, quads):
+    """Shape quality of a quad mesh (docs/metrics.md): ``inverted_quads``, ``degenerate_quads``,
+    ``min_scaled_jacobian``, ``mean_angle_deviation`` (degrees) and ``per_quad_scaled_jacobian`` (q,)."""
+    V = np.ascontiguousarray(vertices, dtype=np.float64).reshape(-1, 3)
+    Q = np.ascontiguousarray(quads, dtype=np.int32).reshape(-1, 4)
+    if Q.size and (Q.min() < 0 or Q.max() >= len(V)):
+        raise InputError("quads index past the %d vertices" % len(V))
+    res = dict(native.load().quad_quality(V, Q))
+    res["per_quad_scaled_jacobian"] = np.asarray(res["per_quad_scaled_jacobian"], dtype=np.float64)
+    return res

@@ -70,13 +70,16 @@ def resolve_armature(context, name="", mesh=None):
         return _typed(settings.armature, 'ARMATURE', "armature")
     arm = _pick(context, 'ARMATURE', "armature")
     if arm is None and mesh is not None:
-        # the armature deforming the mesh, if exactly one
-        arms = {m.object for m in mesh.modifiers if m.type == 'ARMATURE' and m.object is not None}
-        if mesh.parent is not None and mesh.parent.type == 'ARMATURE':
-            arms.add(mesh.parent)
-        if len(arms) == 1:
-            arm = arms.pop()
+        arm = deforming_armature(mesh)
     return arm
+
+
+def deforming_armature(mesh):
+    """The armature deforming (modifier) or parenting ``mesh``, if exactly one, else None."""
+    arms = {m.object for m in mesh.modifiers if m.type == 'ARMATURE' and m.object is not None}
+    if mesh.parent is not None and mesh.parent.type == 'ARMATURE':
+        arms.add(mesh.parent)
+    return arms.pop() if len(arms) == 1 else None
 
 
 def error_message(exc):
@@ -164,7 +167,7 @@ class _TargetOperator:
         return mesh, arm
 
 
-def _read_targets(mesh, arm, settings):
+def read_targets(mesh, arm, settings):
     """The mesh's (V, F) arrays and the armature's bones in the mesh's frame."""
     V, F = bridge.mesh_to_arrays(mesh, use_modifiers=settings.use_modifiers)
     return V, F, bridge.armature_to_bones(arm, mesh)
@@ -182,7 +185,7 @@ class POLYPIPE_OT_build_polypipe(_TargetOperator, bpy.types.Operator):
         progress = None
         try:
             mesh, arm = self._targets(context)
-            V, F, bones = _read_targets(mesh, arm, settings)
+            V, F, bones = read_targets(mesh, arm, settings)
             progress = _Progress(context)
             result = engine.build_polypipe(V, F, bones, model=mesh.name,
                                            merge_tolerance=settings.merge_tolerance, progress=progress)
@@ -235,11 +238,12 @@ def find_quads_object(source):
     return None
 
 
-def _collection_for(source, context):
-    if source.users_collection:
-        return source.users_collection[0]
-    context = context or bpy.context
-    return context.collection or context.scene.collection
+def add_patch_attribute(me, quad_patch):
+    """The face attribute ``polypipe_patch``: the poly-pipe quad (patch) each quad lies in."""
+    if len(quad_patch) != len(me.polygons):
+        raise RuntimeError("%d quad_patch entries for %d faces" % (len(quad_patch), len(me.polygons)))
+    attr = me.attributes.new(PATCH_ATTRIBUTE, 'INT', 'FACE')
+    attr.data.foreach_set("value", np.ascontiguousarray(quad_patch, dtype=np.int32))
 
 
 def quads_to_object(source, result, armature=None, options=None, context=None):
@@ -254,33 +258,12 @@ def quads_to_object(source, result, armature=None, options=None, context=None):
     name = quads_result_name(source)
     metrics = engine.quad_metrics(result)
     me = bridge.new_mesh_data(name, result["vertices"], result["quads"])
-    created = None
     try:
-        patch = result["quad_patch"]
-        if len(patch) != len(me.polygons):
-            raise RuntimeError("%d quad_patch entries for %d faces" % (len(patch), len(me.polygons)))
-        attr = me.attributes.new(PATCH_ATTRIBUTE, 'INT', 'FACE')
-        attr.data.foreach_set("value", np.ascontiguousarray(patch, dtype=np.int32))
-        obj = find_quads_object(source)
-        if obj is None:
-            obj = created = bpy.data.objects.new(name, me)
-            _collection_for(source, context).objects.link(obj)
-        else:
-            old = obj.data
-            obj.data = me
-            if old is not None and old.users == 0:
-                bpy.data.meshes.remove(old)
-            if not obj.users_collection:
-                _collection_for(source, context).objects.link(obj)
+        add_patch_attribute(me, result["quad_patch"])
     except BaseException:
-        if created is not None:
-            bpy.data.objects.remove(created)
         bpy.data.meshes.remove(me)
         raise
-    if me.name != name and name not in bpy.data.meshes:
-        me.name = name
-    obj.parent = None
-    obj.matrix_world = source.matrix_world.copy()
+    obj = bridge.put_mesh_object(find_quads_object(source), name, me, source, context=context)
     obj[bridge.RESULT_TAG] = source.name
     obj["polypipe_kind"] = QUADS_KIND
     obj["polypipe_armature"] = armature.name if armature is not None else ""
@@ -305,15 +288,15 @@ def _done_message(obj):
     return msg + ", %.1f s" % obj.get("polypipe_seconds", 0.0)
 
 
-class QuadJob:
-    """One ``engine.quadrangulate`` run on a worker thread (inputs are plain arrays; no bpy in the thread).
+class Job:
+    """``work(progress)`` run on a worker thread (it gets plain arrays; no bpy in the thread).
 
     ``stage``/``fraction`` follow the core's progress; :meth:`cancel` makes the next progress callback
     return False, so the core stops at its next safe point and the job ends with ``CancelledError`` in
     ``error``.  After :meth:`done` is true, exactly one of ``result`` and ``error`` is set."""
 
-    def __init__(self, vertices, triangles, bones, model="", options=None):
-        self._args = (vertices, triangles, bones)
+    def __init__(self, work, model="", options=None):
+        self._work = work
         self.model = model
         self.options = dict(options or {})
         self.stage = "starting"
@@ -321,7 +304,7 @@ class QuadJob:
         self.result = None
         self.error = None
         self._cancel = threading.Event()
-        self._thread = threading.Thread(target=self._run, name="polypipe-quadrangulate", daemon=True)
+        self._thread = threading.Thread(target=self._run, name="polypipe-job", daemon=True)
 
     def _progress(self, stage, fraction):
         self.stage = str(stage)
@@ -333,13 +316,11 @@ class QuadJob:
 
     def _run(self):
         try:
-            V, F, bones = self._args
-            self.result = engine.quadrangulate(V, F, bones, model=self.model, options=self.options,
-                                               progress=self._progress)
+            self.result = self._work(self._progress)
         except BaseException as exc:  # noqa: BLE001 - handed to the main thread
             self.error = exc
         finally:
-            self._args = None
+            self._work = None   # frees the input arrays
 
     def start(self):
         self._thread.start()
@@ -364,32 +345,47 @@ class QuadJob:
         return self.done()
 
 
-class POLYPIPE_OT_quadrangulate(_TargetOperator, bpy.types.Operator):
-    """Quadrangulate the mesh along the armature's poly-pipe into a semi-regular quad mesh (a new object
-    "<mesh>.quads"; the source is left unchanged). Esc or right-click cancels"""
-    bl_idname = "polypipe.quadrangulate"
-    bl_label = "Quadrangulate"
-    bl_options = {'REGISTER', 'UNDO'}
+def quad_work(vertices, triangles, bones, model="", options=None, placed_vertices=None):
+    """``work(progress)`` of a :class:`Job`: one ``engine.quadrangulate`` run."""
+    options = dict(options or {})
+    return lambda progress: engine.quadrangulate(vertices, triangles, bones, model=model, options=options,
+                                                 progress=progress, placed_vertices=placed_vertices)
+
+
+class QuadJob(Job):
+    """One ``engine.quadrangulate`` run on a worker thread."""
+
+    def __init__(self, vertices, triangles, bones, model="", options=None, placed_vertices=None):
+        super().__init__(quad_work(vertices, triangles, bones, model, options, placed_vertices), model, options)
+
+
+class JobOperator:
+    """Mix-in of operators that run the core on a worker thread: modal with progress in the header and
+    status bar, Esc or right-click cancels; synchronous from scripts and in background Blender.
+
+    Subclasses define ``_prepare(context) -> (what, work, keep)`` (main thread: read the scene and check;
+    ``what`` names the job in messages, ``work(progress)`` is the thread's call, ``keep`` anything
+    ``_store`` needs) and ``_store(context, result, keep) -> message`` (main thread: write objects)."""
 
     TIMER_STEP = 0.1
     PROGRESS_STEPS = 1000
-    running = None          # the QuadJob of the modal run in progress (one at a time)
+    running = None          # the Job of the modal run in progress (one at a time, for all such operators)
 
-    def _prepare(self, context):
-        settings = context.scene.polypipe
-        mesh, arm = self._targets(context, source_only=True)
-        options = engine.check_options(settings.quad_options(), mesh.name)
-        V, F, bones = _read_targets(mesh, arm, settings)
-        return mesh, arm, V, F, bones, options
+    def _stored(self, context, result, keep):
+        try:
+            message = self._store(context, result, keep)
+        except Exception as exc:  # noqa: BLE001
+            return _report_exception(self, exc)
+        self.report({'INFO'}, message)
+        return {'FINISHED'}
 
     # -------------------------------------------------------------------------- synchronous (background)
     def execute(self, context):
         progress = None
         try:
-            mesh, arm, V, F, bones, options = self._prepare(context)
+            _what, work, keep = self._prepare(context)
             progress = _Progress(context)
-            result = engine.quadrangulate(V, F, bones, model=mesh.name, options=options, progress=progress)
-            obj = quads_to_object(mesh, result, armature=arm, options=options, context=context)
+            result = work(progress)
         except Exception as exc:  # noqa: BLE001 - everything becomes a report, never a traceback dialog
             if is_cancelled(exc):
                 self.report({'WARNING'}, "PolyPipe: cancelled")
@@ -398,26 +394,23 @@ class POLYPIPE_OT_quadrangulate(_TargetOperator, bpy.types.Operator):
         finally:
             if progress is not None:
                 progress.end()
-        self.report({'INFO'}, _done_message(obj))
-        return {'FINISHED'}
+        return self._stored(context, result, keep)
 
     # ------------------------------------------------------------------------------ modal (interactive)
     def invoke(self, context, event):
         if bpy.app.background or getattr(context, "window", None) is None \
                 or context.window_manager is None:
             return self.execute(context)
-        job = type(self).running
+        job = JobOperator.running
         if job is not None and not job.done():
-            self.report({'WARNING'}, "PolyPipe: a quadrangulation is already running (Esc cancels it)")
+            self.report({'WARNING'}, "PolyPipe: a run is already running (Esc cancels it)")
             return {'CANCELLED'}
         try:
-            mesh, arm, V, F, bones, options = self._prepare(context)
+            self._what, work, self._keep = self._prepare(context)
         except Exception as exc:  # noqa: BLE001
             return _report_exception(self, exc)
-        self._mesh_name = mesh.name
-        self._armature_name = arm.name
-        self._job = QuadJob(V, F, bones, model=mesh.name, options=options).start()
-        type(self).running = self._job
+        self._job = Job(work, self._what).start()
+        JobOperator.running = self._job
         wm = context.window_manager
         self._window = context.window
         self._workspace = context.workspace
@@ -431,9 +424,9 @@ class POLYPIPE_OT_quadrangulate(_TargetOperator, bpy.types.Operator):
     def _text(self):
         job = self._job
         if job.cancel_requested:
-            return "PolyPipe: cancelling %s..." % self._mesh_name
-        return "PolyPipe: quadrangulating %s: %s %d%%  (Esc/right-click: cancel)" % (
-            self._mesh_name, job.stage, int(round(100.0 * job.fraction)))
+            return "PolyPipe: cancelling %s..." % self._what
+        return "PolyPipe: %s: %s %d%%  (Esc/right-click: cancel)" % (
+            self._what, job.stage, int(round(100.0 * job.fraction)))
 
     def _show(self, context):
         text = self._text()
@@ -477,8 +470,8 @@ class POLYPIPE_OT_quadrangulate(_TargetOperator, bpy.types.Operator):
                 getattr(target, method)(None)
             except (AttributeError, ReferenceError, RuntimeError, TypeError):
                 pass
-        if type(self).running is getattr(self, "_job", None):
-            type(self).running = None
+        if JobOperator.running is getattr(self, "_job", None):
+            JobOperator.running = None
 
     def modal(self, context, event):
         job = self._job
@@ -494,28 +487,13 @@ class POLYPIPE_OT_quadrangulate(_TargetOperator, bpy.types.Operator):
             return {'PASS_THROUGH'}
         job.join()
         self._end_ui(context)
-        return self._finish(context, job)
-
-    def _finish(self, context, job):
-        """Main thread, after the worker ended: report, and create the object on success."""
         # cancelled, or asked to cancel after the core's last safe point: either way no object
         if job.cancelled or (job.cancel_requested and job.error is None):
             self.report({'WARNING'}, "PolyPipe: cancelled")
             return {'CANCELLED'}
         if job.error is not None:
             return _report_exception(self, job.error)
-        mesh = bpy.data.objects.get(self._mesh_name)
-        if mesh is None or mesh.type != 'MESH':
-            self.report({'ERROR'}, "PolyPipe: mesh '%s' disappeared while it was being quadrangulated"
-                        % self._mesh_name)
-            return {'CANCELLED'}
-        arm = bpy.data.objects.get(self._armature_name)
-        try:
-            obj = quads_to_object(mesh, job.result, armature=arm, options=job.options, context=context)
-        except Exception as exc:  # noqa: BLE001
-            return _report_exception(self, exc)
-        self.report({'INFO'}, _done_message(obj))
-        return {'FINISHED'}
+        return self._stored(context, job.result, self._keep)
 
     def cancel(self, context):
         # Blender ends the modal run (window closed, file loaded): stop the worker, leave the scene alone.
@@ -523,6 +501,46 @@ class POLYPIPE_OT_quadrangulate(_TargetOperator, bpy.types.Operator):
         if job is not None:
             job.cancel()
         self._end_ui(context)
+
+
+def existing_object(name, type_='MESH'):
+    """The object called ``name`` (read again after a modal run: the scene may have changed meanwhile)."""
+    obj = bpy.data.objects.get(name)
+    if obj is None or obj.type != type_:
+        raise TargetError("'%s' disappeared while PolyPipe was working on it" % name)
+    return obj
+
+
+def placed_vertices(source, layout=""):
+    """The artist's placements on the poly-pipe object of ``source`` made with ``layout`` (the reference
+    model's name; "" for its own), as ``engine`` takes them; {} if there is no such object."""
+    pipe = bridge.find_result_object(source)
+    if pipe is None or pipe.get(bridge.LAYOUT_TAG, "") != layout:
+        return {}
+    return bridge.placed_vertices(pipe)
+
+
+class POLYPIPE_OT_quadrangulate(JobOperator, _TargetOperator, bpy.types.Operator):
+    """Quadrangulate the mesh along the armature's poly-pipe into a semi-regular quad mesh (a new object
+    "<mesh>.quads"; the source is left unchanged). Vertices moved on the "<mesh>.polypipe" object are
+    kept (snapped onto the surface). Esc or right-click cancels"""
+    bl_idname = "polypipe.quadrangulate"
+    bl_label = "Quadrangulate"
+    bl_options = {'REGISTER', 'UNDO'}
+
+    def _prepare(self, context):
+        settings = context.scene.polypipe
+        mesh, arm = self._targets(context, source_only=True)
+        options = engine.check_options(settings.quad_options(), mesh.name)
+        V, F, bones = read_targets(mesh, arm, settings)
+        work = quad_work(V, F, bones, mesh.name, options, placed_vertices(mesh))
+        return "quadrangulating %s" % mesh.name, work, (mesh.name, arm.name, options)
+
+    def _store(self, context, result, keep):
+        mesh_name, arm_name, options = keep
+        obj = quads_to_object(existing_object(mesh_name), result, armature=bpy.data.objects.get(arm_name),
+                              options=options, context=context)
+        return _done_message(obj)
 
 
 def _default_json_name(context):

@@ -2,7 +2,7 @@
 
 import bpy
 
-from . import bridge, native, operators
+from . import bridge, group, native, operators
 
 
 class _SidebarPanel:
@@ -142,7 +142,7 @@ class POLYPIPE_PT_quadrangulate(_SidebarPanel, bpy.types.Panel):
         row.enabled = settings.compute_metrics
         row.prop(settings, "distance_samples")
 
-        job = operators.POLYPIPE_OT_quadrangulate.running
+        job = operators.JobOperator.running
         if job is not None and not job.done():
             box = layout.box()
             box.label(text="%s: %d%%" % (job.stage, int(round(100.0 * job.fraction))), icon='TIME')
@@ -161,6 +161,76 @@ class POLYPIPE_PT_quadrangulate(_SidebarPanel, bpy.types.Panel):
                 grid.label(text=text)
             if "polypipe_hausdorff" not in obj:
                 box.label(text="Metrics not computed")
+
+
+class POLYPIPE_UL_group(bpy.types.UIList):
+    """A row of the group list: mesh, armature, and a mark on the reference."""
+
+    def draw_item(self, context, layout, _data, item, _icon, _active_data, _active_prop, index=0):
+        row = layout.row(align=True)
+        ref = index == context.scene.polypipe.group_reference
+        row.label(text="", icon='PINNED' if ref else 'DOT')
+        row.prop(item, "mesh", text="")
+        row.prop(item, "armature", text="")
+
+
+def _morph_object(context):
+    """The morph object to show: the active object if it is one, else the group reference's."""
+    obj = context.active_object
+    if group.is_morph(obj):
+        return obj
+    settings = context.scene.polypipe
+    if 0 <= settings.group_reference < len(settings.group):
+        mesh = settings.group[settings.group_reference].mesh
+        if mesh is not None:
+            found = bpy.data.objects.get(mesh.name + group.MORPH_SUFFIX)
+            return found if group.is_morph(found) else None
+    return None
+
+
+class POLYPIPE_PT_group(_SidebarPanel, bpy.types.Panel):
+    bl_label = "Compatible Group"
+    bl_idname = "POLYPIPE_PT_group"
+    bl_parent_id = "POLYPIPE_PT_main"
+
+    def draw(self, context):
+        layout = self.layout
+        settings = context.scene.polypipe
+        row = layout.row()
+        row.template_list("POLYPIPE_UL_group", "", settings, "group", settings, "group_index", rows=3)
+        col = row.column(align=True)
+        col.operator("polypipe.group_add", icon='ADD', text="")
+        col.operator("polypipe.group_remove", icon='REMOVE', text="")
+        col.operator("polypipe.group_set_reference", icon='PINNED', text="")
+        layout.label(text="Density and smoothing: Quadrangulate settings")
+        layout.prop(settings, "transfer_vertex_groups")
+        layout.prop(settings, "make_morph")
+        col = layout.column(align=True)
+        col.enabled = settings.make_morph
+        col.prop(settings, "animate_morph")
+        row = col.row(align=True)
+        row.enabled = settings.animate_morph
+        row.prop(settings, "morph_frame_start")
+        row.prop(settings, "morph_frame_end")
+
+        job = operators.JobOperator.running
+        if job is not None and not job.done():
+            box = layout.box()
+            box.label(text="%s: %d%%" % (job.stage, int(round(100.0 * job.fraction))), icon='TIME')
+            box.label(text="Esc or right-click cancels")
+        row = layout.row()
+        row.scale_y = 1.4
+        row.operator("polypipe.quadrangulate_group", icon='MOD_REMESH')
+
+        obj = _morph_object(context)
+        if obj is not None:
+            box = layout.box()
+            box.label(text="Morph: " + obj.name, icon='SHAPEKEY_DATA')
+            models = group.morph_models(obj)
+            box.label(text="%d models, %d quads" % (len(models), len(obj.data.polygons)))
+            box.operator("polypipe.animate_morph", icon='KEYFRAME')
+        layout.label(text="Move poly-pipe vertices onto features and rerun:")
+        layout.label(text="the quads follow, all models stay compatible.")
 
 
 class POLYPIPE_PT_bone_axes(_SidebarPanel, bpy.types.Panel):
@@ -184,7 +254,8 @@ class POLYPIPE_PT_bone_axes(_SidebarPanel, bpy.types.Panel):
         layout.label(text="or none for the most collinear pair.")
 
 
-_classes = (POLYPIPE_PT_main, POLYPIPE_PT_quadrangulate, POLYPIPE_PT_bone_axes)
+_classes = (POLYPIPE_PT_main, POLYPIPE_PT_quadrangulate, POLYPIPE_UL_group, POLYPIPE_PT_group,
+            POLYPIPE_PT_bone_axes)
 
 
 def register():

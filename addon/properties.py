@@ -2,7 +2,7 @@
 settings."""
 
 import bpy
-from bpy.props import BoolProperty, FloatProperty, IntProperty, PointerProperty
+from bpy.props import BoolProperty, CollectionProperty, FloatProperty, IntProperty, PointerProperty
 
 from . import engine
 
@@ -24,6 +24,16 @@ def _poll_mesh(_self, obj):
 
 def _poll_armature(_self, obj):
     return obj.type == 'ARMATURE'
+
+
+class PolyPipeGroupModel(bpy.types.PropertyGroup):
+    """One (mesh, armature) pair of a compatible group."""
+
+    mesh: PointerProperty(name="Mesh", type=bpy.types.Object, poll=_poll_mesh,
+                          description="A model of the group (closed triangle or polygon mesh)")
+    armature: PointerProperty(name="Armature", type=bpy.types.Object, poll=_poll_armature,
+                              description="Its skeleton: the same bone names and connectivity on every "
+                                          "model of the group")
 
 
 class PolyPipeSettings(bpy.types.PropertyGroup):
@@ -67,6 +77,28 @@ class PolyPipeSettings(bpy.types.PropertyGroup):
         description="Random points per surface for the Hausdorff and RMS distances (more: slower, "
                     "more exact)")
 
+    # Compatible group (Quadrangulate Group; density and smoothing are the Quadrangulate settings above)
+    group: CollectionProperty(type=PolyPipeGroupModel, name="Group",
+                              description="(mesh, armature) pairs quadrangulated with one quad layout")
+    group_index: IntProperty(name="Active Model", default=0, min=0,
+                             description="The selected row of the group list")
+    group_reference: IntProperty(
+        name="Reference", default=0, min=0,
+        description="Row of the model whose poly-pipe layout the others follow; its quad mesh is the "
+                    "morph object's basis")
+    make_morph: BoolProperty(
+        name="Morph Object", default=True,
+        description="Also make one mesh with the reference's quads as basis and a shape key per model")
+    transfer_vertex_groups: BoolProperty(
+        name="Transfer Vertex Groups", default=True,
+        description="Give each quad mesh its source's vertex groups (skin weights) and bind the morph "
+                    "object to the reference armature")
+    animate_morph: BoolProperty(
+        name="Keyframe Sequence", default=False,
+        description="Keyframe the morph object's shape keys to go through the models in list order")
+    morph_frame_start: IntProperty(name="Start", default=1, description="Frame of the first model")
+    morph_frame_end: IntProperty(name="End", default=100, description="Frame of the last model")
+
     def quad_options(self):
         """The engine options these settings stand for (checked by engine.check_options)."""
         opts = {
@@ -82,7 +114,7 @@ class PolyPipeSettings(bpy.types.PropertyGroup):
         return opts
 
 
-_classes = (PolyPipeSettings,)
+_classes = (PolyPipeGroupModel, PolyPipeSettings)
 
 
 def register():

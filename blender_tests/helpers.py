@@ -140,6 +140,27 @@ def skeleton_fixtures():
     return out
 
 
+GROUP_FOLDERS = ("quadruped", "humanoid")   # first one with enough models wins
+
+
+def group_fixture(min_models=5):
+    """``(folder, [(model, mesh_path, skeleton_path)])``: the first group of data/skeletons/<folder>/
+    (GROUP_FOLDERS) with at least ``min_models`` models whose meshes are available, else the largest."""
+    best = (None, [])
+    for folder in GROUP_FOLDERS:
+        rows = []
+        for p in sorted(glob.glob(os.path.join(SKELETON_DIR, folder, "*.json"))):
+            name = os.path.splitext(os.path.basename(p))[0]
+            m = mesh_path(name + ".off")
+            if m:
+                rows.append((name, m, p))
+        if len(rows) >= min_models:
+            return folder, rows
+        if len(rows) > len(best[1]):
+            best = (folder, rows)
+    return best
+
+
 def bone(name, head, tail, parent="", axis_head=False, axis_tail=False):
     return {"name": name, "head": [float(x) for x in head], "tail": [float(x) for x in tail],
             "parent": parent, "axis_head": axis_head, "axis_tail": axis_tail}

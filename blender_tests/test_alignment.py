@@ -1,0 +1,99 @@
+"""Feature alignment (paper, Fig. 8) in Blender: after a group run, moving one vertex of a model's
+"<mesh>.polypipe" object and running again puts a patch corner of that model's quad mesh where the vertex
+was moved to (snapped onto the surface), leaves the other poly-pipe vertices where they were, keeps every
+model's faces identical, and keeps the vertex pinned on later runs.  Group: CGAL homer and a moved,
+scaled copy of it (small, so two runs stay short)."""
+
+import os
+
+import bpy
+import numpy as np
+from mathutils import Matrix, Vector
+
+import helpers
+
+FAST = {"target_quads": 1500, "smoothing_iterations": 5, "compute_metrics": False}
+MOVED = 7   # the poly-pipe vertex the artist drags
+
+
+def _faces(me):
+    loops = np.empty(len(me.loops), dtype=np.int32)
+    me.loops.foreach_get("vertex_index", loops)
+    return loops
+
+
+class TestFeatureAlignment(helpers.BlenderTestCase):
+    def setUp(self):
+        super().setUp()
+        helpers.require_native(self)
+        path = helpers.require_mesh(self, "homer.off")
+        skeleton = os.path.join(helpers.SKELETON_DIR, "humanoid", "homer.json")
+        self.bridge = helpers.addon_module("bridge")
+        self.engine = helpers.addon_module("engine")
+        bones = self.engine.load_skeleton(skeleton)["bones"]
+        s = bpy.context.scene.polypipe
+        for key, value in FAST.items():
+            setattr(s, key, value)
+        s.make_morph = False
+        self.meshes = []
+        for name, matrix in (("homer", Matrix()), ("homer_big", Matrix.Translation((2.0, 0.0, 0.0))
+                                                    @ Matrix.Diagonal((1.3, 1.1, 1.2, 1.0)))):
+            mesh = helpers.load_off_object(path, name=name)
+            mesh.data.transform(matrix)           # a differently shaped model in its own file frame
+            moved = [dict(b, head=list(matrix @ Vector(b["head"])), tail=list(matrix @ Vector(b["tail"])))
+                     for b in bones]
+            arm = self.bridge.bones_to_armature(moved, name=name + ".rig", mesh_obj=mesh)
+            row = s.group.add()
+            row.mesh, row.armature = mesh, arm
+            self.meshes.append(mesh)
+
+    def tearDown(self):
+        s = bpy.context.scene.polypipe
+        s.group.clear()
+        for key in list(FAST) + ["make_morph"]:
+            s.property_unset(key)
+        super().tearDown()
+
+    def _run(self):
+        self.assertEqual(bpy.ops.polypipe.quadrangulate_group(), {'FINISHED'})
+        return [bpy.data.objects[m.name + ".quads"] for m in self.meshes]
+
+    def test_moved_vertex_leads_the_quads_and_stays_pinned(self):
+        self._run()
+        pipe = bpy.data.objects["homer_big.polypipe"]
+        before = self.bridge.mesh_vertices(pipe.data)
+        diag = float(np.linalg.norm(before.max(0) - before.min(0)))
+        # drag the vertex a third of the way to the far corner of one of its quads (off the surface)
+        quad = next(p for p in pipe.data.polygons if MOVED in p.vertices)
+        corners = list(quad.vertices)
+        far = corners[(corners.index(MOVED) + 2) % 4]
+        target = before[MOVED] + (before[far] - before[MOVED]) / 3.0
+        pipe.data.vertices[MOVED].co = target
+        old_quads = self.bridge.mesh_vertices(bpy.data.objects["homer_big.quads"].data)
+
+        quads = self._run()
+        pipe = bpy.data.objects["homer_big.polypipe"]
+        after = self.bridge.mesh_vertices(pipe.data)
+        # snapped: the closest point of the model's surface to where it was dragged
+        V, F = self.bridge.mesh_to_arrays(self.meshes[1])
+        face, bary = self.engine.locate_on_surface(V, F, target[None, :])
+        snapped = bary[0] @ V[F[face[0]]]
+        self.assertLess(float(np.linalg.norm(after[MOVED] - snapped)), 1e-6 * diag)
+        self.assertGreater(float(np.linalg.norm(after[MOVED] - before[MOVED])), 1e-3 * diag)
+        others = np.arange(len(after)) != MOVED
+        self.assertLess(float(np.abs(after[others] - before[others]).max()), 1e-6 * diag,
+                        "the other poly-pipe vertices moved")
+        pinned = np.empty(len(after), dtype=np.int32)
+        pipe.data.attributes[self.bridge.PINNED_ATTRIBUTE].data.foreach_get("value", pinned)
+        self.assertEqual(list(np.flatnonzero(pinned)), [MOVED])
+        # a patch corner of the quad mesh sits there now, and did not before
+        new_quads = self.bridge.mesh_vertices(quads[1].data)
+        self.assertLess(float(np.linalg.norm(new_quads - after[MOVED], axis=1).min()), 1e-5 * diag)
+        self.assertGreater(float(np.linalg.norm(old_quads - after[MOVED], axis=1).min()), 1e-3 * diag)
+        # still compatible
+        np.testing.assert_array_equal(_faces(quads[0].data), _faces(quads[1].data))
+
+        # a third run keeps the placement (the vertex is pinned, not reset to its radial projection)
+        self._run()
+        again = self.bridge.mesh_vertices(bpy.data.objects["homer_big.polypipe"].data)
+        self.assertLess(float(np.abs(again - after).max()), 1e-6 * diag)

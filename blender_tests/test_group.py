@@ -1,0 +1,330 @@
+"""Quadrangulate Group on real CGAL models of one kind (data/skeletons/quadruped/ when it has five or more
+models with meshes, else the humanoid group man/armadillo/homer): identical face arrays, one shape key per
+model on the morph object, each key at 1 reproducing its model's quad mesh, the morph at 0.5 adding no
+inverted quad, the keyframed sequence, skin weights transferred from the reference (Blender's automatic
+weights) deforming the morph object with the reference armature, sources byte-identical, settings saved
+with the .blend; errors name the model and bone."""
+
+import os
+import tempfile
+import unittest
+
+import bpy
+import numpy as np
+from mathutils import Matrix
+
+import helpers
+
+# ~2000 quads per model and few relaxation sweeps keep the group run short
+FAST = {"target_quads": 2000, "smoothing_iterations": 5, "distance_samples": 20000}
+FRAMES = (1, 41)
+POSED_BONE_ANGLE = 0.6   # radians
+
+
+def _faces(me):
+    totals = np.empty(len(me.polygons), dtype=np.int32)
+    me.polygons.foreach_get("loop_total", totals)
+    loops = np.empty(len(me.loops), dtype=np.int32)
+    me.loops.foreach_get("vertex_index", loops)
+    return totals, loops
+
+
+def _evaluated_vertices(obj):
+    """Vertex positions of ``obj`` after shape keys and modifiers (local frame)."""
+    dg = bpy.context.evaluated_depsgraph_get()
+    dg.update()
+    ev = obj.evaluated_get(dg)
+    me = ev.to_mesh()
+    try:
+        return helpers.addon_module("bridge").mesh_vertices(me)
+    finally:
+        ev.to_mesh_clear()
+
+
+def _diagonal(V):
+    return float(np.linalg.norm(V.max(axis=0) - V.min(axis=0)))
+
+
+def _set_keys(obj, values):
+    for kb in obj.data.shape_keys.key_blocks[1:]:
+        kb.value = values.get(kb.name, 0.0)
+
+
+def _rig(rows, settings, bridge, engine):
+    """Mesh and armature objects for ``rows`` (placed side by side), listed in the group settings."""
+    pairs = []
+    for i, (name, mesh_path, skeleton_path) in enumerate(rows):
+        place = Matrix.Translation((3.0 * i, 0.0, 0.0))
+        mesh = helpers.load_off_object(mesh_path, name=name, matrix_world=place)
+        bones = engine.load_skeleton(skeleton_path)["bones"]
+        arm = bridge.bones_to_armature(bones, name=name + ".rig", mesh_obj=mesh)
+        row = settings.group.add()
+        row.mesh, row.armature = mesh, arm
+        pairs.append((mesh, arm))
+    return pairs
+
+
+def _auto_weights(mesh, arm):
+    """Blender's automatic (bone heat) skin weights on ``mesh`` from ``arm``, as an artist would."""
+    for o in bpy.context.selected_objects:
+        o.select_set(False)
+    mesh.select_set(True)
+    arm.select_set(True)
+    bpy.context.view_layer.objects.active = arm
+    bpy.ops.object.parent_set(type='ARMATURE_AUTO')
+
+
+class TestGroupRun(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        if helpers.INSTALL_ERROR:
+            raise unittest.SkipTest("add-on not installed")
+        native = helpers.addon_module("native")
+        if not native.available(retry=True):
+            raise unittest.SkipTest("native module unavailable (see test_addon)")
+        helpers.clear_scene()
+        cls.bridge = helpers.addon_module("bridge")
+        cls.engine = helpers.addon_module("engine")
+        cls.folder, rows = helpers.group_fixture(5)
+        if len(rows) < 2:
+            raise unittest.SkipTest("no group fixture with meshes available")
+        print("test_group: group '%s' of %d models: %s" % (cls.folder, len(rows),
+                                                          ", ".join(r[0] for r in rows)))
+        s = bpy.context.scene.polypipe
+        for key, value in FAST.items():
+            setattr(s, key, value)
+        s.make_morph = s.transfer_vertex_groups = s.animate_morph = True
+        s.morph_frame_start, s.morph_frame_end = FRAMES
+        cls.pairs = _rig(rows, s, cls.bridge, cls.engine)
+        cls.reference = 1
+        s.group_reference = cls.reference
+        _auto_weights(*cls.pairs[cls.reference])
+        cls.snapshots = [cls.bridge.mesh_data_snapshot(m.data) for m, _ in cls.pairs]
+        cls.weights = cls.bridge.vertex_group_weights(cls.pairs[cls.reference][0])
+        cls.names = [m.name for m, _ in cls.pairs]
+        cls.status = bpy.ops.polypipe.quadrangulate_group()
+        cls.quads = [bpy.data.objects.get(n + ".quads") for n in cls.names]
+        cls.morph = bpy.data.objects.get(cls.names[cls.reference] + ".morph")
+
+    @classmethod
+    def tearDownClass(cls):
+        s = bpy.context.scene.polypipe
+        s.group.clear()
+        for key in list(FAST) + ["make_morph", "transfer_vertex_groups", "animate_morph",
+                                 "morph_frame_start", "morph_frame_end", "group_reference"]:
+            s.property_unset(key)
+        helpers.clear_scene()
+
+    def setUp(self):
+        self.assertEqual(self.status, {'FINISHED'})
+        self.assertTrue(all(q is not None for q in self.quads))
+        self.assertIsNotNone(self.morph)
+        _set_keys(self.morph, {})
+
+    def test_identical_face_arrays_and_valid_meshes(self):
+        ref = _faces(self.quads[self.reference].data)
+        for q in self.quads:
+            with self.subTest(q.name):
+                totals, loops = _faces(q.data)
+                self.assertTrue((totals == 4).all())
+                np.testing.assert_array_equal(totals, ref[0])
+                np.testing.assert_array_equal(loops, ref[1])
+                self.assertEqual(q["polypipe_genus"], 0)
+                # the single-model run's measured fidelity (docs/results.md) at this density
+                self.assertLess(q["polypipe_hausdorff"], 0.04)
+                self.assertLess(q["polypipe_rms"], 0.004)
+        self.assertGreaterEqual(len(self.quads[0].data.polygons), 1000)
+
+    def test_sources_unchanged_and_poly_pipes_made(self):
+        for (mesh, arm), before in zip(self.pairs, self.snapshots):
+            with self.subTest(mesh.name):
+                after = self.bridge.mesh_data_snapshot(mesh.data)
+                for k in before:
+                    self.assertEqual(before[k].tobytes(), after[k].tobytes(), k)
+                pipe = bpy.data.objects[mesh.name + ".polypipe"]
+                self.assertEqual(pipe["polypipe_layout"], self.names[self.reference])
+
+    def test_one_shape_key_per_model_reproducing_its_quad_mesh(self):
+        blocks = self.morph.data.shape_keys.key_blocks
+        others = [n for i, n in enumerate(self.names) if i != self.reference]
+        self.assertEqual([kb.name for kb in blocks][1:], others)
+        np.testing.assert_array_equal(_faces(self.morph.data)[1], _faces(self.quads[0].data)[1])
+        key_anim = self.morph.data.shape_keys.animation_data
+        action = key_anim.action if key_anim else None
+        if key_anim:
+            key_anim.action = None    # the sequence would drive the values
+        try:
+            for name, quads in zip(self.names, self.quads):
+                with self.subTest(name):
+                    _set_keys(self.morph, {name: 1.0})
+                    got = _evaluated_vertices(self.morph)
+                    want = self.bridge.mesh_vertices(quads.data)
+                    tol = 1e-6 * _diagonal(want)
+                    self.assertLessEqual(float(np.abs(got - want).max()), tol)
+        finally:
+            if key_anim:
+                key_anim.action = action
+
+    def test_half_way_morph_adds_no_inverted_quad(self):
+        other = 0 if self.reference != 0 else 1
+        A = self.bridge.mesh_vertices(self.quads[self.reference].data)
+        B = self.bridge.mesh_vertices(self.quads[other].data)
+        Q = _faces(self.quads[0].data)[1].reshape(-1, 4)
+        q = self.engine.quad_quality
+        inverted = [set(np.flatnonzero(q(V, Q)["per_quad_scaled_jacobian"] < 0)) for V in (A, B)]
+        half = set(np.flatnonzero(q(0.5 * (A + B), Q)["per_quad_scaled_jacobian"] < 0))
+        print("test_group: inverted quads %s %d, %s %d, half-way morph %d (%d new)"
+              % (self.names[self.reference], len(inverted[0]), self.names[other], len(inverted[1]),
+                 len(half), len(half - inverted[0] - inverted[1])))
+        self.assertEqual(half - inverted[0] - inverted[1], set(),
+                         "the morph at 0.5 inverts quads that neither model has inverted")
+
+    def test_keyframed_sequence_visits_models_in_order(self):
+        scene = bpy.context.scene
+        start, end = FRAMES
+        step = (end - start) / (len(self.names) - 1)
+
+        def keys_at(frame):
+            scene.frame_set(int(frame), subframe=frame - int(frame))
+            return {kb.name: kb.value for kb in self.morph.data.shape_keys.key_blocks[1:]}
+        try:
+            for i, name in enumerate(self.names):
+                for key, value in keys_at(start + i * step).items():
+                    self.assertAlmostEqual(value, 1.0 if key == name else 0.0, places=5, msg=(i, key))
+            half = keys_at(start + 0.5 * step)
+            for key, value in half.items():
+                self.assertAlmostEqual(value, 0.5 if key in self.names[:2] else 0.0, places=4, msg=key)
+        finally:
+            scene.frame_set(1)
+
+    def test_reference_weights_deform_the_morph_object(self):
+        groups, W = self.weights
+        self.assertTrue(groups, "automatic weights gave the reference no vertex groups")
+        mod = self.morph.modifiers.get("PolyPipe Armature")
+        arm = self.pairs[self.reference][1]
+        self.assertIsNotNone(mod)
+        self.assertIs(mod.object, arm)
+        self.assertEqual(sorted(g.name for g in self.morph.vertex_groups), sorted(groups))
+        key_anim = self.morph.data.shape_keys.animation_data
+        action = key_anim.action
+        key_anim.action = None
+        _set_keys(self.morph, {})
+        rest = _evaluated_vertices(self.morph)
+        # the bone that alone moves most morph vertices; rotating it must carry them rigidly
+        names = [g.name for g in self.morph.vertex_groups]
+        morph_w = np.zeros((len(rest), len(names)))
+        for v in self.morph.data.vertices:
+            for g in v.groups:
+                morph_w[v.index, g.group] = g.weight
+        # the Armature modifier normalizes the weights of each vertex
+        total = morph_w.sum(axis=1, keepdims=True)
+        full = morph_w > 0.999 * np.maximum(total, 1e-12)
+        k = int(np.argmax(full.sum(axis=0)))
+        bone = names[k]
+        owned = full[:, k]
+        untouched = total[:, 0] > 0.0
+        pb = arm.pose.bones[bone]
+        chain = {bone} | {c.name for c in pb.children_recursive}
+        untouched &= morph_w[:, [names.index(c) for c in chain if c in names]].sum(axis=1) == 0.0
+        self.assertGreater(int(owned.sum()), 20, bone)
+        try:
+            pb.rotation_mode = 'XYZ'
+            pb.rotation_euler = (POSED_BONE_ANGLE, 0.0, 0.0)
+            posed = _evaluated_vertices(self.morph)
+            # the bone's skinning matrix taken to the morph object's frame
+            to_arm = np.linalg.inv(np.array(arm.matrix_world)) @ np.array(self.morph.matrix_world)
+            M = np.linalg.inv(to_arm) @ np.array(pb.matrix) @ np.linalg.inv(np.array(pb.bone.matrix_local)) \
+                @ to_arm
+        finally:
+            pb.rotation_euler = (0.0, 0.0, 0.0)
+            key_anim.action = action
+        want = rest[owned] @ M[:3, :3].T + M[:3, 3]
+        diag = _diagonal(rest)
+        moved = np.linalg.norm(posed[owned] - rest[owned], axis=1)
+        print("test_group: bone %s owns %d morph vertices, moved up to %.3g (diagonal %.3g)"
+              % (bone, int(owned.sum()), float(moved.max()), diag))
+        self.assertGreater(float(moved.max()), 1e-3 * diag)
+        self.assertLess(float(np.abs(posed[owned] - want).max()), 1e-4 * diag)
+        if untouched.any():
+            self.assertLess(float(np.abs(posed[untouched] - rest[untouched]).max()), 1e-6 * diag)
+
+    def test_settings_saved_with_the_blend(self):
+        with tempfile.TemporaryDirectory() as tmp:
+            path = os.path.join(tmp, "group.blend")
+            bpy.ops.wm.save_as_mainfile(filepath=path, copy=True)
+            with bpy.data.libraries.load(path, link=True) as (src, dst):
+                dst.scenes = list(src.scenes)
+            try:
+                settings = dst.scenes[0].polypipe
+                self.assertEqual([r.mesh.name for r in settings.group], self.names)
+                self.assertEqual([r.armature.name for r in settings.group], [a.name for _, a in self.pairs])
+                self.assertEqual(settings.group_reference, self.reference)
+                self.assertEqual((settings.morph_frame_start, settings.morph_frame_end), FRAMES)
+            finally:
+                bpy.data.libraries.remove(bpy.data.libraries[os.path.basename(path)])
+
+
+class TestGroupErrors(helpers.BlenderTestCase):
+    def setUp(self):
+        super().setUp()
+        helpers.require_native(self)
+        self.bridge = helpers.addon_module("bridge")
+        self.engine = helpers.addon_module("engine")
+        _folder, rows = helpers.group_fixture(2)
+        if len(rows) < 2:
+            self.skipTest("no group fixture with meshes available")
+        self.settings = bpy.context.scene.polypipe
+        self.pairs = _rig(rows[:2], self.settings, self.bridge, self.engine)
+
+    def tearDown(self):
+        self.settings.group.clear()
+        super().tearDown()
+
+    def test_renamed_bone_names_model_and_bone(self):
+        mesh, arm = self.pairs[1]
+        bone = arm.data.bones[0]
+        old = bone.name
+        bone.name = old + "_renamed"
+        objects = set(bpy.data.objects.keys())
+        with self.assertRaises(RuntimeError) as cm:
+            bpy.ops.polypipe.quadrangulate_group()
+        msg = str(cm.exception)
+        self.assertIn("PolyPipe", msg)
+        self.assertIn("'%s'" % mesh.name, msg)
+        self.assertIn(old, msg)
+        self.assertNotIn("internal error", msg)
+        self.assertEqual(set(bpy.data.objects.keys()), objects)
+
+    def test_too_few_and_incomplete_rows(self):
+        self.settings.group[1].armature = None
+        with self.assertRaises(RuntimeError) as cm:
+            bpy.ops.polypipe.quadrangulate_group()
+        self.assertIn("'%s' (group row 2) has no armature" % self.pairs[1][0].name, str(cm.exception))
+        self.settings.group.remove(1)
+        with self.assertRaises(RuntimeError) as cm:
+            bpy.ops.polypipe.quadrangulate_group()
+        self.assertIn("at least two", str(cm.exception))
+
+    def test_group_list_operators(self):
+        s = self.settings
+        s.group.clear()
+        for o in bpy.context.selected_objects:
+            o.select_set(False)
+        for mesh, _ in self.pairs:
+            mesh.select_set(True)
+        arm = self.pairs[0][1]
+        arm.select_set(True)
+        self.assertEqual(bpy.ops.polypipe.group_add(), {'FINISHED'})
+        self.assertEqual(sorted(r.mesh.name for r in s.group), sorted(m.name for m, _ in self.pairs))
+        self.assertTrue(all(r.armature == arm for r in s.group))   # the one selected armature
+        s.group_index = 1
+        self.assertEqual(bpy.ops.polypipe.group_set_reference(), {'FINISHED'})
+        self.assertEqual(s.group_reference, 1)
+        s.group_index = 0
+        self.assertEqual(bpy.ops.polypipe.group_remove(), {'FINISHED'})
+        self.assertEqual(len(s.group), 1)
+        self.assertEqual(s.group_reference, 0)   # the reference row moved up with its model
+
+
+if __name__ == "__main__":
+    unittest.main()
