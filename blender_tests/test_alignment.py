@@ -97,3 +97,15 @@ class TestFeatureAlignment(helpers.BlenderTestCase):
         self._run()
         again = self.bridge.mesh_vertices(bpy.data.objects["homer_big.polypipe"].data)
         self.assertLess(float(np.abs(again - after).max()), 1e-6 * diag)
+
+    def test_undo_removes_the_group_results(self):
+        before = [self.bridge.mesh_data_snapshot(m.data) for m in self.meshes]
+        names = [m.name for m in self.meshes]
+        objects = set(bpy.data.objects.keys())
+        bpy.ops.ed.undo_push(message="before PolyPipe group")
+        self.assertEqual(bpy.ops.polypipe.quadrangulate_group('EXEC_DEFAULT', True), {'FINISHED'})
+        self.assertIn("homer.quads", bpy.data.objects)
+        bpy.ops.ed.undo()
+        self.assertEqual(set(bpy.data.objects.keys()), objects)
+        for name, snap in zip(names, before):
+            self.assertMeshDataUnchanged(snap, bpy.data.objects[name])

@@ -32,6 +32,12 @@ class _Layout:
         self.test.assertIn(name, data.bl_rna.properties.keys(), "no property %s on %s" % (name, data))
         self.log.append(("prop", name))
 
+    def template_list(self, list_type, _list_id, data, prop, active_data, active_prop, **_k):
+        self.test.assertTrue(hasattr(bpy.types, list_type), list_type)
+        for d, p in ((data, prop), (active_data, active_prop)):
+            self.test.assertIn(p, d.bl_rna.properties.keys(), "no property %s on %s" % (p, d))
+        self.log.append(("list", list_type))
+
     def operator(self, idname, **_k):
         mod, op = idname.split(".")
         self.test.assertTrue(hasattr(getattr(bpy.ops, mod), op), idname)
@@ -71,6 +77,17 @@ class TestPanels(helpers.BlenderTestCase):
         self.assertEqual(labels[i + 1], str(result["polypipe_quads"]))
         self.assertIn("Genus", labels)
         self.assertIn("Rings", labels)
+
+    def test_group_panel(self):
+        log = _draw(self, bpy.types.POLYPIPE_PT_group, bpy.context)
+        self.assertIn(("list", "POLYPIPE_UL_group"), log)
+        ops = [x[1] for x in log if x[0] == "operator"]
+        self.assertEqual(ops, ["polypipe.group_add", "polypipe.group_remove", "polypipe.group_set_reference",
+                               "polypipe.quadrangulate_group"])
+        props = [x[1] for x in log if x[0] == "prop"]
+        for p in ("transfer_vertex_groups", "make_morph", "animate_morph", "morph_frame_start",
+                  "morph_frame_end"):
+            self.assertIn(p, props)
 
     def test_bone_axes_panel_in_each_mode(self):
         bridge = helpers.addon_module("bridge")
