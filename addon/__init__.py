@@ -2,8 +2,9 @@
 (Yao et al., "Compatible quadrangulation by sketching", 2009).
 
 Scripting API: ``polypipe_blender.engine`` (checked calls into the native core; also importable from
-plain Python, where only ``engine`` and ``native`` are loaded) and ``polypipe_blender.bridge`` (Blender
-objects <-> arrays and bone dicts).
+plain Python, where only ``engine`` and ``native`` are loaded), ``polypipe_blender.bridge`` (Blender
+objects <-> arrays and bone dicts) and ``polypipe_blender.scripting`` (import models, quadrangulate a
+group into a morph object, for background scripts).
 """
 
 bl_info = {

@@ -70,9 +70,10 @@ def mesh_to_arrays(obj, use_modifiers=True, depsgraph=None):
 
 
 def mesh_vertices(me):
-    """Vertex coordinates of a Mesh datablock: float64 (n, 3)."""
-    co = np.empty(len(me.vertices) * 3, dtype=np.float32)
-    me.vertices.foreach_get("co", co)
+    """Vertex coordinates of a Mesh datablock (or of a shape key block): float64 (n, 3)."""
+    points = me.vertices if hasattr(me, "vertices") else me.data
+    co = np.empty(len(points) * 3, dtype=np.float32)
+    points.foreach_get("co", co)
     return co.astype(np.float64).reshape(-1, 3)
 
 

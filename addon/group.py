@@ -7,6 +7,7 @@ bound to the reference armature.  The sources are only read."""
 import json
 
 import bpy
+import numpy as np
 
 from . import bridge, engine, morph, operators
 
@@ -89,11 +90,13 @@ def is_morph(obj):
     return obj is not None and obj.get("polypipe_kind") == MORPH_KIND
 
 
-def morph_object(context, quads, reference, armature=None):
+def morph_object(context, quads, reference, armature=None, align=True):
     """The morph object ``"<reference source>.morph"`` from a group's quad objects ``quads`` (same faces):
     basis the reference's, one shape key per other model named after its source mesh, the reference's
-    vertex groups and, with ``armature``, an Armature modifier bound to it.  An earlier morph object of
-    the same name gets the new data."""
+    vertex groups and, with ``armature``, an Armature modifier bound to it.  With ``align`` each model's
+    shape is first brought onto the reference by its best similarity transform (``morph.similarity``;
+    stored per model in the JSON property ``polypipe_alignments``), so the keys blend shapes, not file
+    frames.  An earlier morph object of the same name gets the new data."""
     ref = quads[reference]
     source = operators.existing_object(ref[bridge.RESULT_TAG])
     name = source.name + MORPH_SUFFIX
@@ -103,13 +106,21 @@ def morph_object(context, quads, reference, armature=None):
     obj = bridge.put_mesh_object(previous if is_morph(previous) else None, name, me, source,
                                  context=context)
     models = [q[bridge.RESULT_TAG] for q in quads]
-    bridge.set_shape_keys(obj, [(m, bridge.mesh_vertices(q.data))
-                                for i, (m, q) in enumerate(zip(models, quads)) if i != reference])
+    basis = bridge.mesh_vertices(ref.data)
+    keys, alignments = [], {}
+    for i, (model, q) in enumerate(zip(models, quads)):
+        V = bridge.mesh_vertices(q.data)
+        M = morph.similarity(V, basis) if align and i != reference else np.eye(4)
+        alignments[model] = M.tolist()
+        if i != reference:
+            keys.append((model, morph.apply_matrix(M, V)))
+    bridge.set_shape_keys(obj, keys)
     groups, weights = bridge.vertex_group_weights(ref, use_modifiers=False)
     bridge.set_vertex_groups(obj, groups, weights)
     obj["polypipe_kind"] = MORPH_KIND
     obj["polypipe_models"] = json.dumps(models)
     obj["polypipe_reference"] = models[reference]
+    obj["polypipe_alignments"] = json.dumps(alignments)
     mod = obj.modifiers.get(ARMATURE_MODIFIER)
     if armature is not None:
         if mod is None:
@@ -118,6 +129,11 @@ def morph_object(context, quads, reference, armature=None):
     elif mod is not None:
         obj.modifiers.remove(mod)
     return obj
+
+
+def morph_alignments(obj):
+    """``{model: 4x4 array}``: the similarity each model's quad mesh went through to become its key."""
+    return {k: np.array(v) for k, v in json.loads(obj.get("polypipe_alignments", "{}")).items()}
 
 
 def morph_models(obj):

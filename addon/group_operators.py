@@ -112,7 +112,7 @@ class POLYPIPE_OT_quadrangulate_group(operators.JobOperator, _GroupOperator, bpy
         message = "PolyPipe: %d models, %d quads each (identical faces)" % (len(quads), len(results[0]["quads"]))
         if settings.make_morph:
             arm = bpy.data.objects.get(names[ref][1]) if settings.transfer_vertex_groups else None
-            obj = group.morph_object(context, quads, ref, armature=arm)
+            obj = group.morph_object(context, quads, ref, armature=arm, align=settings.align_morph)
             if settings.animate_morph:
                 group.animate_morph(obj, settings.morph_frame_start, settings.morph_frame_end)
             message += "; morph '%s' with %d shape keys" % (obj.name, len(quads) - 1)

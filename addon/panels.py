@@ -207,6 +207,7 @@ class POLYPIPE_PT_group(_SidebarPanel, bpy.types.Panel):
         layout.prop(settings, "make_morph")
         col = layout.column(align=True)
         col.enabled = settings.make_morph
+        col.prop(settings, "align_morph")
         col.prop(settings, "animate_morph")
         row = col.row(align=True)
         row.enabled = settings.animate_morph

@@ -89,6 +89,11 @@ class PolyPipeSettings(bpy.types.PropertyGroup):
     make_morph: BoolProperty(
         name="Morph Object", default=True,
         description="Also make one mesh with the reference's quads as basis and a shape key per model")
+    align_morph: BoolProperty(
+        name="Align Shapes", default=True,
+        description="Bring each model onto the reference by its best similarity (scale, rotation, "
+                    "translation) before it becomes a shape key, so the morph blends shapes, not the "
+                    "models' sizes and placements in their files")
     transfer_vertex_groups: BoolProperty(
         name="Transfer Vertex Groups", default=True,
         description="Give each quad mesh its source's vertex groups (skin weights) and bind the morph "

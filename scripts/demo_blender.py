@@ -113,13 +113,14 @@ def part_colors(n):
     return out
 
 
-def color_parts(obj):
-    """One material per poly-pipe part (face attribute ``polypipe_part``); returns the number of parts."""
+def color_parts(obj, attribute="polypipe_part"):
+    """One material per face label (face attribute ``attribute``: a poly-pipe's parts, a quad mesh's
+    patches); returns the number of labels."""
     import bpy
     import numpy as np
     me = obj.data
     n_faces = len(me.polygons)
-    attr = me.attributes.get("polypipe_part")
+    attr = me.attributes.get(attribute)
     if attr is not None and attr.domain == 'FACE' and n_faces:
         part = np.empty(n_faces, dtype=np.int32)
         attr.data.foreach_get("value", part)
@@ -128,7 +129,7 @@ def color_parts(obj):
     labels, index = np.unique(part, return_inverse=True)
     me.materials.clear()
     for i, rgb in enumerate(part_colors(len(labels))):
-        name = "PolyPipe Part %d" % int(labels[i]) if len(labels) else "PolyPipe Part"
+        name = "%s %d" % (attribute, int(labels[i])) if len(labels) else attribute
         mat = bpy.data.materials.get(name) or bpy.data.materials.new(name)
         mat.diffuse_color = (rgb[0], rgb[1], rgb[2], 1.0)
         mat.roughness = 0.6

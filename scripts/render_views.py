@@ -96,32 +96,34 @@ def _palette(n):
     return out
 
 
-def style_polypipe(pipe):
-    """Part colors (the demo's materials if present, else from ``polypipe_part``), semi-transparent."""
-    me = pipe.data
+def style_parts(obj, attribute="polypipe_part", alpha=PIPE_ALPHA):
+    """Colors per face label (the demo's materials if present, else from the face attribute
+    ``attribute``: equal labels get equal colors on every object), with ``alpha``."""
+    me = obj.data
     mats = [m for m in me.materials if m is not None]
     if not mats:
         n = len(me.polygons)
         part = np.zeros(n, dtype=np.int32)
-        attr = me.attributes.get("polypipe_part")
+        attr = me.attributes.get(attribute)
         if attr is not None and attr.domain == 'FACE' and n:
             attr.data.foreach_get("value", part)
-        labels, index = np.unique(part, return_inverse=True)
         me.materials.clear()
-        for i, rgb in enumerate(_palette(len(labels))):
-            me.materials.append(_material("render part %d" % i, (rgb[0], rgb[1], rgb[2], 1.0)))
+        colors = _palette(int(part.max()) + 1 if n else 1)
+        used = np.unique(part)
+        for label in used:
+            rgb = colors[int(label)]
+            me.materials.append(_material("render part %d" % label, (rgb[0], rgb[1], rgb[2], 1.0)))
         if n:
-            me.polygons.foreach_set("material_index", index.astype(np.int32))
-        mats = list(me.materials)
-    for slot in pipe.material_slots:
+            me.polygons.foreach_set("material_index", np.searchsorted(used, part).astype(np.int32))
+    for slot in obj.material_slots:
         src = slot.material
         if src is not None:
             c = src.diffuse_color
             slot.link = 'OBJECT'
-            slot.material = _material("render " + src.name, (c[0], c[1], c[2], PIPE_ALPHA))
-    pipe.display_type = 'TEXTURED'
-    pipe.show_in_front = False
-    pipe.hide_render = False
+            slot.material = _material("render " + src.name, (c[0], c[1], c[2], alpha))
+    obj.display_type = 'TEXTURED'
+    obj.show_in_front = False
+    obj.hide_render = False
 
 
 def edge_object(pipe, thickness):
@@ -302,7 +304,7 @@ def main():
     mesh.display_type = 'TEXTURED'
     mesh.show_in_front = False
     _object_material(mesh, _material("render surface", SURFACE_RGBA))
-    style_polypipe(pipe)
+    style_parts(pipe)
 
     shown = [mesh, pipe]
     points = world_points(shown + ([arm] if arm is not None else []))
