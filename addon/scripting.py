@@ -23,7 +23,7 @@ from mathutils import Matrix
 from . import bridge, engine, group, operators
 
 __all__ = ["ScriptError", "MESH_EXTENSIONS", "find_models", "import_model", "import_models",
-           "quadrangulate_group"]
+           "automatic_weights", "quadrangulate_group"]
 
 MESH_EXTENSIONS = (".off", ".obj", ".ply")
 
@@ -79,6 +79,19 @@ def import_models(rows, spacing=1.2, context=None):
         row.mesh, row.armature = mesh, arm
         pairs.append((mesh, arm))
     return pairs
+
+
+def automatic_weights(mesh, armature, context=None):
+    """Rig ``mesh`` to ``armature`` with Blender's automatic (bone heat) weights, as *Ctrl P > With
+    Automatic Weights* does (this changes ``mesh``: it gets vertex groups, an Armature modifier and the
+    armature as parent).  Selection and the active object change."""
+    context = context or bpy.context
+    for o in context.selected_objects:
+        o.select_set(False)
+    mesh.select_set(True)
+    armature.select_set(True)
+    context.view_layer.objects.active = armature
+    bpy.ops.object.parent_set(type='ARMATURE_AUTO')
 
 
 def _reference_row(settings, reference):

@@ -65,16 +65,6 @@ def _rig(rows, settings, bridge, engine):
     return pairs
 
 
-def _auto_weights(mesh, arm):
-    """Blender's automatic (bone heat) skin weights on ``mesh`` from ``arm``, as an artist would."""
-    for o in bpy.context.selected_objects:
-        o.select_set(False)
-    mesh.select_set(True)
-    arm.select_set(True)
-    bpy.context.view_layer.objects.active = arm
-    bpy.ops.object.parent_set(type='ARMATURE_AUTO')
-
-
 class TestGroupRun(unittest.TestCase):
     @classmethod
     def setUpClass(cls):
@@ -101,7 +91,7 @@ class TestGroupRun(unittest.TestCase):
         cls.pairs = _rig(rows, s, cls.bridge, cls.engine)
         cls.reference = 1
         s.group_reference = cls.reference
-        _auto_weights(*cls.pairs[cls.reference])
+        helpers.addon_module("scripting").automatic_weights(*cls.pairs[cls.reference])
         cls.snapshots = [cls.bridge.mesh_data_snapshot(m.data) for m, _ in cls.pairs]
         cls.weights = cls.bridge.vertex_group_weights(cls.pairs[cls.reference][0])
         cls.names = [m.name for m, _ in cls.pairs]

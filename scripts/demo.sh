@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The main job, end to end, on a default example (CGAL's "man" mesh and the skeleton fixture for it):
 #
-#   scripts/demo.sh [--skip-setup] [--no-render] [--mesh MESH] [--skeleton SKELETON.json] [--out DIR]
+#   scripts/demo.sh [--skip-setup] [--no-render] [--no-morph] [--mesh MESH] [--skeleton SKELETON.json] [--out DIR]
 #
 #  0. scripts/setup.sh (Debian packages, test data, native build, add-on zip) unless --skip-setup;
 #  1. the command-line program: polypipe polypipe --mesh MESH --skeleton SKELETON --out DIR
@@ -9,7 +9,12 @@
 #  2. background Blender with scripts/demo_blender.py in a throw-away user config (the packaged add-on is
 #     installed and enabled there): imports the mesh and the skeleton, builds the poly-pipe, sets up the
 #     viewport and saves DIR/<model>_polypipe.blend;
-#  3. unless --no-render: scripts/render_views.py renders DIR/<model>_polypipe_{front,side,back}.png.
+#  3. unless --no-render: scripts/render_views.py renders DIR/<model>_polypipe_{front,side,back}.png;
+#  4. unless --no-morph: background Blender with scripts/demo_group.py: a compatible group of real models
+#     (data/skeletons/quadruped when it has five or more models with meshes, else the humanoid group man,
+#     armadillo, homer) quadrangulated with identical faces into a rigged morph object with a keyframed
+#     sequence, saved as DIR/<group>_morph.blend; unless --no-render, scripts/render_group.py renders
+#     DIR/<group>_morph_{skeleton,polypipe,quads,morph}.png.
 #
 # Defaults: MESH=data/meshes/man.off, SKELETON=data/skeletons/man.json, DIR=out/demo.
 # Environment: BLENDER (default: blender), BUILD_DIR (default: build).
@@ -23,14 +28,16 @@ SKELETON="$ROOT/data/skeletons/man.json"
 OUT="$ROOT/out/demo"
 SETUP=1
 RENDER=1
+MORPH=1
 while [ $# -gt 0 ]; do
   case "$1" in
     --skip-setup) SETUP=0; shift ;;
     --no-render) RENDER=0; shift ;;
+    --no-morph) MORPH=0; shift ;;
     --mesh) MESH="$2"; shift 2 ;;
     --skeleton) SKELETON="$2"; shift 2 ;;
     --out) OUT="$2"; shift 2 ;;
-    -h|--help) sed -n '2,17p' "$0"; exit 0 ;;
+    -h|--help) sed -n '2,22p' "$0"; exit 0 ;;
     *) echo "demo.sh: unknown argument $1" >&2; exit 2 ;;
   esac
 done
@@ -99,8 +106,34 @@ if [ "$RENDER" = 1 ]; then
   [ ${#PNGS[@]} -gt 0 ] || fail "render_views.py reported no pictures"
 fi
 
+# 4. a compatible group into a morph object
+MORPH_FILES=()
+if [ "$MORPH" = 1 ]; then
+  echo "demo.sh: $BLENDER -b --factory-startup --python scripts/demo_group.py"
+  set +e
+  "$BLENDER" -b --factory-startup --python-exit-code 1 --python "$ROOT/scripts/demo_group.py" -- \
+    --zip "$ZIP" --out "$OUT" >"$LOG" 2>&1
+  rc=$?
+  set -e
+  grep -E '^(demo_group\.py:|Info: PolyPipe|Error|Traceback|  )' "$LOG" || true
+  [ $rc -eq 0 ] || { echo "--- full Blender log: ---" >&2; cat "$LOG" >&2; fail "demo_group.py exited with $rc"; }
+  MORPH_BLEND="$(sed -n 's/^wrote \(.*\.blend\)$/\1/p' "$LOG" | tail -1)"
+  [ -n "$MORPH_BLEND" ] && [ -f "$MORPH_BLEND" ] || fail "demo_group.py reported no .blend"
+  MORPH_FILES+=("$MORPH_BLEND")
+  if [ "$RENDER" = 1 ]; then
+    echo "demo.sh: $BLENDER -b --factory-startup $MORPH_BLEND --python scripts/render_group.py"
+    set +e
+    "$BLENDER" -b --factory-startup "$MORPH_BLEND" --python-exit-code 1 --python "$ROOT/scripts/render_group.py" -- \
+      --out "$OUT" >"$LOG" 2>&1
+    rc=$?
+    set -e
+    [ $rc -eq 0 ] || { echo "--- full Blender log: ---" >&2; cat "$LOG" >&2; fail "render_group.py exited with $rc"; }
+    mapfile -t -O "${#MORPH_FILES[@]}" MORPH_FILES < <(sed -n 's/^wrote \(.*\.png\)$/\1/p' "$LOG")
+  fi
+fi
+
 echo "demo.sh: done"
-for f in ${CLI_FILES[@]+"${CLI_FILES[@]}"} "$BLEND" ${PNGS[@]+"${PNGS[@]}"}; do
+for f in ${CLI_FILES[@]+"${CLI_FILES[@]}"} "$BLEND" ${PNGS[@]+"${PNGS[@]}"} ${MORPH_FILES[@]+"${MORPH_FILES[@]}"}; do
   [ -f "$f" ] || fail "$f is missing"
   echo "wrote $(abspath "$f")"
 done

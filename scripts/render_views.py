@@ -288,13 +288,20 @@ def setup_render(scene, size, aspect):
     scene.world.color = (1.0, 1.0, 1.0)
 
 
-def main():
-    args = parse_args()
+def output_place(args, script):
+    """``(folder, file prefix)`` of the pictures: ``args.out``/``args.prefix``, else the open .blend's
+    folder and file stem (the folder is created)."""
     if not bpy.data.filepath and not args.out:
-        raise RenderError("open a .blend first: blender -b FILE.blend --python scripts/render_views.py")
+        raise RenderError("open a .blend first: blender -b FILE.blend --python scripts/%s" % script)
     out_dir = os.path.abspath(args.out or os.path.dirname(bpy.data.filepath))
     prefix = args.prefix or os.path.splitext(os.path.basename(bpy.data.filepath or "polypipe"))[0]
     os.makedirs(out_dir, exist_ok=True)
+    return out_dir, prefix
+
+
+def main():
+    args = parse_args()
+    out_dir, prefix = output_place(args, "render_views.py")
 
     scene = bpy.context.scene
     mesh, pipe, arm = find_objects(args.polypipe)
