@@ -80,55 +80,48 @@ rm -f "$CLI_LOG"
 . "$ROOT/scripts/blender_sandbox.sh"
 blender_sandbox polypipe-demo POLYPIPE_DEMO_SANDBOX
 
-echo "demo.sh: $BLENDER -b --factory-startup --python scripts/demo_blender.py"
 LOG="$SANDBOX/demo_blender.log"
-set +e
-"$BLENDER" -b --factory-startup --python-exit-code 1 --python "$ROOT/scripts/demo_blender.py" -- \
-  --zip "$ZIP" --mesh "$MESH" --skeleton "$SKELETON" --out "$OUT" >"$LOG" 2>&1
-rc=$?
-set -e
-grep -E '^(demo_blender\.py:|wrote |Info: PolyPipe|Error|Traceback|  )' "$LOG" || true
-[ $rc -eq 0 ] || { echo "--- full Blender log: ---" >&2; cat "$LOG" >&2; fail "demo_blender.py exited with $rc"; }
-BLEND="$(sed -n 's/^wrote \(.*\.blend\)$/\1/p' "$LOG" | tail -1)"
+
+# blender_step SCRIPT [BLEND] -- ARGS: run scripts/SCRIPT in background Blender (on BLEND if given) with
+# ARGS, log in $LOG; on failure print the log and stop.
+blender_step() {
+  local script="$1"; shift
+  local blend=()
+  if [ "$1" != "--" ]; then blend=("$1"); shift; fi
+  shift
+  echo "demo.sh: $BLENDER -b --factory-startup ${blend[*]+${blend[*]} }--python scripts/$script"
+  set +e
+  "$BLENDER" -b --factory-startup ${blend[@]+"${blend[@]}"} --python-exit-code 1 --python "$ROOT/scripts/$script" -- \
+    "$@" >"$LOG" 2>&1
+  local rc=$?
+  set -e
+  grep -E '^(demo_[a-z]*\.py:|Info: PolyPipe|Error|Traceback|  )' "$LOG" || true
+  [ $rc -eq 0 ] || { echo "--- full Blender log: ---" >&2; cat "$LOG" >&2; fail "$script exited with $rc"; }
+}
+written() { sed -n "s/^wrote \(.*\.$1\)\$/\1/p" "$LOG"; }
+
+blender_step demo_blender.py -- --zip "$ZIP" --mesh "$MESH" --skeleton "$SKELETON" --out "$OUT"
+BLEND="$(written blend | tail -1)"
 [ -n "$BLEND" ] && [ -f "$BLEND" ] || fail "demo_blender.py reported no .blend"
 
 # 3. pictures
 PNGS=()
 if [ "$RENDER" = 1 ]; then
-  echo "demo.sh: $BLENDER -b --factory-startup $BLEND --python scripts/render_views.py"
-  set +e
-  "$BLENDER" -b --factory-startup "$BLEND" --python-exit-code 1 --python "$ROOT/scripts/render_views.py" -- \
-    --out "$OUT" >"$LOG" 2>&1
-  rc=$?
-  set -e
-  [ $rc -eq 0 ] || { echo "--- full Blender log: ---" >&2; cat "$LOG" >&2; fail "render_views.py exited with $rc"; }
-  mapfile -t PNGS < <(sed -n 's/^wrote \(.*\.png\)$/\1/p' "$LOG")
+  blender_step render_views.py "$BLEND" -- --out "$OUT"
+  mapfile -t PNGS < <(written png)
   [ ${#PNGS[@]} -gt 0 ] || fail "render_views.py reported no pictures"
 fi
 
 # 4. a compatible group into a morph object
 MORPH_FILES=()
 if [ "$MORPH" = 1 ]; then
-  echo "demo.sh: $BLENDER -b --factory-startup --python scripts/demo_group.py"
-  set +e
-  "$BLENDER" -b --factory-startup --python-exit-code 1 --python "$ROOT/scripts/demo_group.py" -- \
-    --zip "$ZIP" --out "$OUT" >"$LOG" 2>&1
-  rc=$?
-  set -e
-  grep -E '^(demo_group\.py:|Info: PolyPipe|Error|Traceback|  )' "$LOG" || true
-  [ $rc -eq 0 ] || { echo "--- full Blender log: ---" >&2; cat "$LOG" >&2; fail "demo_group.py exited with $rc"; }
-  MORPH_BLEND="$(sed -n 's/^wrote \(.*\.blend\)$/\1/p' "$LOG" | tail -1)"
+  blender_step demo_group.py -- --zip "$ZIP" --out "$OUT"
+  MORPH_BLEND="$(written blend | tail -1)"
   [ -n "$MORPH_BLEND" ] && [ -f "$MORPH_BLEND" ] || fail "demo_group.py reported no .blend"
   MORPH_FILES+=("$MORPH_BLEND")
   if [ "$RENDER" = 1 ]; then
-    echo "demo.sh: $BLENDER -b --factory-startup $MORPH_BLEND --python scripts/render_group.py"
-    set +e
-    "$BLENDER" -b --factory-startup "$MORPH_BLEND" --python-exit-code 1 --python "$ROOT/scripts/render_group.py" -- \
-      --out "$OUT" >"$LOG" 2>&1
-    rc=$?
-    set -e
-    [ $rc -eq 0 ] || { echo "--- full Blender log: ---" >&2; cat "$LOG" >&2; fail "render_group.py exited with $rc"; }
-    mapfile -t -O "${#MORPH_FILES[@]}" MORPH_FILES < <(sed -n 's/^wrote \(.*\.png\)$/\1/p' "$LOG")
+    blender_step render_group.py "$MORPH_BLEND" -- --out "$OUT"
+    mapfile -t -O "${#MORPH_FILES[@]}" MORPH_FILES < <(written png)
   fi
 fi
 
