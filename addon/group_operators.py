@@ -89,6 +89,7 @@ class POLYPIPE_OT_quadrangulate_group(operators.JobOperator, _GroupOperator, bpy
     bl_options = {'REGISTER', 'UNDO'}
 
     def _prepare(self, context):
+        operators.leave_edit_mode(context)
         settings = context.scene.polypipe
         pairs, ref, models = group.read_group(settings)
         options = engine.check_options(settings.quad_options())

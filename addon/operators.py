@@ -513,11 +513,19 @@ def existing_object(name, type_='MESH'):
 
 def placed_vertices(source, layout=""):
     """The artist's placements on the poly-pipe object of ``source`` made with ``layout`` (the reference
-    model's name; "" for its own), as ``engine`` takes them; {} if there is no such object."""
+    model's name; "" or ``source``'s own name for its own layout), as ``engine`` takes them; {} if there
+    is no such object."""
     pipe = bridge.find_result_object(source)
-    if pipe is None or pipe.get(bridge.LAYOUT_TAG, "") != layout:
+    if pipe is None or (pipe.get(bridge.LAYOUT_TAG, "") or source.name) != (layout or source.name):
         return {}
     return bridge.placed_vertices(pipe)
+
+
+def leave_edit_mode(context):
+    """Back to Object Mode (edits are kept): result objects get new mesh data, which Edit Mode forbids."""
+    obj = context.view_layer.objects.active if context.view_layer else None
+    if obj is not None and obj.mode != 'OBJECT':
+        bpy.ops.object.mode_set(mode='OBJECT')
 
 
 class POLYPIPE_OT_quadrangulate(JobOperator, _TargetOperator, bpy.types.Operator):
@@ -529,6 +537,7 @@ class POLYPIPE_OT_quadrangulate(JobOperator, _TargetOperator, bpy.types.Operator
     bl_options = {'REGISTER', 'UNDO'}
 
     def _prepare(self, context):
+        leave_edit_mode(context)
         settings = context.scene.polypipe
         mesh, arm = self._targets(context, source_only=True)
         options = engine.check_options(settings.quad_options(), mesh.name)

@@ -6,6 +6,7 @@ scaled copy of it (small, so two runs stay short)."""
 
 import os
 
+import bmesh
 import bpy
 import numpy as np
 from mathutils import Matrix, Vector
@@ -14,6 +15,14 @@ import helpers
 
 FAST = {"target_quads": 1500, "smoothing_iterations": 5, "compute_metrics": False}
 MOVED = 7   # the poly-pipe vertex the artist drags
+
+
+def _drag_target(pipe_vertices, pipe):
+    """Where the artist drags vertex MOVED: a third of the way to the far corner of one of its quads (off
+    the surface)."""
+    corners = list(next(p for p in pipe.data.polygons if MOVED in p.vertices).vertices)
+    far = corners[(corners.index(MOVED) + 2) % 4]
+    return pipe_vertices[MOVED] + (pipe_vertices[far] - pipe_vertices[MOVED]) / 3.0
 
 
 def _faces(me):
@@ -54,6 +63,12 @@ class TestFeatureAlignment(helpers.BlenderTestCase):
             s.property_unset(key)
         super().tearDown()
 
+    def _snapped(self, mesh, point):
+        """The closest point of ``mesh``'s surface to ``point`` (its local frame)."""
+        V, F = self.bridge.mesh_to_arrays(mesh)
+        face, bary = self.engine.locate_on_surface(V, F, point[None, :])
+        return bary[0] @ V[F[face[0]]]
+
     def _run(self):
         self.assertEqual(bpy.ops.polypipe.quadrangulate_group(), {'FINISHED'})
         return [bpy.data.objects[m.name + ".quads"] for m in self.meshes]
@@ -63,21 +78,24 @@ class TestFeatureAlignment(helpers.BlenderTestCase):
         pipe = bpy.data.objects["homer_big.polypipe"]
         before = self.bridge.mesh_vertices(pipe.data)
         diag = float(np.linalg.norm(before.max(0) - before.min(0)))
-        # drag the vertex a third of the way to the far corner of one of its quads (off the surface)
-        quad = next(p for p in pipe.data.polygons if MOVED in p.vertices)
-        corners = list(quad.vertices)
-        far = corners[(corners.index(MOVED) + 2) % 4]
-        target = before[MOVED] + (before[far] - before[MOVED]) / 3.0
-        pipe.data.vertices[MOVED].co = target
+        target = _drag_target(before, pipe)
         old_quads = self.bridge.mesh_vertices(bpy.data.objects["homer_big.quads"].data)
+        # as the artist does it: in Edit Mode, and rerun from there
+        for o in bpy.context.selected_objects:
+            o.select_set(False)
+        bpy.context.view_layer.objects.active = pipe
+        pipe.select_set(True)
+        bpy.ops.object.mode_set(mode='EDIT')
+        bm = bmesh.from_edit_mesh(pipe.data)
+        bm.verts.ensure_lookup_table()
+        bm.verts[MOVED].co = target
+        bmesh.update_edit_mesh(pipe.data)
 
         quads = self._run()
+        self.assertEqual(bpy.context.object.mode, 'OBJECT')
         pipe = bpy.data.objects["homer_big.polypipe"]
         after = self.bridge.mesh_vertices(pipe.data)
-        # snapped: the closest point of the model's surface to where it was dragged
-        V, F = self.bridge.mesh_to_arrays(self.meshes[1])
-        face, bary = self.engine.locate_on_surface(V, F, target[None, :])
-        snapped = bary[0] @ V[F[face[0]]]
+        snapped = self._snapped(self.meshes[1], target)
         self.assertLess(float(np.linalg.norm(after[MOVED] - snapped)), 1e-6 * diag)
         self.assertGreater(float(np.linalg.norm(after[MOVED] - before[MOVED])), 1e-3 * diag)
         others = np.arange(len(after)) != MOVED
@@ -109,3 +127,21 @@ class TestFeatureAlignment(helpers.BlenderTestCase):
         self.assertEqual(set(bpy.data.objects.keys()), objects)
         for name, snap in zip(names, before):
             self.assertMeshDataUnchanged(snap, bpy.data.objects[name])
+
+    def test_single_model_quadrangulate_follows_a_moved_vertex(self):
+        s = bpy.context.scene.polypipe
+        mesh = self.meshes[0]
+        s.mesh, s.armature = mesh, bpy.data.objects[mesh.name + ".rig"]
+        try:
+            self.assertEqual(bpy.ops.polypipe.build_polypipe(), {'FINISHED'})
+            pipe = bpy.data.objects[mesh.name + ".polypipe"]
+            V = self.bridge.mesh_vertices(pipe.data)
+            diag = float(np.linalg.norm(V.max(0) - V.min(0)))
+            target = _drag_target(V, pipe)
+            pipe.data.vertices[MOVED].co = target
+            self.assertEqual(bpy.ops.polypipe.quadrangulate(), {'FINISHED'})
+        finally:
+            s.mesh = s.armature = None
+        snapped = self._snapped(mesh, target)
+        quads = self.bridge.mesh_vertices(bpy.data.objects[mesh.name + ".quads"].data)
+        self.assertLess(float(np.linalg.norm(quads - snapped, axis=1).min()), 1e-5 * diag)
