@@ -219,6 +219,25 @@ def _genus(faces):
 
 # ---------------------------------------------------------------------------------------- blender
 
+def run_cancelled_at(job, stage, timeout=120.0):
+    """Start ``job`` (an ``operators.Job``), cancel it when the core reports ``stage``, wait for it.
+    Returns, per progress call, whether it ran on the main thread."""
+    import threading
+    on_main = []
+    original = job._progress
+
+    def spy(stage_now, fraction):
+        on_main.append(threading.current_thread() is threading.main_thread())
+        if stage_now == stage:
+            job.cancel()
+        return original(stage_now, fraction)
+
+    job._progress = spy
+    job.start()
+    job.join(timeout)
+    return on_main
+
+
 def clear_scene():
     """Remove every object and orphaned datablock the tests create; reset the PolyPipe settings."""
     import bpy

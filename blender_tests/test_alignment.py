@@ -145,3 +145,20 @@ class TestFeatureAlignment(helpers.BlenderTestCase):
         snapped = self._snapped(mesh, target)
         quads = self.bridge.mesh_vertices(bpy.data.objects[mesh.name + ".quads"].data)
         self.assertLess(float(np.linalg.norm(quads - snapped, axis=1).min()), 1e-5 * diag)
+
+    def test_group_job_cancels_on_its_worker_thread(self):
+        """The work of Quadrangulate Group on a worker thread (as the modal run does it) stops when
+        cancelled and leaves the scene alone."""
+        ops, group = helpers.addon_module("operators"), helpers.addon_module("group")
+        _pairs, ref, models = group.read_group(bpy.context.scene.polypipe)
+        objects = set(bpy.data.objects.keys())
+
+        def work(progress):
+            return self.engine.quadrangulate_compatible(models, ref, target_quads=1000, progress=progress)
+        job = ops.Job(work, "group")
+        on_main = helpers.run_cancelled_at(job, "partition")
+        self.assertTrue(job.done(), "worker did not finish")
+        self.assertTrue(on_main and not any(on_main), "progress ran on the main thread")
+        self.assertTrue(job.cancelled, "job ended with %r" % (job.error,))
+        self.assertIsNone(job.result)
+        self.assertEqual(set(bpy.data.objects.keys()), objects)

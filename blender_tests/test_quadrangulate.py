@@ -10,7 +10,6 @@ import os
 import shutil
 import subprocess
 import tempfile
-import threading
 import unittest
 
 import bpy
@@ -329,18 +328,8 @@ class TestQuadrangulateEngine(QuadCase):
         ops = helpers.addon_module("operators")
         V, F = self.arrays()
         job = ops.QuadJob(V, F, self.bones, model="man", options=dict(FAST))
-        seen = []
-        original = job._progress
-
-        def spy(stage, fraction):
-            seen.append(threading.current_thread() is threading.main_thread())
-            if stage == "partition":
-                job.cancel()
-            return original(stage, fraction)
-
-        job._progress = spy
-        job.start()
-        self.assertTrue(job.join(60.0), "worker did not finish")
+        seen = helpers.run_cancelled_at(job, "partition", timeout=60.0)
+        self.assertTrue(job.done(), "worker did not finish")
         self.assertTrue(job.cancelled, "job ended with %r" % (job.error,))
         self.assertIsNone(job.result)
         self.assertEqual(job.stage, "partition")

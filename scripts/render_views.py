@@ -15,7 +15,6 @@ orthographic camera framing the whole model.
 """
 
 import argparse
-import math
 import os
 import sys
 
