@@ -81,17 +81,35 @@ def import_models(rows, spacing=1.2, context=None):
     return pairs
 
 
+HEAT_SIZE = 10.0   # model size (world units) at which automatic weights are computed
+
+
 def automatic_weights(mesh, armature, context=None):
     """Rig ``mesh`` to ``armature`` with Blender's automatic (bone heat) weights, as *Ctrl P > With
     Automatic Weights* does (this changes ``mesh``: it gets vertex groups, an Armature modifier and the
-    armature as parent).  Selection and the active object change."""
+    armature as parent).  Returns the number of vertices left without any weight.
+
+    Bone heat fails on small models ("failed to find solution", every weight 0; CGAL's man is 1 unit
+    tall), so both objects are scaled up to about HEAT_SIZE for the call and put back after it."""
     context = context or bpy.context
     for o in context.selected_objects:
         o.select_set(False)
     mesh.select_set(True)
     armature.select_set(True)
     context.view_layer.objects.active = armature
-    bpy.ops.object.parent_set(type='ARMATURE_AUTO')
+    saved = mesh.matrix_world.copy(), armature.matrix_world.copy()
+    size = max(mesh.dimensions)
+    up = Matrix.Scale(HEAT_SIZE / size, 4) if 0.0 < size < HEAT_SIZE else Matrix()
+    mesh.matrix_world = up @ saved[0]
+    armature.matrix_world = up @ saved[1]
+    try:
+        bpy.ops.object.parent_set(type='ARMATURE_AUTO')
+    finally:
+        armature.matrix_world = saved[1]
+        context.view_layer.update()
+        mesh.matrix_world = saved[0]
+    _names, W = bridge.vertex_group_weights(mesh, use_modifiers=False)
+    return len(mesh.data.vertices) if W is None else int((W.sum(axis=1) <= 0.0).sum())
 
 
 def _reference_row(settings, reference):

@@ -91,7 +91,7 @@ class TestGroupRun(unittest.TestCase):
         cls.pairs = _rig(rows, s, cls.bridge, cls.engine)
         cls.reference = 1
         s.group_reference = cls.reference
-        helpers.addon_module("scripting").automatic_weights(*cls.pairs[cls.reference])
+        cls.unweighted = helpers.addon_module("scripting").automatic_weights(*cls.pairs[cls.reference])
         cls.snapshots = [cls.bridge.mesh_data_snapshot(m.data) for m, _ in cls.pairs]
         cls.weights = cls.bridge.vertex_group_weights(cls.pairs[cls.reference][0])
         cls.names = [m.name for m, _ in cls.pairs]
@@ -228,6 +228,7 @@ class TestGroupRun(unittest.TestCase):
     def test_reference_weights_deform_the_morph_object(self):
         groups, W = self.weights
         self.assertTrue(groups, "automatic weights gave the reference no vertex groups")
+        self.assertEqual(self.unweighted, 0, "reference vertices without any weight")
         mod = self.morph.modifiers.get("PolyPipe Armature")
         arm = self.pairs[self.reference][1]
         self.assertIsNotNone(mod)

@@ -50,6 +50,17 @@ class TestScripting(helpers.BlenderTestCase):
         bpy.context.scene.polypipe.group.clear()
         super().tearDown()
 
+    def test_automatic_weights_on_a_small_model(self):
+        """CGAL's man is 1 unit tall: Blender's bone heat alone gives it no weights at all."""
+        mesh_path = helpers.require_mesh(self, "man.off")
+        skeleton = os.path.join(helpers.SKELETON_DIR, "humanoid", "man.json")
+        mesh, arm = self.scripting.import_model(mesh_path, skeleton, name="man")
+        world = helpers.to_np(mesh.matrix_world)
+        self.assertEqual(self.scripting.automatic_weights(mesh, arm), 0)
+        bpy.context.view_layer.update()
+        np.testing.assert_allclose(helpers.to_np(mesh.matrix_world), world, atol=1e-9)
+        self.assertIs(mesh.parent, arm)
+
     def test_find_and_import_a_folder(self):
         folder = os.path.join(helpers.SKELETON_DIR, "humanoid")
         rows = self.scripting.find_models(folder, helpers.MESH_DIR)

@@ -99,7 +99,9 @@ def build_morph_demo(args):
     reference = args.reference or DEFAULT_REFERENCE.get(os.path.basename(folder), names[0])
     if reference not in names:
         raise demo_blender.DemoError("no model '%s' in %s (%s)" % (reference, folder, ", ".join(names)))
-    scripting.automatic_weights(*pairs[names.index(reference)])
+    unweighted = scripting.automatic_weights(*pairs[names.index(reference)])
+    if unweighted:
+        print(PREFIX + "warning: automatic weights left %d vertices of '%s' without weight" % (unweighted, reference))
     frames = (1, 1 + FRAMES_PER_MODEL * (len(names) - 1))
     try:
         out = scripting.quadrangulate_group(reference=reference, frames=frames, target_quads=args.quads)

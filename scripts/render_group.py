@@ -12,19 +12,24 @@ models' meshes, armatures, ``.polypipe`` and ``.quads`` objects are found by nam
 * ``P_quads.png`` -- every model's quad mesh, coloured by patch (the same colour is the same patch on
   every model: the layout is shared), with its edges;
 * ``P_morph.png`` -- the morph object along its keyframed sequence: each model and ``--steps - 1``
-  blends between consecutive ones.
+  blends between consecutive ones;
+* ``P_posed.png`` -- the morph object at each model's frame with the reference armature posed
+  (``--pose BONE=DEGREES,...``: rotations about the view direction; bones the armature lacks are
+  skipped, and with none left there is no such picture): the skin weights carried over from the
+  reference deform every shape.
 
 Prints ``wrote <absolute path>`` per picture; the .blend itself is not changed.
 """
 
 import argparse
 import json
+import math
 import os
 import sys
 
 import bpy
 import numpy as np
-from mathutils import Matrix
+from mathutils import Matrix, Quaternion
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import blender_script  # noqa: E402  (scripts/blender_script.py)
@@ -42,6 +47,8 @@ def parse_args():
     p.add_argument("--size", type=int, default=1600, help="longer side of the pictures in pixels")
     p.add_argument("--view", default="front", choices=sorted(rv.VIEWS), help="direction of view")
     p.add_argument("--steps", type=int, default=2, help="morph pictures per pair of consecutive models")
+    p.add_argument("--pose", default="upper_arm.L=-35,upper_arm.R=35,forearm.L=-30,forearm.R=30",
+                   help="bone rotations for the posed picture, BONE=DEGREES about the view direction")
     return p.parse_args(argv)
 
 
@@ -86,9 +93,25 @@ def model_size(rows):
     return max(float(np.linalg.norm(rv.world_points([m]).ptp(axis=0))) for m, _a, _p, _q in rows)
 
 
+def pose(arm, spec, axis):
+    """Rotate the armature's bones as ``spec`` ("BONE=DEGREES,...") says, about the world direction
+    ``axis`` (the view direction: the motion shows in the picture); returns the bones posed."""
+    posed = []
+    for item in filter(None, (x.strip() for x in spec.split(","))):
+        name, _, degrees = item.partition("=")
+        pb = arm.pose.bones.get(name.strip())
+        if pb is None:
+            continue
+        to_bone = (arm.matrix_world.to_3x3() @ pb.bone.matrix_local.to_3x3()).inverted()
+        pb.rotation_mode = 'QUATERNION'
+        pb.rotation_quaternion = Quaternion((to_bone @ axis).normalized(), math.radians(float(degrees)))
+        posed.append(pb.name)
+    return posed
+
+
 def morph_copies(scene, morph, rows, steps):
-    """Meshes of the morph object at its sequence's models and ``steps - 1`` blends between each pair,
-    side by side along X."""
+    """Meshes of the morph object (as evaluated: shape keys, then its armature) at its sequence's models
+    and ``steps - 1`` blends between each pair, side by side along X."""
     frames = sorted({kp.co[0] for fc in morph.data.shape_keys.animation_data.action.fcurves
                      for kp in fc.keyframe_points})
     samples = [frames[0]] + [a + (b - a) * k / steps for a, b in zip(frames, frames[1:])
@@ -150,6 +173,14 @@ def main():
     edges = [rv.edge_object(c, thickness=size * 0.0012) for c in copies]
     only(copies + edges)
     written.append(shoot(scene, cam, copies, args.view, args.size, os.path.join(out_dir, prefix + "_morph.png")))
+
+    mod = morph.modifiers.get("PolyPipe Armature")
+    if mod is not None and mod.object is not None and pose(mod.object, args.pose, rv.VIEWS[args.view]):
+        copies = morph_copies(scene, morph, rows, 1)
+        edges = [rv.edge_object(c, thickness=size * 0.0012) for c in copies]
+        only(copies + edges)
+        written.append(shoot(scene, cam, copies, args.view, args.size,
+                             os.path.join(out_dir, prefix + "_posed.png")))
     for path in written:
         print("wrote %s" % path, flush=True)
     return 0
