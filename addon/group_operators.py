@@ -116,7 +116,7 @@ class POLYPIPE_OT_quadrangulate_group(operators.JobOperator, _GroupOperator, bpy
             obj = group.morph_object(context, quads, ref, armature=arm, align=settings.align_morph)
             if settings.animate_morph:
                 group.animate_morph(obj, settings.morph_frame_start, settings.morph_frame_end)
-            message += "; morph '%s' with %d shape keys" % (obj.name, len(quads) - 1)
+            message += "; morph '%s' with %d shape key(s)" % (obj.name, len(quads) - 1)
         return message
 
 
