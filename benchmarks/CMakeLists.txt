@@ -1,0 +1,14 @@
+add_executable(polypipe_bench pipeline_bench.cpp)
+target_link_libraries(polypipe_bench PRIVATE polypipe_core)
+target_compile_definitions(polypipe_bench PRIVATE
+  POLYPIPE_DATA_DIR="${PROJECT_SOURCE_DIR}/data"
+  POLYPIPE_BUILD_TYPE="${CMAKE_BUILD_TYPE}")
+
+# `cmake --build BUILD --target bench` runs the default benchmark and
+# rewrites docs/benchmarks.md; never part of ALL or of ctest.
+add_custom_target(bench
+  COMMAND polypipe_bench --out ${PROJECT_SOURCE_DIR}/docs/benchmarks.md
+  DEPENDS polypipe_bench
+  WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
+  USES_TERMINAL
+  COMMENT "Benchmarking the pipeline on the CGAL models (docs/benchmarks.md)")
