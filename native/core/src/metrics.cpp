@@ -345,15 +345,21 @@ StretchResult quad_mesh_stretch(const QuadMesh& mesh) {
   return r;
 }
 
-SurfaceDistanceResult surface_distance(const TriMesh& a, const TriMesh& b,
-                                       const SurfaceDistanceOptions& options) {
+namespace {
+
+void check_distance_input(const TriMesh& a, const TriMesh& b) {
   if (a.F.rows() == 0 || b.F.rows() == 0)
     throw MeshError("surface distance needs two meshes with faces");
   check_indices(a.F, a.V.rows(), "mesh a");
   check_indices(b.F, b.V.rows(), "mesh b");
+}
+
+// Both one-sided distances; the meshes are checked.
+SurfaceDistanceResult two_sided_distance(const TriMesh& a, const SurfaceQuery& qa, const TriMesh& b,
+                                         const SurfaceDistanceOptions& options) {
   const SurfaceSamples sa = sample_surface(a, sample_count(a, options), options.seed, 0);
   const SurfaceSamples sb = sample_surface(b, sample_count(b, options), options.seed, 1);
-  const SurfaceQuery qa(a), qb(b);
+  const SurfaceQuery qb(b);
   const OneSided ab = one_sided(sa, qb), ba = one_sided(sb, qa);
 
   SurfaceDistanceResult r;
@@ -371,10 +377,26 @@ SurfaceDistanceResult surface_distance(const TriMesh& a, const TriMesh& b,
   return r;
 }
 
+}  // namespace
+
+SurfaceDistanceResult surface_distance(const TriMesh& a, const TriMesh& b,
+                                       const SurfaceDistanceOptions& options) {
+  check_distance_input(a, b);
+  return two_sided_distance(a, SurfaceQuery(a), b, options);
+}
+
 SurfaceDistanceResult surface_distance(const TriMesh& a, const QuadMesh& b,
                                        const SurfaceDistanceOptions& options) {
   check_indices(b.Q, b.V.rows(), "quad mesh b");
   return surface_distance(a, triangulate_shorter_diagonal(b), options);
+}
+
+SurfaceDistanceResult surface_distance(const TriMesh& a, const SurfaceQuery& a_surface,
+                                       const QuadMesh& b, const SurfaceDistanceOptions& options) {
+  check_indices(b.Q, b.V.rows(), "quad mesh b");
+  const TriMesh triangles = triangulate_shorter_diagonal(b);
+  check_distance_input(a, triangles);
+  return two_sided_distance(a, a_surface, triangles, options);
 }
 
 QuadQualityResult quad_quality(const QuadMesh& mesh) {

@@ -5,10 +5,10 @@
 #include <limits>
 #include <map>
 #include <queue>
-#include <set>
 #include <unordered_set>
 
 #include <OpenMesh/Core/Mesh/TriMesh_ArrayKernelT.hh>
+#include <tbb/parallel_for.h>
 
 #include "polypipe/errors.h"
 #include "polypipe/surface.h"
@@ -68,11 +68,58 @@ class QuadLayout {
   std::map<std::pair<int, int>, std::pair<int, int>> directed_;
 };
 
+// Per-vertex state of one path search, kept from search to search: an entry
+// counts only when stamped with the current search, so a search costs what
+// it visits rather than the size of the mesh.
+class SearchState {
+ public:
+  // Flags: in the end sector; in the 1-ring of the search's own corners;
+  // next_to_corner known, and its value.
+  static constexpr unsigned kEnd = 1, kNearCorner = 2, kCornerKnown = 4, kNextToCorner = 8;
+
+  // Starts a search on a mesh of n vertices.
+  void begin(size_t n) {
+    if (stamp_.size() < n) {
+      stamp_.resize(n, 0);
+      entries_.resize(n);
+    }
+    ++search_;
+    heap.clear();
+  }
+  double& dist(int v) { return entry(v).dist; }
+  int& parent(int v) { return entry(v).parent; }
+  double& guide_cost(int v) { return entry(v).guide_cost; }
+  unsigned& flags(int v) { return entry(v).flags; }
+
+  std::vector<std::pair<double, int>> heap;  // (cost + heuristic, vertex), a min-heap
+
+ private:
+  struct Entry {
+    double dist, guide_cost;
+    int parent;
+    unsigned flags;
+  };
+  Entry& entry(int v) {
+    if (stamp_[v] != search_) {
+      stamp_[v] = search_;
+      entries_[v] = {std::numeric_limits<double>::infinity(), -1.0, -1, 0};
+    }
+    return entries_[v];
+  }
+  std::vector<unsigned> stamp_;
+  std::vector<Entry> entries_;
+  unsigned search_ = 0;
+};
+
 // Traces all poly-pipe edges on a refinable copy of the surface.
 class Tracer {
  public:
-  Tracer(const TriMesh& input, const PolyPipe& pp, const PartitionOptions& options)
-      : input_(input), pp_(pp), layout_(pp.Q), options_(options), surface_(input) {
+  Tracer(const TriMesh& input, const SurfaceQuery& surface, const PolyPipe& pp,
+         const PartitionOptions& options)
+      : input_(input), pp_(pp), layout_(pp.Q), options_(options), surface_(surface) {
+    // Room for the splits too: refinement adds up to about half the faces.
+    const size_t nv = input.V.rows(), nf = input.F.rows();
+    mesh_.reserve(3 * nv / 2, 9 * nf / 4, 3 * nf / 2);
     for (Eigen::Index v = 0; v < input.V.rows(); ++v) mesh_.add_vertex(to_om(input.V.row(v)));
     mesh_.add_property(source_);
     for (Eigen::Index f = 0; f < input.F.rows(); ++f) {
@@ -86,6 +133,7 @@ class Tracer {
   }
 
   SurfacePartition run(const Progress& progress) {
+    compute_guides();
     insert_corners();
     for (int round = 0; round < 2; ++round) widen_corners();
     const std::vector<int> order = tracing_order();
@@ -271,6 +319,15 @@ class Tracer {
     return g;
   }
 
+  // Guides depend only on the poly-pipe and the input surface, not on the
+  // refined mesh, so they are all found at once, in parallel.
+  void compute_guides() {
+    guides_.resize(layout_.num_edges());
+    tbb::parallel_for(0, layout_.num_edges(), [&](int e) {
+      guides_[e] = guide_curve(layout_.edge(e)[0], layout_.edge(e)[1]);
+    });
+  }
+
   static double distance_to_polyline(const Eigen::Vector3d& p, const std::vector<Eigen::Vector3d>& g) {
     double best = std::numeric_limits<double>::infinity();
     for (size_t i = 0; i + 1 < g.size(); ++i) {
@@ -329,7 +386,7 @@ class Tracer {
   // ---------------------------------------------------------------- tracing
   void trace(int e) {
     const auto [a, b] = layout_.edge(e);
-    const std::vector<Eigen::Vector3d> guide = guide_curve(a, b);
+    const std::vector<Eigen::Vector3d>& guide = guides_[e];
     double guide_length = 0;
     for (size_t i = 0; i + 1 < guide.size(); ++i) guide_length += (guide[i + 1] - guide[i]).norm();
     const double sigma = std::max(0.25 * guide_length, 1e-9 * diagonal_);
@@ -355,23 +412,19 @@ class Tracer {
                                 double sigma, bool keep_out_of_rings) {
     const VH source = corner_[a], target = corner_[b];
     const std::vector<VH> start = sector(a, b), end = sector(b, a);
-    const std::unordered_set<int> end_set = [&] {
-      std::unordered_set<int> s;
-      for (VH v : end) s.insert(v.idx());
-      return s;
-    }();
+    SearchState& st = search_;
+    st.begin(mesh_.n_vertices());
+    for (VH v : end) st.flags(v.idx()) |= SearchState::kEnd;
+    for (VH corner : {source, target})  // their 1-rings
+      for (VH w : mesh_.vv_range(corner)) st.flags(w.idx()) |= SearchState::kNearCorner;
+    const auto at_end = [&](int v) { return (st.flags(v) & SearchState::kEnd) != 0; };
     // A direct edge when each end lies in the other's sector.
-    if (end_set.count(source.idx()) &&
-        std::find(start.begin(), start.end(), target) != start.end())
+    if (at_end(source.idx()) && std::find(start.begin(), start.end(), target) != start.end())
       return {source, target};
 
-    const size_t n = mesh_.n_vertices();
-    std::vector<double> dist(n, std::numeric_limits<double>::infinity());
-    std::vector<int> parent(n, -1);
-    std::vector<double> guide_cost(n, -1.0);
     const Eigen::Vector3d goal = to_eigen(mesh_.point(target));
     const auto penalty = [&](VH v) {
-      double& c = guide_cost[v.idx()];
+      double& c = st.guide_cost(v.idx());
       if (c < 0) {
         const double d = distance_to_polyline(to_eigen(mesh_.point(v)), guide) / sigma;
         c = options_.guide_weight * std::min(d * d, 4.0);
@@ -382,58 +435,67 @@ class Tracer {
       const double len = (to_eigen(mesh_.point(x)) - to_eigen(mesh_.point(y))).norm();
       return len * (1.0 + 0.5 * (penalty(x) + penalty(y)));
     };
-    using Item = std::pair<double, int>;  // (cost + heuristic, vertex)
-    std::priority_queue<Item, std::vector<Item>, std::greater<Item>> heap;
+    using Item = std::pair<double, int>;
+    const auto push = [&](double key, int v) {
+      st.heap.emplace_back(key, v);
+      std::push_heap(st.heap.begin(), st.heap.end(), std::greater<Item>());
+    };
     const auto heuristic = [&](VH v) { return (to_eigen(mesh_.point(v)) - goal).norm(); };
     for (VH w : start) {
       if (blocked(w)) continue;
       const double c = step_cost(source, w);
-      if (c < dist[w.idx()]) {
-        dist[w.idx()] = c;
-        parent[w.idx()] = source.idx();
-        heap.push({c + heuristic(w), w.idx()});
+      if (c < st.dist(w.idx())) {
+        st.dist(w.idx()) = c;
+        st.parent(w.idx()) = source.idx();
+        push(c + heuristic(w), w.idx());
       }
     }
     int reached = -1;
     double best_total = std::numeric_limits<double>::infinity();
-    while (!heap.empty()) {
-      const auto [key, vi] = heap.top();
-      heap.pop();
+    while (!st.heap.empty()) {
+      std::pop_heap(st.heap.begin(), st.heap.end(), std::greater<Item>());
+      const auto [key, vi] = st.heap.back();
+      st.heap.pop_back();
       if (key >= best_total) break;
       const VH v(vi);
-      if (key - heuristic(v) > dist[vi] + 1e-12) continue;  // stale
-      if (end_set.count(vi)) {
-        const double total = dist[vi] + step_cost(v, target);
+      const double dist_v = st.dist(vi);
+      if (key - heuristic(v) > dist_v + 1e-12) continue;  // stale
+      if (at_end(vi)) {
+        const double total = dist_v + step_cost(v, target);
         if (total < best_total) best_total = total, reached = vi;
       }
       for (VH w : mesh_.vv_range(v)) {
         if (blocked(w)) continue;
-        const bool at_end = end_set.count(w.idx()) > 0;
-        if (keep_out_of_rings && !at_end && (adjacent(w, source) || adjacent(w, target))) continue;
-        const double c = dist[vi] + step_cost(v, w) * (!at_end && next_to_corner(w) ? 3.0 : 1.0);
-        if (c < dist[w.idx()]) {
-          dist[w.idx()] = c;
-          parent[w.idx()] = vi;
-          heap.push({c + heuristic(w), w.idx()});
+        const unsigned flags = st.flags(w.idx());
+        const bool end_w = (flags & SearchState::kEnd) != 0;
+        if (keep_out_of_rings && !end_w && (flags & SearchState::kNearCorner)) continue;
+        const double c = dist_v + step_cost(v, w) * (!end_w && next_to_corner(w) ? 3.0 : 1.0);
+        if (c < st.dist(w.idx())) {
+          st.dist(w.idx()) = c;
+          st.parent(w.idx()) = vi;
+          push(c + heuristic(w), w.idx());
         }
       }
     }
     if (reached < 0) return {};
     std::vector<VH> path = {target};
-    for (int v = reached; v != -1; v = parent[v]) path.push_back(VH(v));
+    for (int v = reached; v != -1; v = st.parent(v)) path.push_back(VH(v));
     std::reverse(path.begin(), path.end());
     return path;
   }
 
   // Paths keep out of the 1-rings of their own corners except where they
   // leave or reach them, and pay extra to cross other corners' rings: a path
-  // hugging a corner fills the sectors that later paths need.
-  bool adjacent(VH v, VH w) const { return mesh_.find_halfedge(v, w).is_valid(); }
-
-  bool next_to_corner(VH v) const {
-    for (VH w : mesh_.vv_range(v))
-      if (path_of_vertex_[w.idx()] == kCorner) return true;
-    return false;
+  // hugging a corner fills the sectors that later paths need. Remembered for
+  // the rest of the search, which asks once per edge into v.
+  bool next_to_corner(VH v) {
+    unsigned& flags = search_.flags(v.idx());
+    if (!(flags & SearchState::kCornerKnown)) {
+      flags |= SearchState::kCornerKnown;
+      for (VH w : mesh_.vv_range(v))
+        if (path_of_vertex_[w.idx()] == kCorner) flags |= SearchState::kNextToCorner;
+    }
+    return (flags & SearchState::kNextToCorner) != 0;
   }
 
   void commit(int e, std::vector<VH> path) {
@@ -518,22 +580,25 @@ class Tracer {
       }
     }
     // Disk: V - E + F = 1, and its boundary is exactly its four paths.
-    std::set<int> verts;
-    std::set<std::uint64_t> edges;
+    std::vector<int> verts;
+    std::vector<std::uint64_t> edges;
     int boundary = 0;
     for (FH f : region)
       for (HH fh : mesh_.fh_range(f)) {
         const VH x = mesh_.from_vertex_handle(fh), y = mesh_.to_vertex_handle(fh);
-        verts.insert(x.idx());
-        edges.insert(edge_key(x, y));
+        verts.push_back(x.idx());
+        edges.push_back(edge_key(x, y));
         if (path_edges_.count(edge_key(x, y))) ++boundary;
       }
+    const auto count_distinct = [](auto& items) {
+      std::sort(items.begin(), items.end());
+      return static_cast<int>(std::unique(items.begin(), items.end()) - items.begin());
+    };
     int expected_boundary = 0;
     for (int k = 0; k < 4; ++k)
       expected_boundary +=
           static_cast<int>(paths_[layout_.edge_of(pp_.Q(q, k), pp_.Q(q, (k + 1) % 4))].size()) - 1;
-    const int euler = static_cast<int>(verts.size()) - static_cast<int>(edges.size()) +
-                      static_cast<int>(region.size());
+    const int euler = count_distinct(verts) - count_distinct(edges) + static_cast<int>(region.size());
     if (euler != 1 || boundary != expected_boundary)
       throw Error("the surface patch of poly-pipe face " + std::to_string(q) +
                   " is not a disk bounded by its four edges (Euler characteristic " +
@@ -549,25 +614,33 @@ class Tracer {
   const PolyPipe& pp_;
   QuadLayout layout_;
   const PartitionOptions& options_;
-  SurfaceQuery surface_;
+  const SurfaceQuery& surface_;
   double diagonal_ = 1.0;
   OMesh mesh_;
   OpenMesh::FPropHandleT<int> source_;
   std::vector<VH> corner_;
   std::vector<int> path_of_vertex_;  // per mesh vertex: path id, kCorner, or -1
   std::vector<std::vector<VH>> paths_;
+  std::vector<std::vector<Eigen::Vector3d>> guides_;  // per edge: its radial image
+  SearchState search_;
   std::vector<char> traced_;
   std::unordered_set<std::uint64_t> path_edges_;
 };
 
 }  // namespace
 
-SurfacePartition partition_surface(const TriMesh& mesh, const PolyPipe& polypipe,
-                                   const PartitionOptions& options, const Progress& progress) {
-  Tracer tracer(mesh, polypipe, options);
+SurfacePartition partition_surface(const TriMesh& mesh, const SurfaceQuery& surface,
+                                   const PolyPipe& polypipe, const PartitionOptions& options,
+                                   const Progress& progress) {
+  Tracer tracer(mesh, surface, polypipe, options);
   SurfacePartition p = tracer.run(progress);
   progress.report("partition", 1.0);
   return p;
+}
+
+SurfacePartition partition_surface(const TriMesh& mesh, const PolyPipe& polypipe,
+                                   const PartitionOptions& options, const Progress& progress) {
+  return partition_surface(mesh, SurfaceQuery(mesh), polypipe, options, progress);
 }
 
 Eigen::VectorXd path_lengths(const SurfacePartition& partition) {

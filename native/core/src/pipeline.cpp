@@ -30,8 +30,8 @@ constexpr double kPartitionEnd = 0.35, kParameterizeEnd = 0.8, kResampleEnd = 0.
 void cut_and_map(const ModelInput& model, QuadrangulationResult& r,
                  const QuadrangulateOptions& options, const Progress& progress) {
   r.partition = timed(r.timings, "partition", [&] {
-    return partition_surface(model.mesh, r.polypipe.polypipe, options.partition,
-                             progress.sub(0.0, kPartitionEnd));
+    return partition_surface(model.mesh, *r.polypipe.surface, r.polypipe.polypipe,
+                             options.partition, progress.sub(0.0, kPartitionEnd));
   });
   r.parameterization = timed(r.timings, "parameterize", [&] {
     return parameterize(r.partition, options.parameterize,
@@ -59,8 +59,10 @@ QuadrangulationResult quadrangulate(const ModelInput& model, const Quadrangulate
   r.polypipe = build_polypipe(model, options.polypipe, progress.sub(0.0, 0.05));
   const Progress rest = progress.sub(0.05, 1.0);
   cut_and_map(model, r, options, rest);
-  r.edge_segments = chord_segment_counts(r.partition.quad_edges, path_lengths(r.partition),
-                                         options.resample);
+  r.edge_segments = timed(r.timings, "resample", [&] {
+    return chord_segment_counts(r.partition.quad_edges, path_lengths(r.partition),
+                                options.resample);
+  });
   sample_and_measure(model, r, options, rest);
   return r;
 }
@@ -144,7 +146,9 @@ QualityReport measure(const TriMesh& input, const QuadrangulationResult& r,
   }
   q.parameterization = parameterization_stretch(V3, UV, F);
   q.quad_mesh = quad_mesh_stretch(r.quads.mesh);
-  q.distance = surface_distance(input, r.quads.mesh, distance);
+  q.distance = r.polypipe.surface
+                   ? surface_distance(input, *r.polypipe.surface, r.quads.mesh, distance)
+                   : surface_distance(input, r.quads.mesh, distance);
   q.quads = quad_quality(r.quads.mesh);
   q.validity = validity(r.quads.mesh, r.polypipe.genus);
   return q;

@@ -43,8 +43,12 @@ class Assembler {
     return finish();
   }
 
+  // Seconds spent projecting vertices onto the surface.
+  double projection_seconds() const { return projection_seconds_; }
+
  private:
   int add_vertex(const ProjectionRay& ray, int arc) {
+    const auto start = Clock::now();
     const SurfacePoint radial = project_radially(surface_, ray, s_.bones[s_.arcs[arc].bone].name);
     const auto placed = placed_.find(static_cast<int>(out_.size()));
     if (placed == placed_.end()) {
@@ -57,6 +61,7 @@ class Assembler {
       out_.push_back({p, {ray.center, d.norm() > 0 ? Eigen::Vector3d(d.normalized()) : ray.direction},
                       radial.position});
     }
+    projection_seconds_ += seconds_since(start);
     return static_cast<int>(out_.size()) - 1;
   }
 
@@ -330,13 +335,14 @@ class Assembler {
   std::vector<Square> faces_;
   std::vector<int> face_part_;
   std::vector<PolyPipePart> parts_;
+  double projection_seconds_ = 0.0;
 };
 
 // A model checked and indexed, ready for assembly.
 struct PreparedModel {
   int genus = 0;
   Skeleton skeleton;
-  std::unique_ptr<SurfaceQuery> surface;
+  std::shared_ptr<const SurfaceQuery> surface;
 };
 
 PreparedModel prepare(const ModelInput& model, const PolyPipeOptions& options,
@@ -344,6 +350,8 @@ PreparedModel prepare(const ModelInput& model, const PolyPipeOptions& options,
   PreparedModel p;
   auto start = Clock::now();
   p.genus = validate_input_mesh(model.mesh, model.name);
+  timings["validate"] = seconds_since(start);
+  start = Clock::now();
   SkeletonOptions so;
   so.merge_distance = options.merge_tolerance * bounding_box_diagonal(model.mesh.V);
   try {
@@ -358,9 +366,11 @@ PreparedModel prepare(const ModelInput& model, const PolyPipeOptions& options,
                         ": draw one closed ring of bones through each handle");
   timings["skeleton"] = seconds_since(start);
   start = Clock::now();
-  p.surface = std::make_unique<SurfaceQuery>(model.mesh);
+  p.surface = std::make_shared<const SurfaceQuery>(model.mesh);
   timings["surface_index"] = seconds_since(start);
+  start = Clock::now();
   check_skeleton_inside(p.skeleton, *p.surface, model.name);
+  timings["skeleton"] += seconds_since(start);
   return p;
 }
 
@@ -376,6 +386,7 @@ PolyPipeResult assemble(const ModelInput& model, PreparedModel& prepared,
     Assembler assembler(prepared.skeleton, *prepared.surface, options, reference,
                         model.placed_vertices);
     r.polypipe = assembler.run(r.layout, r.hinge_frames);
+    timings["projection"] = assembler.projection_seconds();
   } catch (const SkeletonError& e) {
     throw SkeletonError("model '" + model.name + "': " + e.what(), e.bone());
   }
@@ -385,13 +396,14 @@ PolyPipeResult assemble(const ModelInput& model, PreparedModel& prepared,
       throw Error("model '" + model.name + "': placed poly-pipe vertex " + std::to_string(index) +
                   " does not exist (the poly-pipe has " + std::to_string(nv) +
                   " vertices; was the skeleton changed? rebuild the poly-pipe)");
-  timings["polypipe"] = seconds_since(start);
+  timings["polypipe"] = seconds_since(start) - timings["projection"];
   const TopologyReport t = analyze_topology(r.polypipe.Q, static_cast<int>(r.polypipe.V.rows()));
   if (!t.closed() || !t.manifold() || !t.oriented() || t.genus() != prepared.skeleton.rings)
     throw Error("internal error: the poly-pipe of model '" + model.name +
                 "' is not a closed oriented manifold of genus " +
                 std::to_string(prepared.skeleton.rings) + " (please report this skeleton)");
   r.skeleton = std::move(prepared.skeleton);
+  r.surface = prepared.surface;
   r.timings = std::move(timings);
   return r;
 }

@@ -28,7 +28,7 @@ struct SurfaceQuery::Tree {
   polypipe::Tree tree;
 };
 
-SurfaceQuery::SurfaceQuery(const TriMesh& mesh) : mesh_(mesh), tree_(std::make_unique<Tree>()) {
+SurfaceQuery::SurfaceQuery(const TriMesh& mesh) : tree_(std::make_unique<Tree>()) {
   tree_->triangles.reserve(mesh.F.rows());
   for (Eigen::Index f = 0; f < mesh.F.rows(); ++f)
     tree_->triangles.emplace_back(to_cgal(mesh.V.row(mesh.F(f, 0))),
@@ -41,13 +41,11 @@ SurfaceQuery::SurfaceQuery(const TriMesh& mesh) : mesh_(mesh), tree_(std::make_u
 
 SurfaceQuery::~SurfaceQuery() = default;
 
-namespace {
-Eigen::Vector3d barycentric_of(const TriMesh& mesh, int f, const Eigen::Vector3d& p) {
-  return barycentric_coordinates(mesh.V.row(mesh.F(f, 0)), mesh.V.row(mesh.F(f, 1)),
-                                 mesh.V.row(mesh.F(f, 2)), p)
+Eigen::Vector3d SurfaceQuery::barycentric(int face, const Eigen::Vector3d& p) const {
+  const Triangle& t = tree_->triangles[face];
+  return barycentric_coordinates(to_eigen(t[0]), to_eigen(t[1]), to_eigen(t[2]), p)
       .value_or(Eigen::Vector3d::Constant(1.0 / 3));
 }
-}  // namespace
 
 std::optional<SurfacePoint> SurfaceQuery::first_hit(const Eigen::Vector3d& origin,
                                                     const Eigen::Vector3d& direction) const {
@@ -59,7 +57,7 @@ std::optional<SurfacePoint> SurfaceQuery::first_hit(const Eigen::Vector3d& origi
   SurfacePoint s;
   s.position = to_eigen(*p);
   s.face = static_cast<int>(hit->second - tree_->triangles.begin());
-  s.barycentric = barycentric_of(mesh_, s.face, s.position);
+  s.barycentric = barycentric(s.face, s.position);
   s.distance = (s.position - origin).norm() / direction.norm();
   return s;
 }
@@ -69,7 +67,7 @@ SurfacePoint SurfaceQuery::closest_point(const Eigen::Vector3d& p) const {
   SurfacePoint s;
   s.position = to_eigen(point);
   s.face = static_cast<int>(primitive - tree_->triangles.begin());
-  s.barycentric = barycentric_of(mesh_, s.face, s.position);
+  s.barycentric = barycentric(s.face, s.position);
   s.distance = (s.position - p).norm();
   return s;
 }

@@ -20,6 +20,7 @@
 #include <Eigen/Core>
 
 #include "polypipe/mesh.h"
+#include "polypipe/surface.h"
 #include "polypipe/topology.h"
 
 namespace polypipe {
@@ -109,6 +110,10 @@ SurfaceDistanceResult surface_distance(const TriMesh& a, const TriMesh& b,
                                        const SurfaceDistanceOptions& options = {});
 // Same, with b's quads split along their shorter diagonal.
 SurfaceDistanceResult surface_distance(const TriMesh& a, const QuadMesh& b,
+                                       const SurfaceDistanceOptions& options = {});
+// Same, with `a_surface` an index of a built earlier (PolyPipeResult::surface).
+SurfaceDistanceResult surface_distance(const TriMesh& a, const SurfaceQuery& a_surface,
+                                       const QuadMesh& b,
                                        const SurfaceDistanceOptions& options = {});
 
 // ---------------------------------------------------------- quad quality --

@@ -19,6 +19,7 @@
 #include "polypipe/mesh.h"
 #include "polypipe/polypipe.h"
 #include "polypipe/progress.h"
+#include "polypipe/surface.h"
 
 namespace polypipe {
 
@@ -45,7 +46,11 @@ struct SurfacePartition {
 };
 
 // Throws Error (naming the poly-pipe edge) if a path cannot be traced or a
-// patch is not a disk.
+// patch is not a disk. `surface` indexes `mesh` (PolyPipeResult::surface).
+SurfacePartition partition_surface(const TriMesh& mesh, const SurfaceQuery& surface,
+                                   const PolyPipe& polypipe, const PartitionOptions& options = {},
+                                   const Progress& progress = {});
+// Same, indexing `mesh` itself.
 SurfacePartition partition_surface(const TriMesh& mesh, const PolyPipe& polypipe,
                                    const PartitionOptions& options = {},
                                    const Progress& progress = {});

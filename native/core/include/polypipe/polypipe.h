@@ -7,6 +7,7 @@
 #pragma once
 
 #include <map>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -14,6 +15,7 @@
 #include "polypipe/mesh.h"
 #include "polypipe/progress.h"
 #include "polypipe/skeleton.h"
+#include "polypipe/surface.h"
 
 namespace polypipe {
 
@@ -63,6 +65,9 @@ struct PolyPipeResult {
   PolyPipeLayout layout;
   std::map<int, HingeFrame> hinge_frames;  // by node
   PolyPipe polypipe;
+  // The model's surface index, built once here and reused by the later
+  // stages (partition, metrics) of the same model.
+  std::shared_ptr<const SurfaceQuery> surface;
   std::map<std::string, double> timings;   // seconds per stage
 };
 

@@ -1,5 +1,6 @@
 // Geometric queries on a triangle mesh: ray casting, closest points and
-// inside tests, backed by CGAL's AABB tree.
+// inside tests, backed by CGAL's AABB tree. Building the tree is the costly
+// part, so a pipeline builds one per model and hands it to every stage.
 #pragma once
 
 #include <memory>
@@ -20,7 +21,8 @@ struct SurfacePoint {
 
 class SurfaceQuery {
  public:
-  // Keeps a reference to `mesh`: it must outlive this object.
+  // Copies the triangles it needs: `mesh` may change or go away afterwards.
+  // Const queries only read the tree, so threads may share one object.
   explicit SurfaceQuery(const TriMesh& mesh);
   ~SurfaceQuery();
   SurfaceQuery(const SurfaceQuery&) = delete;
@@ -33,11 +35,10 @@ class SurfaceQuery {
   // Whether p lies inside the closed surface (majority of three ray parities).
   bool inside(const Eigen::Vector3d& p) const;
 
-  const TriMesh& mesh() const { return mesh_; }
-
  private:
   struct Tree;
-  const TriMesh& mesh_;
+  // Weights of p on triangle `face`.
+  Eigen::Vector3d barycentric(int face, const Eigen::Vector3d& p) const;
   std::unique_ptr<Tree> tree_;
 };
 
