@@ -297,6 +297,22 @@ TEST(SurfaceDistance, QuadMeshAgainstItsTriangulation) {
   EXPECT_THROW(surface_distance(TriMesh{}, t, o), MeshError);
 }
 
+// An index of `a` built earlier (the pipeline's) gives the very same figures.
+TEST(SurfaceDistance, PrebuiltIndexGivesTheSameResult) {
+  const QuadMesh reference = torus(24, 12, 2.0, 0.5);
+  const TriMesh a{reference.V, split(reference.Q)};
+  const QuadMesh b = torus(20, 10, 2.0, 0.55);
+  SurfaceDistanceOptions o;
+  o.samples = 20000;
+  const SurfaceDistanceResult fresh = surface_distance(a, b, o);
+  const SurfaceDistanceResult shared = surface_distance(a, SurfaceQuery(a), b, o);
+  EXPECT_GT(fresh.hausdorff, 0.04);
+  EXPECT_EQ(shared.hausdorff, fresh.hausdorff);
+  EXPECT_EQ(shared.rms, fresh.rms);
+  EXPECT_EQ(shared.samples_a, fresh.samples_a);
+  EXPECT_EQ(shared.samples_b, fresh.samples_b);
+}
+
 // A third-party scan: offset by d along area-weighted vertex normals. Each
 // point moves at most d, so both one-sided distances are <= d, and nearly d
 // where the surface is smooth.

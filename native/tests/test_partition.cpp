@@ -62,5 +62,21 @@ TEST(Partition, StarsOnSphere) {
   }
 }
 
+// The pipeline hands the poly-pipe's surface index to the partition; the
+// result must not depend on which index is used (guides are traced in
+// parallel, so this also pins that their order does not matter).
+TEST(Partition, SharedSurfaceIndexGivesTheSamePartition) {
+  const ModelInput m = testing::fixture_model("man", "man.json");
+  const PolyPipeResult r = build_polypipe(m);
+  ASSERT_TRUE(r.surface);
+  const SurfacePartition shared = partition_surface(m.mesh, *r.surface, r.polypipe);
+  const SurfacePartition own = partition_surface(m.mesh, r.polypipe);
+  EXPECT_EQ(shared.mesh.V, own.mesh.V);
+  EXPECT_EQ(shared.mesh.F, own.mesh.F);
+  EXPECT_EQ(shared.face_patch, own.face_patch);
+  EXPECT_EQ(shared.edge_paths, own.edge_paths);
+  expect_valid_partition(shared, r.polypipe);
+}
+
 }  // namespace
 }  // namespace polypipe

@@ -50,6 +50,13 @@ TEST_P(Quadrangulate, ValidQuadMeshOnTheSurface) {
   const TopologyReport pt = analyze_topology(r.polypipe.polypipe.Q,
                                              static_cast<int>(r.polypipe.polypipe.V.rows()));
   EXPECT_LE(r.metrics.quads.irregular_vertices, pt.num_vertices);
+
+  // Every stage reports its time (benchmarks/ and issue #5 read them).
+  for (const char* stage : {"validate", "skeleton", "surface_index", "polypipe", "projection",
+                            "partition", "parameterize", "resample", "metrics"}) {
+    ASSERT_TRUE(r.timings.count(stage)) << stage;
+    EXPECT_GE(r.timings.at(stage), 0.0) << stage;
+  }
 }
 
 INSTANTIATE_TEST_SUITE_P(CgalModels, Quadrangulate,
