@@ -1,5 +1,7 @@
 add_executable(polypipe_bench pipeline_bench.cpp)
 target_link_libraries(polypipe_bench PRIVATE polypipe_core)
+# The command-line front it shares with the polypipe program.
+target_include_directories(polypipe_bench PRIVATE ${PROJECT_SOURCE_DIR}/native/cli)
 target_compile_definitions(polypipe_bench PRIVATE
   POLYPIPE_DATA_DIR="${PROJECT_SOURCE_DIR}/data"
   POLYPIPE_BUILD_TYPE="${CMAKE_BUILD_TYPE}")

@@ -16,6 +16,7 @@
 #include <thread>
 #include <vector>
 
+#include "command_line.h"
 #include "polypipe/errors.h"
 #include "polypipe/pipeline.h"
 #include "polypipe/skeleton_json.h"
@@ -54,7 +55,8 @@ struct Arguments {
 std::vector<int> parse_counts(const std::string& list) {
   std::vector<int> counts;
   std::stringstream in(list);
-  for (std::string item; std::getline(in, item, ',');) counts.push_back(std::stoi(item));
+  for (std::string item; std::getline(in, item, ',');)
+    counts.push_back(polypipe::cli::number_of<int>("--quads", item));
   if (counts.empty()) throw std::invalid_argument("--quads needs at least one count");
   return counts;
 }
@@ -72,7 +74,7 @@ Arguments parse(int argc, char** argv) {
       return argv[++i];
     };
     if (arg == "--quads") a.quads = parse_counts(value());
-    else if (arg == "--repeats") a.repeats = std::max(1, std::stoi(value()));
+    else if (arg == "--repeats") a.repeats = std::max(1, polypipe::cli::number_of<int>(arg, value()));
     else if (arg == "--data") a.data = value();
     else if (arg == "--out") a.out = value();
     else if (arg == "--metrics") a.metrics = true;
@@ -178,7 +180,8 @@ std::string table(const Arguments& a, const std::vector<Row>& rows,
      << " after). Median wall seconds over " << a.repeats
      << " runs per row; `total` is reading the mesh and skeleton through writing the quad OBJ";
   if (a.metrics) md << ", without the metrics";
-  md << ". The machine is shared: compare rows of one table, not tables of different days.\n\n";
+  md << ". The machine is shared: compare rows of one table, not tables of different days. "
+        "What each stage covers: [quadrangulation.md](quadrangulation.md#speed).\n\n";
   md << "| model | vertices in | target quads | quads out |";
   for (const auto& c : columns) md << " " << c << " |";
   md << " total |\n|---|---|---|---|";
@@ -246,17 +249,5 @@ int run(const Arguments& a) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  if (argc >= 2 && (std::string(argv[1]) == "--help" || std::string(argv[1]) == "-h")) {
-    std::cout << kUsage;
-    return 0;
-  }
-  try {
-    return run(parse(argc, argv));
-  } catch (const std::invalid_argument& e) {
-    std::cerr << "polypipe_bench: " << e.what() << "\n" << kUsage;
-    return 2;
-  } catch (const polypipe::Error& e) {
-    std::cerr << "polypipe_bench: error: " << e.what() << "\n";
-    return 1;
-  }
+  return polypipe::cli::main_of(argc, argv, "polypipe_bench", kUsage, parse, run);
 }

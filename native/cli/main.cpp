@@ -9,6 +9,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "command_line.h"
 #include "polypipe/errors.h"
 #include "polypipe/pipeline.h"
 #include "polypipe/report.h"
@@ -74,10 +75,10 @@ Arguments parse(int argc, char** argv) {
       a.models.emplace_back(m, value());
     } else if (arg == "--reference") a.reference = value();
     else if (arg == "--out") a.out = value();
-    else if (arg == "--quads") a.options.resample.target_quads = std::stoi(value());
-    else if (arg == "--edge-length") a.options.resample.target_edge_length = std::stod(value());
-    else if (arg == "--smoothing") a.options.parameterize.smoothing_iterations = std::stoi(value());
-    else if (arg == "--merge-tolerance") a.options.polypipe.merge_tolerance = std::stod(value());
+    else if (arg == "--quads") a.options.resample.target_quads = polypipe::cli::number_of<int>(arg, value());
+    else if (arg == "--edge-length") a.options.resample.target_edge_length = polypipe::cli::number_of<double>(arg, value());
+    else if (arg == "--smoothing") a.options.parameterize.smoothing_iterations = polypipe::cli::number_of<int>(arg, value());
+    else if (arg == "--merge-tolerance") a.options.polypipe.merge_tolerance = polypipe::cli::number_of<double>(arg, value());
     else if (arg == "--polypipe-only") a.polypipe_only = true;
     else if (arg == "--no-metrics") a.options.compute_metrics = false;
     else throw std::invalid_argument("unknown option '" + arg + "'");
@@ -170,17 +171,5 @@ int run(const Arguments& a) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  if (argc >= 2 && (std::string(argv[1]) == "--help" || std::string(argv[1]) == "-h")) {
-    std::cout << kUsage;
-    return 0;
-  }
-  try {
-    return run(parse(argc, argv));
-  } catch (const std::invalid_argument& e) {
-    std::cerr << "polypipe: " << e.what() << "\n" << kUsage;
-    return 2;
-  } catch (const polypipe::Error& e) {
-    std::cerr << "\npolypipe: error: " << e.what() << "\n";
-    return 1;
-  }
+  return polypipe::cli::main_of(argc, argv, "polypipe", kUsage, parse, run);
 }
