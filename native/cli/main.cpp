@@ -40,6 +40,7 @@ options:
   --quads N                 wanted number of output quads (default 8000)
   --edge-length L           wanted quad edge length in mesh units (overrides --quads)
   --smoothing N             sweeps of cross-patch smoothing (default 50)
+  --fairing N               sweeps of fairing the quads on the surface (default 10)
   --merge-tolerance F       joints closer than F x bounding-box diagonal merge (default 0.005)
   --reference NAME          group: model whose poly-pipe structure all use (default: the first)
   --polypipe-only           group: stop after the poly-pipes
@@ -78,6 +79,7 @@ Arguments parse(int argc, char** argv) {
     else if (arg == "--quads") a.options.resample.target_quads = polypipe::cli::number_of<int>(arg, value());
     else if (arg == "--edge-length") a.options.resample.target_edge_length = polypipe::cli::number_of<double>(arg, value());
     else if (arg == "--smoothing") a.options.parameterize.smoothing_iterations = polypipe::cli::number_of<int>(arg, value());
+    else if (arg == "--fairing") a.options.fairing.iterations = polypipe::cli::number_of<int>(arg, value());
     else if (arg == "--merge-tolerance") a.options.polypipe.merge_tolerance = polypipe::cli::number_of<double>(arg, value());
     else if (arg == "--polypipe-only") a.polypipe_only = true;
     else if (arg == "--no-metrics") a.options.compute_metrics = false;

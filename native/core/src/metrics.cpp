@@ -399,6 +399,13 @@ SurfaceDistanceResult surface_distance(const TriMesh& a, const SurfaceQuery& a_s
   return two_sided_distance(a, a_surface, triangles, options);
 }
 
+double quad_min_scaled_jacobian(const QuadMesh& mesh, Eigen::Index q) {
+  const QuadCorners c = quad_corners(mesh, q);
+  double smallest = 1.0;
+  for (int i = 0; i < 4; ++i) smallest = std::min(smallest, corner_measure(c, i).scaled_jacobian);
+  return smallest;
+}
+
 QuadQualityResult quad_quality(const QuadMesh& mesh) {
   check_indices(mesh.Q, mesh.V.rows(), "quad mesh");
   QuadQualityResult r;

@@ -39,11 +39,24 @@ void cut_and_map(const ModelInput& model, QuadrangulationResult& r,
   });
 }
 
+// Per edge, the width its chord is sampled by (resample.h).
+Eigen::VectorXd sampling_widths(const QuadrangulationResult& r) {
+  return chord_widths(r.partition.quad_edges, patch_extents(r.partition, r.parameterization),
+                      path_lengths(r.partition));
+}
+
 void sample_and_measure(const ModelInput& model, QuadrangulationResult& r,
                         const QuadrangulateOptions& options, const Progress& progress) {
   progress.report("resample", kParameterizeEnd);
   r.quads = timed(r.timings, "resample",
                   [&] { return resample(r.partition, r.parameterization, r.edge_segments); });
+  r.fairing = timed(r.timings, "fair", [&] {
+    // Poly-pipe corners come first and stay: they carry the layout (and an
+    // artist's feature points) across a compatible group.
+    std::vector<char> fixed(r.quads.mesh.V.rows(), 0);
+    std::fill_n(fixed.begin(), std::min<Eigen::Index>(r.partition.corner_vertex.size(), fixed.size()), 1);
+    return fair_quad_mesh(*r.polypipe.surface, r.quads.mesh, fixed, options.fairing);
+  });
   progress.report("metrics", kResampleEnd);
   if (options.compute_metrics)
     r.metrics = timed(r.timings, "metrics", [&] { return measure(model.mesh, r, options.distance); });
@@ -60,8 +73,7 @@ QuadrangulationResult quadrangulate(const ModelInput& model, const Quadrangulate
   const Progress rest = progress.sub(0.05, 1.0);
   cut_and_map(model, r, options, rest);
   r.edge_segments = timed(r.timings, "resample", [&] {
-    return chord_segment_counts(r.partition.quad_edges, path_lengths(r.partition),
-                                options.resample);
+    return chord_segment_counts(r.partition.quad_edges, sampling_widths(r), options.resample);
   });
   sample_and_measure(model, r, options, rest);
   return r;
@@ -82,7 +94,7 @@ std::vector<QuadrangulationResult> quadrangulate_compatible(const std::vector<Mo
   for (size_t i = 0; i < n; ++i) {
     results[i].polypipe = std::move(polypipes[i]);
     cut_and_map(models[i], results[i], options, share(i, 0.0, kParameterizeEnd));
-    const Eigen::VectorXd len = path_lengths(results[i].partition);
+    const Eigen::VectorXd len = sampling_widths(results[i]);
     mean_length = i == 0 ? len : Eigen::VectorXd(mean_length + len);
   }
   mean_length /= static_cast<double>(n);
@@ -99,32 +111,6 @@ std::vector<QuadrangulationResult> quadrangulate_compatible(const std::vector<Mo
                   "' is not compatible with the reference's");
   return results;
 }
-
-namespace {
-
-// After relaxation a triangle near a patch boundary appears in the charts of
-// every patch it meets; it is measured once, in the chart whose square holds
-// its uv centroid (its home).
-std::vector<std::pair<int, Eigen::Index>> home_triangles(const Parameterization& param) {
-  std::vector<std::pair<int, Eigen::Index>> home;
-  std::unordered_set<std::uint64_t> seen;
-  for (size_t c = 0; c < param.charts.size(); ++c) {
-    const PatchChart& chart = param.charts[c];
-    for (Eigen::Index k = 0; k < chart.F.rows(); ++k) {
-      const double u = (chart.UV(k, 0) + chart.UV(k, 2) + chart.UV(k, 4)) / 3;
-      const double v = (chart.UV(k, 1) + chart.UV(k, 3) + chart.UV(k, 5)) / 3;
-      if (u < 0 || u > 1 || v < 0 || v > 1) continue;
-      std::array<std::uint64_t, 3> ids = {static_cast<std::uint64_t>(chart.F(k, 0)),
-                                          static_cast<std::uint64_t>(chart.F(k, 1)),
-                                          static_cast<std::uint64_t>(chart.F(k, 2))};
-      std::sort(ids.begin(), ids.end());
-      if (seen.insert((ids[0] << 42) | (ids[1] << 21) | ids[2]).second) home.emplace_back(c, k);
-    }
-  }
-  return home;
-}
-
-}  // namespace
 
 QualityReport measure(const TriMesh& input, const QuadrangulationResult& r,
                       const SurfaceDistanceOptions& distance) {

@@ -232,6 +232,36 @@ Eigen::VectorXi chords(const RowMatrix4i& quad_edges, int num_edges) {
   return chord;
 }
 
+Eigen::VectorXd chord_widths(const RowMatrix4i& quad_edges, const PatchExtent& extents,
+                             const Eigen::VectorXd& fallback) {
+  const int num_edges = static_cast<int>(fallback.size());
+  if (extents.width.rows() != quad_edges.rows() || extents.area.size() != quad_edges.rows())
+    throw Error("patch extents are given for " + std::to_string(extents.width.rows()) + " patches, not " +
+                std::to_string(quad_edges.rows()));
+  const Eigen::VectorXi chord = chords(quad_edges, num_edges);
+  const int num_chords = count_chords(chord);
+  Eigen::VectorXd log_sum = Eigen::VectorXd::Zero(num_chords), weight = Eigen::VectorXd::Zero(num_chords);
+  for (Eigen::Index q = 0; q < quad_edges.rows(); ++q)
+    for (int k = 0; k < 4; ++k) {
+      const double w = extents.width(q, k % 2), a = extents.area[q];
+      if (!(w > 0) || !(a > 0) || !std::isfinite(w)) continue;
+      const int c = chord[quad_edges(q, k)];
+      log_sum[c] += a * std::log(w);
+      weight[c] += a;
+    }
+  Eigen::VectorXd fallback_sum = Eigen::VectorXd::Zero(num_chords), fallback_count = Eigen::VectorXd::Zero(num_chords);
+  for (int e = 0; e < num_edges; ++e) {
+    fallback_sum[chord[e]] += fallback[e];
+    fallback_count[chord[e]] += 1;
+  }
+  Eigen::VectorXd width(num_edges);
+  for (int e = 0; e < num_edges; ++e) {
+    const int c = chord[e];
+    width[e] = weight[c] > 0 ? std::exp(log_sum[c] / weight[c]) : fallback_sum[c] / fallback_count[c];
+  }
+  return width;
+}
+
 Eigen::VectorXi chord_segment_counts(const RowMatrix4i& quad_edges, const Eigen::VectorXd& edge_lengths,
                                      const ResampleOptions& options) {
   const int num_edges = static_cast<int>(edge_lengths.size());

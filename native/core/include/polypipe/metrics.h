@@ -144,6 +144,10 @@ struct QuadQualityResult {
 // a quad. Throws MeshError on out-of-range indices.
 QuadQualityResult quad_quality(const QuadMesh& mesh);
 
+// Smallest scaled Jacobian over the four corners of quad q (negative:
+// inverted; 0 for a degenerate quad), as quad_quality counts it.
+double quad_min_scaled_jacobian(const QuadMesh& mesh, Eigen::Index q);
+
 // -------------------------------------------------------------- validity --
 
 struct ValidityReport {

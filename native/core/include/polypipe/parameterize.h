@@ -3,6 +3,7 @@
 // Kraevoy, Sheffer 2004 and Khodakovsky, Litke, Schroeder 2003).
 #pragma once
 
+#include <utility>
 #include <vector>
 
 #include <Eigen/Core>
@@ -36,6 +37,22 @@ struct ParameterizeOptions {
 struct Parameterization {
   std::vector<PatchChart> charts;  // #Q
 };
+
+// Each surface triangle once, in its home chart: the chart whose square holds
+// its uv centroid (after relaxation a triangle near a patch boundary shows in
+// every chart it meets). Pairs (chart, row of that chart's F and UV).
+std::vector<std::pair<int, Eigen::Index>> home_triangles(const Parameterization& param);
+
+// How big each patch is on the surface, measured through its map.
+struct PatchExtent {
+  // #Q by 2  mean 3D length of the patch's iso-lines along u (the direction of
+  // sides 0 and 2) and along v (sides 1 and 3): the integral of |dx/du| and
+  // |dx/dv| over the square.
+  RowMatrix2d width;
+  Eigen::VectorXd area;  // #Q  3D area of the patch's home triangles
+};
+
+PatchExtent patch_extents(const SurfacePartition& partition, const Parameterization& param);
 
 Parameterization parameterize(const SurfacePartition& partition,
                               const ParameterizeOptions& options = {},

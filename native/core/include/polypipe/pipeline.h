@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "polypipe/fair.h"
 #include "polypipe/metrics.h"
 #include "polypipe/parameterize.h"
 #include "polypipe/partition.h"
@@ -22,6 +23,7 @@ struct QuadrangulateOptions {
   PartitionOptions partition;
   ParameterizeOptions parameterize;
   ResampleOptions resample;
+  FairingOptions fairing;
   bool compute_metrics = true;
   SurfaceDistanceOptions distance;
 };
@@ -40,7 +42,8 @@ struct QuadrangulationResult {
   SurfacePartition partition;
   Parameterization parameterization;
   Eigen::VectorXi edge_segments;  // #E  segments per poly-pipe edge
-  ResampledMesh quads;
+  ResampledMesh quads;             // sampled, then faired on the surface
+  FairingResult fairing;
   QualityReport metrics;           // filled when compute_metrics
   std::map<std::string, double> timings;  // seconds per stage
 };

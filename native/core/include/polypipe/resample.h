@@ -22,6 +22,17 @@ struct ResampleOptions {
 // SurfacePartition). Result: #E chord id of each edge.
 Eigen::VectorXi chords(const RowMatrix4i& quad_edges, int num_edges);
 
+// Per edge, the surface width of its chord: the area-weighted geometric mean,
+// over the chord's patches, of each patch's width along that edge
+// (PatchExtent::width). Counts from it keep quads near square in the wide and
+// the narrow patches of a chord alike, in the least-squares sense of log
+// aspect; the boundary curves alone under-sample patches that bulge between
+// them (a hand beyond its wrist, a chest between its shoulders). A chord with
+// no measured patch keeps the mean of its `fallback` lengths (#E).
+//   result #E  (equal along each chord)
+Eigen::VectorXd chord_widths(const RowMatrix4i& quad_edges, const PatchExtent& extents,
+                             const Eigen::VectorXd& fallback);
+
 // Segments per edge (equal along a chord) from edge lengths (#E; for a group
 // of models their mean), at least 1 each.
 Eigen::VectorXi chord_segment_counts(const RowMatrix4i& quad_edges,
