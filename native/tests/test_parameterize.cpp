@@ -230,5 +230,41 @@ TEST(Parameterize, RejectsAnInnerEdgeJoiningOneSide) {
   EXPECT_THROW(parameterize(bent_square(F)), Error);
 }
 
+// ---------------------------------------------------------- patch extents --
+
+// One chart, the unit square mapped affinely onto a parallelogram:
+// x = 3u + v, y = 2v. Its iso-lines are 3 long along u and sqrt(1 + 4) along
+// v; its area is 6. A copy of one triangle pushed outside the square (as
+// relaxed charts carry neighbours' triangles) must not count.
+TEST(PatchExtents, OfAnAffineChartAreItsIsoLineLengths) {
+  SurfacePartition partition;
+  partition.mesh.V.resize(4, 3);
+  partition.mesh.V << 0, 0, 0, 3, 0, 0, 4, 2, 0, 1, 2, 0;
+  Parameterization param;
+  PatchChart chart;
+  chart.F.resize(3, 3);
+  chart.F << 0, 1, 2, 0, 2, 3, 0, 1, 2;
+  chart.UV.resize(3, 6);
+  chart.UV << 0, 0, 1, 0, 1, 1,  //
+      0, 0, 1, 1, 0, 1,          //
+      1, 0, 2, 0, 2, 1;          // outside: not home here
+  param.charts = {chart};
+  const PatchExtent e = patch_extents(partition, param);
+  EXPECT_NEAR(e.width(0, 0), 3.0, 1e-12);
+  EXPECT_NEAR(e.width(0, 1), std::sqrt(5.0), 1e-12);
+  EXPECT_NEAR(e.area[0], 6.0, 1e-12);
+}
+
+// On a real layout the widths add up: over the cube sphere, every patch's
+// width times its other width is about its area (near-conformal charts).
+TEST(PatchExtents, OfTheCubeSphereMatchTheirAreas) {
+  const SyntheticLayout s = testing::cube_sphere({12});
+  const PatchExtent e = patch_extents(s.partition, parameterize(s.partition));
+  for (Eigen::Index q = 0; q < e.width.rows(); ++q) {
+    EXPECT_NEAR(e.width(q, 0) / e.width(q, 1), 1.0, 0.05) << "patch " << q;
+    EXPECT_NEAR(e.width(q, 0) * e.width(q, 1) / e.area[q], 1.0, 0.15) << "patch " << q;
+  }
+}
+
 }  // namespace
 }  // namespace polypipe

@@ -1,5 +1,7 @@
 // Poly-pipes of third-party meshes (CGAL data set) with authored skeletons.
+#include <cmath>
 #include <filesystem>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -185,6 +187,37 @@ TEST(PolyPipe, ProgressCanCancel) {
   const Progress stop([&](const std::string&, double) { return ++calls < 2; });
   EXPECT_THROW(build_polypipe(m, {}, stop), CancelledError);
   EXPECT_EQ(calls, 2);
+}
+
+// A short bone at the centre of a sphere: its two caps must not swallow the
+// sphere (each open end is a cube face about its dome), so the poly-pipe is
+// close to the sphere's inscribed cube: every vertex about 54.7 degrees off
+// the bone's axis and all six faces of about equal area. Caps cut square to
+// the bone would put the vertices near 80 degrees and make the caps three
+// times the side faces.
+TEST(PolyPipeCaps, ShortBoneInASphereGivesACube) {
+  ModelInput m;
+  m.name = "larger_sphere";
+  m.mesh = testing::cgal_mesh("larger_sphere");  // unit sphere about the origin
+  m.bones = {testing::bone("core", {0, 0, -0.2}, {0, 0, 0.2})};
+  const PolyPipeResult r = build_polypipe(m);
+  const PolyPipe& p = r.polypipe;
+  ASSERT_EQ(p.Q.rows(), 6);
+  const double cube_angle = std::acos(1 / std::sqrt(3.0)) * 180 / M_PI;
+  for (Eigen::Index v = 0; v < p.V.rows(); ++v) {
+    const Eigen::Vector3d x = p.V.row(v).normalized();
+    const double off_axis = std::acos(std::abs(x.z())) * 180 / M_PI;
+    EXPECT_NEAR(off_axis, cube_angle, 8.0) << "vertex " << v;
+  }
+  std::vector<double> area(p.Q.rows());
+  double mean = 0;
+  for (Eigen::Index q = 0; q < p.Q.rows(); ++q) {
+    const Eigen::Vector3d a = p.V.row(p.Q(q, 0)), b = p.V.row(p.Q(q, 1));
+    const Eigen::Vector3d c = p.V.row(p.Q(q, 2)), d = p.V.row(p.Q(q, 3));
+    area[q] = 0.5 * (c - a).cross(d - b).norm();
+    mean += area[q] / p.Q.rows();
+  }
+  for (double a : area) EXPECT_NEAR(a / mean, 1.0, 0.25);
 }
 
 }  // namespace

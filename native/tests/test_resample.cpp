@@ -140,6 +140,45 @@ TEST(Chords, RejectsEdgeIndicesOutOfRange) {
   EXPECT_THROW(chords(s.partition.quad_edges, 11), Error);
 }
 
+// --------------------------------------------------------- chord widths --
+
+// Every chord of the cube runs through four faces; one face 4 wide along its
+// side 0 (the rest 1 wide, all of area 1) makes that chord sqrt(2) wide, the
+// geometric mean, and leaves the other chords at 1.
+TEST(ChordWidths, AreAreaWeightedGeometricMeansOverTheChord) {
+  const SyntheticLayout s = testing::cube_sphere({2});
+  const RowMatrix4i& quad_edges = s.partition.quad_edges;
+  PatchExtent extents;
+  extents.width = RowMatrix2d::Ones(6, 2);
+  extents.area = Eigen::VectorXd::Ones(6);
+  extents.width(0, 0) = 4;
+  const Eigen::VectorXd w = chord_widths(quad_edges, extents, Eigen::VectorXd::Ones(12));
+  const Eigen::VectorXi chord = chords(quad_edges, 12);
+  for (int e = 0; e < 12; ++e)
+    EXPECT_NEAR(w[e], chord[e] == chord[quad_edges(0, 0)] ? std::sqrt(2.0) : 1.0, 1e-12) << "edge " << e;
+
+  // Area weights: the wide face counting three times makes it 4^(3/6) = 2.
+  extents.area[0] = 3;
+  EXPECT_NEAR(chord_widths(quad_edges, extents, Eigen::VectorXd::Ones(12))[quad_edges(0, 0)], 2.0, 1e-12);
+}
+
+TEST(ChordWidths, FallBackOnTheEdgeLengthsWhereNothingWasMeasured) {
+  const SyntheticLayout s = testing::cube_sphere({2});
+  PatchExtent extents;
+  extents.width = RowMatrix2d::Zero(6, 2);
+  extents.area = Eigen::VectorXd::Zero(6);
+  const Eigen::VectorXd lengths = path_lengths(s.partition);
+  const Eigen::VectorXd w = chord_widths(s.partition.quad_edges, extents, lengths);
+  const Eigen::VectorXi chord = chords(s.partition.quad_edges, 12);
+  for (const auto& members : chord_members(chord)) {
+    double mean = 0;
+    for (int e : members) mean += lengths[e] / members.size();
+    for (int e : members) EXPECT_NEAR(w[e], mean, 1e-12);
+  }
+  extents.area.resize(5);
+  EXPECT_THROW(chord_widths(s.partition.quad_edges, extents, lengths), Error);
+}
+
 // ------------------------------------------------------- segment counts --
 
 TEST(ChordSegmentCounts, HitTheQuadTargetAndAgreeOnOppositeSides) {

@@ -1,8 +1,13 @@
 #include "polypipe/fair.h"
 
 #include <algorithm>
+#include <cmath>
+#include <limits>
 #include <string>
+#include <utility>
 
+#include <CGAL/Simple_cartesian.h>
+#include <CGAL/squared_distance_3.h>
 #include <Eigen/Geometry>
 
 #include "polypipe/errors.h"
@@ -12,6 +17,7 @@ namespace polypipe {
 
 namespace {
 
+constexpr double kPi = 3.14159265358979323846;
 // Quality floor below which fairing may not push a quad that was above it.
 constexpr double kGoodEnough = 0.5;
 
@@ -26,6 +32,37 @@ double worst_jacobian(const QuadMesh& mesh, const std::vector<int>& quads) {
   double worst = 1.0;
   for (int q : quads) worst = std::min(worst, quad_min_scaled_jacobian(mesh, q));
   return worst;
+}
+
+using Kernel = CGAL::Simple_cartesian<double>;
+
+Kernel::Point_3 cgal_point(const Eigen::Vector3d& p) { return {p.x(), p.y(), p.z()}; }
+
+// Distance from p to the quads, each taken as the four triangles of its two
+// diagonal splits (so the answer does not depend on how it is split).
+double distance_to_quads(const QuadMesh& mesh, const std::vector<int>& quads, const Eigen::Vector3d& p) {
+  const Kernel::Point_3 x = cgal_point(p);
+  double best = std::numeric_limits<double>::infinity();
+  for (int q : quads)
+    for (int k = 0; k < 4; ++k) {
+      const Kernel::Triangle_3 t(cgal_point(mesh.V.row(mesh.Q(q, k))), cgal_point(mesh.V.row(mesh.Q(q, (k + 1) % 4))),
+                                 cgal_point(mesh.V.row(mesh.Q(q, (k + 2) % 4))));
+      if (!t.is_degenerate()) best = std::min(best, CGAL::squared_distance(x, t));
+    }
+  return std::sqrt(best);
+}
+
+double mean_edge_length(const QuadMesh& mesh, int v, const std::vector<int>& quads) {
+  double sum = 0;
+  int count = 0;
+  for (int q : quads)
+    for (int k = 0; k < 4; ++k)
+      if (mesh.Q(q, k) == v) {
+        sum += (mesh.V.row(mesh.Q(q, (k + 1) % 4)) - mesh.V.row(v)).norm() +
+               (mesh.V.row(mesh.Q(q, (k + 3) % 4)) - mesh.V.row(v)).norm();
+        count += 2;
+      }
+  return count ? sum / count : 0.0;
 }
 
 // Area-weighted centroid of the vertex's quads (each quad's area from its
@@ -50,6 +87,120 @@ Eigen::Vector3d face_normal(const TriMesh& m, int f) {
   return length > 0 ? Eigen::Vector3d(n / length) : Eigen::Vector3d::Zero();
 }
 
+// The edge neighbours of vertex c counter-clockwise about it, or empty where
+// its quads do not close up into one fan.
+std::vector<int> fan_of(const QuadMesh& mesh, int c, const std::vector<int>& quads) {
+  // Per quad, the neighbour after c and the one before it: CCW about c the
+  // quad's wedge runs from the first to the second.
+  std::vector<std::pair<int, int>> wedges;
+  for (int q : quads) {
+    int k = 0;
+    while (mesh.Q(q, k) != c) ++k;
+    wedges.emplace_back(mesh.Q(q, (k + 1) % 4), mesh.Q(q, (k + 3) % 4));
+  }
+  std::vector<int> fan{wedges[0].first};
+  int next = wedges[0].second;
+  while (next != fan.front()) {
+    if (fan.size() == wedges.size()) return {};
+    fan.push_back(next);
+    const auto w = std::find_if(wedges.begin(), wedges.end(), [&](const auto& p) { return p.first == next; });
+    if (w == wedges.end()) return {};
+    next = w->second;
+  }
+  return fan.size() == wedges.size() ? fan : std::vector<int>{};
+}
+
+// Where the neighbours of c would be if their directions about c, in its
+// tangent plane, were evenly spread (each keeps its distance), turned as a
+// whole to the least-squares fit of where they are. Balances the quads'
+// angles at c, which the centroid step cannot: a dart's reflex corner there
+// is fixed only by turning the rows that leave c.
+std::vector<Eigen::Vector3d> spread_fan(const QuadMesh& mesh, int c, const std::vector<int>& fan,
+                                        const Eigen::Vector3d& normal) {
+  const Eigen::Vector3d x = mesh.V.row(c);
+  Eigen::Vector3d e1 = Eigen::Vector3d(mesh.V.row(fan[0])) - x;
+  e1 = (e1 - e1.dot(normal) * normal).normalized();
+  const Eigen::Vector3d e2 = normal.cross(e1);
+  const int m = static_cast<int>(fan.size());
+  std::vector<double> angle(m), radius(m);
+  double offset = 0, previous = 0;
+  for (int i = 0; i < m; ++i) {
+    const Eigen::Vector3d d = Eigen::Vector3d(mesh.V.row(fan[i])) - x;
+    double a = std::atan2(d.dot(e2), d.dot(e1));
+    while (a < previous) a += 2 * kPi;  // unwrapped, increasing CCW
+    angle[i] = previous = a;
+    radius[i] = (d - d.dot(normal) * normal).norm();
+    offset += (a - 2 * kPi * i / m) / m;
+  }
+  std::vector<Eigen::Vector3d> target(m);
+  for (int i = 0; i < m; ++i) {
+    const double a = offset + 2 * kPi * i / m;
+    target[i] = x + radius[i] * (std::cos(a) * e1 + std::sin(a) * e2);
+  }
+  return target;
+}
+
+// Mesh and surface state one fairing run works on.
+class Fairer {
+ public:
+  Fairer(const SurfaceQuery& surface, QuadMesh& mesh, const std::vector<char>& fixed, const FairingOptions& o)
+      : surface_(surface), mesh_(mesh), fixed_(fixed), options_(o), quads_(quads_of_vertices(mesh)),
+        samples_(mesh.V) {}
+
+  void sweep(FairingResult& result) {
+    for (Eigen::Index c = 0; c < mesh_.V.rows(); ++c)
+      if (fixed_[c] && !quads_[c].empty() && worst_jacobian(mesh_, quads_[c]) < options_.poor_quality)
+        balance_fan(static_cast<int>(c), result);
+    for (Eigen::Index v = 0; v < mesh_.V.rows(); ++v) {
+      if (fixed_[v] || quads_[v].empty()) continue;
+      if (worst_jacobian(mesh_, quads_[v]) >= options_.poor_quality) continue;
+      try_move(static_cast<int>(v), quad_centroid_target(mesh_, quads_[v]), result);
+    }
+  }
+
+ private:
+  Eigen::Vector3d normal_at(const Eigen::Vector3d& x) const {
+    return face_normal(surface_.mesh(), surface_.closest_point(x).face);
+  }
+
+  void balance_fan(int c, FairingResult& result) {
+    const std::vector<int> fan = fan_of(mesh_, c, quads_[c]);
+    if (fan.size() < 3) return;
+    const std::vector<Eigen::Vector3d> target = spread_fan(mesh_, c, fan, normal_at(mesh_.V.row(c)));
+    for (size_t i = 0; i < fan.size(); ++i)
+      if (!fixed_[fan[i]]) try_move(fan[i], target[i], result);
+  }
+
+  // Moves v part of the way to `target`, tangentially, then onto the
+  // surface; undoes it if a quad of v would get worse than allowed, or if
+  // v's quads would leave its sample (the surface point the map put there)
+  // further than options.sample_drift of their edges: otherwise vertices
+  // on a claw or ear tip slide off it and the mesh cuts the tip.
+  void try_move(int v, const Eigen::Vector3d& target, FairingResult& result) {
+    const Eigen::Vector3d x = mesh_.V.row(v);
+    const Eigen::Vector3d n = normal_at(x);
+    Eigen::Vector3d d = options_.step * (target - x);
+    d -= d.dot(n) * n;  // tangential only: the surface, not the mesh, says where normal is
+    const double before = worst_jacobian(mesh_, quads_[v]);
+    const double reach = options_.sample_drift * mean_edge_length(mesh_, v, quads_[v]);
+    mesh_.V.row(v) = surface_.closest_point(x + d).position.transpose();
+    if (worst_jacobian(mesh_, quads_[v]) >= std::min(before, kGoodEnough) &&
+        distance_to_quads(mesh_, quads_[v], samples_.row(v)) <= reach) {
+      ++result.moves;
+    } else {
+      mesh_.V.row(v) = x.transpose();
+      ++result.rejected;
+    }
+  }
+
+  const SurfaceQuery& surface_;
+  QuadMesh& mesh_;
+  const std::vector<char>& fixed_;
+  const FairingOptions& options_;
+  const std::vector<std::vector<int>> quads_;
+  const RowMatrix3d samples_;  // #V  positions before fairing
+};
+
 }  // namespace
 
 FairingResult fair_quad_mesh(const SurfaceQuery& surface, QuadMesh& mesh, const std::vector<char>& fixed,
@@ -58,28 +209,11 @@ FairingResult fair_quad_mesh(const SurfaceQuery& surface, QuadMesh& mesh, const 
     throw Error("fairing: " + std::to_string(fixed.size()) + " fixed flags for " +
                 std::to_string(mesh.V.rows()) + " vertices");
   if (!(options.step > 0 && options.step <= 1)) throw Error("fairing: step must lie in (0, 1]");
-  const std::vector<std::vector<int>> quads = quads_of_vertices(mesh);
+  Fairer fairer(surface, mesh, fixed, options);
   FairingResult result;
   progress.report("fair", 0.0);
   for (int sweep = 0; sweep < options.iterations; ++sweep) {
-    for (Eigen::Index v = 0; v < mesh.V.rows(); ++v) {
-      if (fixed[v] || quads[v].empty()) continue;
-      const double before = worst_jacobian(mesh, quads[v]);
-      if (before >= options.poor_quality) continue;
-      const Eigen::Vector3d x = mesh.V.row(v);
-      const SurfacePoint here = surface.closest_point(x);
-      const Eigen::Vector3d n = face_normal(surface.mesh(), here.face);
-      Eigen::Vector3d d = options.step * (quad_centroid_target(mesh, quads[v]) - x);
-      d -= d.dot(n) * n;  // tangential only: the surface, not the mesh, says where normal is
-      const Eigen::Vector3d moved = surface.closest_point(x + d).position;
-      mesh.V.row(v) = moved.transpose();
-      if (worst_jacobian(mesh, quads[v]) >= std::min(before, kGoodEnough)) {
-        ++result.moves;
-      } else {
-        mesh.V.row(v) = x.transpose();
-        ++result.rejected;
-      }
-    }
+    fairer.sweep(result);
     ++result.sweeps;
     progress.report("fair", static_cast<double>(sweep + 1) / options.iterations);
   }

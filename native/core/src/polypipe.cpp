@@ -234,6 +234,29 @@ class Assembler {
     return out;
   }
 
+  // The square closing a pipe at a leaf joint, which is the cap face.
+  // Projected square to the bone from the joint, the cap would be all the
+  // surface beyond that plane: its corners would lie on one smooth section
+  // curve (180 degrees inside the cap, darts in the quads there) and its size
+  // would hang on where the artist ended the bone. Instead it is a cube's face
+  // about the end's dome: rays towards cube corners from a centre one local
+  // radius short of the tip, so the cap and its two side faces share each
+  // corner about evenly. The centre stays on the bone or its extension to
+  // the tip, never more than half way back to the previous square.
+  Square cap_square(const Station& end, const Eigen::Vector3d& previous, const Eigen::Vector3d& outward,
+                    const Frame& f) {
+    Eigen::Vector3d center = end.position;
+    if (const auto tip = surface_.first_hit(end.position, outward)) {
+      const double back = 0.5 * (end.position - previous).norm();
+      const double shift = std::max(tip->distance - local_radius(end.position, outward), -back);
+      center = end.position + shift * outward;
+    }
+    Square q;
+    for (int k = 0; k < 4; ++k)
+      q[k] = add_vertex({center, (corner_direction(f, k) + outward / std::sqrt(2.0)).normalized()}, end.arc);
+    return q;
+  }
+
   // A pipe along nodes[0..k] through arcs[0..k-1] (a ring when `closed`:
   // arcs[k-1] then joins nodes[k-1] back to nodes[0]).
   void build_pipe(const std::vector<int>& nodes, const std::vector<int>& arcs, bool closed,
@@ -274,6 +297,10 @@ class Assembler {
       if (i == 0 && start_fixed) squares[i] = hinge_face_[first];
       else if (i + 1 == n && end_fixed) {
         for (int k = 0; k < 4; ++k) squares[i][k] = end_face[(k - frames.end_shift + 4) % 4];
+      } else if (!closed && n > 1 && (i == 0 || i + 1 == n)) {
+        const size_t inner = i == 0 ? 1 : n - 2;
+        const Eigen::Vector3d outward = i == 0 ? Eigen::Vector3d(-tangents[0]) : tangents.back();
+        squares[i] = cap_square(st[i], st[inner].position, outward.normalized(), frames.frames[i]);
       } else {
         squares[i] = new_square(st[i].position, frames.frames[i], st[i].arc);
       }

@@ -23,6 +23,9 @@ struct FairingOptions {
   // samples elsewhere follow the map, which keeps the mesh on protrusions
   // (fingers, ears) that free smoothing would slide off.
   double poor_quality = 0.3;
+  // How far, in units of its mean edge length, a vertex's quads may pass
+  // from where the map sampled it.
+  double sample_drift = 0.25;
 };
 
 struct FairingResult {

@@ -1,0 +1,117 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <vector>
+
+#include "polypipe/errors.h"
+#include "polypipe/fair.h"
+#include "polypipe/metrics.h"
+#include "polypipe/pipeline.h"
+#include "polypipe/surface.h"
+#include "test_data.h"
+
+namespace polypipe {
+namespace {
+
+// An n by n grid of unit quads in the plane z = 0, over a plane of two triangles.
+struct PlanarGrid {
+  QuadMesh quads;
+  TriMesh plane;
+  int n = 0;
+  int id(int i, int j) const { return j * (n + 1) + i; }
+};
+
+PlanarGrid planar_grid(int n) {
+  PlanarGrid g;
+  g.n = n;
+  g.quads.V.resize((n + 1) * (n + 1), 3);
+  for (int j = 0; j <= n; ++j)
+    for (int i = 0; i <= n; ++i) g.quads.V.row(g.id(i, j)) << i, j, 0;
+  g.quads.Q.resize(n * n, 4);
+  for (int j = 0; j < n; ++j)
+    for (int i = 0; i < n; ++i) g.quads.Q.row(j * n + i) << g.id(i, j), g.id(i + 1, j), g.id(i + 1, j + 1), g.id(i, j + 1);
+  g.plane.V.resize(4, 3);
+  g.plane.V << -1, -1, 0, n + 1, -1, 0, n + 1, n + 1, 0, -1, n + 1, 0;
+  g.plane.F.resize(2, 3);
+  g.plane.F << 0, 1, 2, 0, 2, 3;
+  return g;
+}
+
+std::vector<char> boundary_fixed(const PlanarGrid& g) {
+  std::vector<char> fixed(g.quads.V.rows(), 0);
+  for (int j = 0; j <= g.n; ++j)
+    for (int i = 0; i <= g.n; ++i) fixed[g.id(i, j)] = i == 0 || j == 0 || i == g.n || j == g.n;
+  return fixed;
+}
+
+TEST(Fair, UntanglesADartInThePlaneAndKeepsTheRest) {
+  PlanarGrid g = planar_grid(6);
+  // Vertex (2,2) pushed past its diagonal neighbour (3,3): quad (2,2)-(3,3) is inverted.
+  g.quads.V.row(g.id(2, 2)) << 3.3, 3.2, 0;
+  ASSERT_GT(quad_quality(g.quads).inverted_quads, 0);
+  const QuadMesh before = g.quads;
+  const std::vector<char> fixed = boundary_fixed(g);
+  const SurfaceQuery plane(g.plane);
+  FairingOptions o;
+  o.sample_drift = 10;  // this test is about untangling, not about keeping the samples
+  const FairingResult r = fair_quad_mesh(plane, g.quads, fixed, o);
+  EXPECT_GT(r.moves, 0);
+  EXPECT_EQ(quad_quality(g.quads).inverted_quads, 0);
+  EXPECT_EQ(g.quads.Q, before.Q);
+  for (Eigen::Index v = 0; v < g.quads.V.rows(); ++v) {
+    EXPECT_NEAR(g.quads.V(v, 2), 0.0, 1e-12) << "vertex " << v << " left the plane";
+    if (fixed[v]) EXPECT_EQ(g.quads.V.row(v), before.V.row(v)) << "fixed vertex " << v << " moved";
+  }
+}
+
+TEST(Fair, LeavesAGoodGridAlone) {
+  PlanarGrid g = planar_grid(5);
+  const QuadMesh before = g.quads;
+  const SurfaceQuery plane(g.plane);
+  const FairingResult r = fair_quad_mesh(plane, g.quads, std::vector<char>(g.quads.V.rows(), 0));
+  EXPECT_EQ(r.moves, 0);
+  EXPECT_EQ(g.quads.V, before.V);
+}
+
+TEST(Fair, RejectsBadArguments) {
+  PlanarGrid g = planar_grid(2);
+  const SurfaceQuery plane(g.plane);
+  EXPECT_THROW(fair_quad_mesh(plane, g.quads, std::vector<char>(3, 0)), Error);
+  FairingOptions o;
+  o.step = 0;
+  EXPECT_THROW(fair_quad_mesh(plane, g.quads, std::vector<char>(g.quads.V.rows(), 0), o), Error);
+}
+
+// On a real model: fairing removes inverted quads without adding any, keeps
+// every vertex on the surface and the poly-pipe corners where they were,
+// and does not cost fidelity. (Moved vertices are checked for lying on the
+// surface; the samples themselves sit on the partition's refined copy of it.)
+TEST(Fair, ImprovesTheEightWithoutLeavingTheSurface) {
+  const ModelInput model = testing::fixture_model("eight", "eight.json");
+  QuadrangulateOptions options;
+  options.resample.target_quads = 4000;
+  options.distance.samples = 30000;
+  options.fairing.iterations = 0;
+  const QuadrangulationResult sampled = quadrangulate(model, options);
+  options.fairing = {};
+  const QuadrangulationResult faired = quadrangulate(model, options);
+  ASSERT_EQ(faired.quads.mesh.Q, sampled.quads.mesh.Q);
+  EXPECT_LE(faired.metrics.quads.inverted_quads, sampled.metrics.quads.inverted_quads);
+  EXPECT_EQ(faired.metrics.quads.inverted_quads, 0);
+  EXPECT_GE(faired.metrics.quads.min_scaled_jacobian, sampled.metrics.quads.min_scaled_jacobian);
+  EXPECT_LT(faired.metrics.distance.hausdorff_relative, 1.1 * sampled.metrics.distance.hausdorff_relative);
+  const Eigen::Index corners = faired.partition.corner_vertex.size();
+  EXPECT_EQ(faired.quads.mesh.V.topRows(corners), sampled.quads.mesh.V.topRows(corners));
+  const SurfaceQuery surface(model.mesh);
+  const double diagonal = bounding_box_diagonal(model.mesh.V);
+  int moved = 0;
+  for (Eigen::Index v = 0; v < faired.quads.mesh.V.rows(); ++v)
+    if (faired.quads.mesh.V.row(v) != sampled.quads.mesh.V.row(v)) {
+      ++moved;
+      EXPECT_LT(surface.closest_point(faired.quads.mesh.V.row(v).transpose()).distance, 1e-9 * diagonal) << v;
+    }
+  EXPECT_GT(moved, 0);
+}
+
+}  // namespace
+}  // namespace polypipe
