@@ -247,6 +247,7 @@ QUAD_DEFAULTS = {
     "max_subdivision_depth": 8,
     "guide_weight": 4.0,
     "smoothing_iterations": 50,
+    "fairing_iterations": 10,
     "target_quads": 8000,
     "target_edge_length": 0.0,
     "compute_metrics": True,
@@ -308,6 +309,8 @@ _OPTION_CHECKS = {
     "guide_weight": _real_option("guide_weight", 0.0, 1000.0),
     "smoothing_iterations": _int_option("smoothing_iterations", 0, 100000,
                                         what="sweeps of cross-patch relaxation"),
+    "fairing_iterations": _int_option("fairing_iterations", 0, 100000,
+                                      what="sweeps of fairing the quads on the surface"),
     "target_quads": _int_option("target_quads", 1, MAX_QUADS),
     "target_edge_length": _real_option("target_edge_length", 0.0, 1e30,
                                        what="mesh units; 0 uses target_quads"),
@@ -329,6 +332,8 @@ def check_options(options=None, model="", **overrides):
     * ``max_subdivision_depth`` -- hinge subdivision levels, 0..32;
     * ``guide_weight`` -- pull of partition paths towards the poly-pipe edges, in [0, 1000];
     * ``smoothing_iterations`` -- sweeps of cross-patch relaxation, 0..100000 (0: per-patch maps only);
+    * ``fairing_iterations`` -- sweeps of fairing the sampled quads on the surface, 0..100000 (0: raw
+      samples; see docs/quadrangulation.md);
     * ``target_quads`` -- wanted output quad count, 1..MAX_QUADS, default 8000;
     * ``target_edge_length`` -- wanted edge length in mesh units, >= 0 (0: use ``target_quads``);
     * ``compute_metrics`` -- bool, default True;
