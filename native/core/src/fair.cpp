@@ -80,13 +80,6 @@ Eigen::Vector3d quad_centroid_target(const QuadMesh& mesh, const std::vector<int
   return total > 0 ? Eigen::Vector3d(sum / total) : Eigen::Vector3d(mesh.V.row(mesh.Q(quads[0], 0)));
 }
 
-Eigen::Vector3d face_normal(const TriMesh& m, int f) {
-  const Eigen::Vector3d a = m.V.row(m.F(f, 0)), b = m.V.row(m.F(f, 1)), c = m.V.row(m.F(f, 2));
-  const Eigen::Vector3d n = (b - a).cross(c - a);
-  const double length = n.norm();
-  return length > 0 ? Eigen::Vector3d(n / length) : Eigen::Vector3d::Zero();
-}
-
 // The edge neighbours of vertex c counter-clockwise about it, or empty where
 // its quads do not close up into one fan.
 std::vector<int> fan_of(const QuadMesh& mesh, int c, const std::vector<int>& quads) {
@@ -160,7 +153,7 @@ class Fairer {
 
  private:
   Eigen::Vector3d normal_at(const Eigen::Vector3d& x) const {
-    return face_normal(surface_.mesh(), surface_.closest_point(x).face);
+    return surface_.face_normal(surface_.closest_point(x).face);
   }
 
   void balance_fan(int c, FairingResult& result) {

@@ -47,6 +47,13 @@ Eigen::Vector3d SurfaceQuery::barycentric(int face, const Eigen::Vector3d& p) co
       .value_or(Eigen::Vector3d::Constant(1.0 / 3));
 }
 
+Eigen::Vector3d SurfaceQuery::face_normal(int face) const {
+  const Triangle& t = tree_->triangles.at(face);
+  const Eigen::Vector3d n = (to_eigen(t[1]) - to_eigen(t[0])).cross(to_eigen(t[2]) - to_eigen(t[0]));
+  const double length = n.norm();
+  return length > 0 ? Eigen::Vector3d(n / length) : Eigen::Vector3d::Zero();
+}
+
 std::optional<SurfacePoint> SurfaceQuery::first_hit(const Eigen::Vector3d& origin,
                                                     const Eigen::Vector3d& direction) const {
   const Ray ray(to_cgal(origin), Kernel::Vector_3(direction.x(), direction.y(), direction.z()));

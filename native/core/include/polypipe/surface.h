@@ -34,6 +34,8 @@ class SurfaceQuery {
   SurfacePoint closest_point(const Eigen::Vector3d& p) const;
   // Whether p lies inside the closed surface (majority of three ray parities).
   bool inside(const Eigen::Vector3d& p) const;
+  // Unit normal of triangle `face` (right-handed in its vertex order; zero if degenerate).
+  Eigen::Vector3d face_normal(int face) const;
 
  private:
   struct Tree;
