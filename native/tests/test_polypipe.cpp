@@ -99,8 +99,10 @@ std::vector<ModelInput> group(const std::string& folder) {
   return models;
 }
 
-TEST(CompatiblePolyPipes, HumanoidsShareFaceArrays) {
-  const std::vector<ModelInput> models = group("humanoid");
+class CompatibleGroup : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(CompatibleGroup, SharesFaceArrays) {
+  const std::vector<ModelInput> models = group(GetParam());
   ASSERT_GE(models.size(), 2u);
   const std::vector<PolyPipeResult> results = build_compatible_polypipes(models, 0);
   ASSERT_EQ(results.size(), models.size());
@@ -116,6 +118,10 @@ TEST(CompatiblePolyPipes, HumanoidsShareFaceArrays) {
   const std::vector<PolyPipeResult> other = build_compatible_polypipes(models, 1);
   for (size_t i = 1; i < other.size(); ++i) EXPECT_TRUE(other[i].polypipe.Q == other[0].polypipe.Q);
 }
+
+// humanoid: man, armadillo, homer; quadruped: bull, camel, cow, diplodocus, triceratops.
+INSTANTIATE_TEST_SUITE_P(CgalGroups, CompatibleGroup, ::testing::Values("humanoid", "quadruped"),
+                         [](const ::testing::TestParamInfo<std::string>& info) { return info.param; });
 
 TEST(CompatiblePolyPipes, MismatchedConnectivityNamesModelAndBone) {
   std::vector<ModelInput> models = group("humanoid");
