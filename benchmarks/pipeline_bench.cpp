@@ -208,6 +208,12 @@ std::string table(const Arguments& a, const std::vector<Row>& rows,
   return md.str();
 }
 
+void write_table(const fs::path& path, const std::string& md) {
+  std::ofstream out(path);
+  out << md;
+  if (!out) throw polypipe::Error("cannot write '" + path.string() + "'");
+}
+
 int run(const Arguments& a) {
   const std::string load_before = load_average();
   const fs::path work = fs::temp_directory_path() / "polypipe_bench";
@@ -233,14 +239,14 @@ int run(const Arguments& a) {
       } catch (const polypipe::Error& e) {
         skipped.push_back(model + " at " + std::to_string(quads) + " quads: " + e.what());
       }
+      // Rows so far, so a long run that is stopped still leaves its table.
+      if (!a.out.empty()) write_table(a.out, table(a, rows, skipped, load_before));
     }
   }
   const std::string md = table(a, rows, skipped, load_before);
   std::cout << md;
   if (!a.out.empty()) {
-    std::ofstream out(a.out);
-    out << md;
-    if (!out) throw polypipe::Error("cannot write '" + a.out.string() + "'");
+    write_table(a.out, md);
     std::cerr << "wrote " << fs::absolute(a.out).string() << "\n";
   }
   return 0;
