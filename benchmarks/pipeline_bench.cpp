@@ -130,7 +130,8 @@ double median(std::vector<double> x) {
 // alphabetically, so a new timer shows up without touching this program.
 const std::vector<std::string> kStageOrder = {
     "read",      "validate",     "skeleton", "surface_index", "polypipe", "projection",
-    "partition", "parameterize", "relax",    "resample",      "write",    "metrics"};
+    "partition", "parameterize", "relax",    "resample",      "fair",     "write",
+    "metrics"};
 
 struct Row {
   std::string model;

@@ -53,7 +53,7 @@ TEST_P(Quadrangulate, ValidQuadMeshOnTheSurface) {
 
   // Every stage reports its time (benchmarks/ and issue #5 read them).
   for (const char* stage : {"validate", "skeleton", "surface_index", "polypipe", "projection",
-                            "partition", "parameterize", "resample", "metrics"}) {
+                            "partition", "parameterize", "resample", "fair", "metrics"}) {
     ASSERT_TRUE(r.timings.count(stage)) << stage;
     EXPECT_GE(r.timings.at(stage), 0.0) << stage;
   }
