@@ -246,7 +246,7 @@ QUAD_DEFAULTS = {
     "max_h": 0.8,
     "max_subdivision_depth": 8,
     "guide_weight": 4.0,
-    "smoothing_iterations": 50,
+    "smoothing_iterations": 20,
     "fairing_iterations": 10,
     "target_quads": 8000,
     "target_edge_length": 0.0,

@@ -39,7 +39,7 @@ options:
   --out DIR                 output folder (default: .)
   --quads N                 wanted number of output quads (default 8000)
   --edge-length L           wanted quad edge length in mesh units (overrides --quads)
-  --smoothing N             sweeps of cross-patch smoothing (default 50)
+  --smoothing N             sweeps of cross-patch smoothing (default 20)
   --fairing N               sweeps of fairing the quads on the surface (default 10)
   --merge-tolerance F       joints closer than F x bounding-box diagonal merge (default 0.005)
   --reference NAME          group: model whose poly-pipe structure all use (default: the first)

@@ -349,6 +349,7 @@ class Relaxer {
   // Scratch of relax_vertex: the 1-ring (vertex first), its local chart and
   // positions there.
   std::vector<int> ring_;
+  std::vector<char> active_;  // #V  visited in the next sweep
   Chart current_chart_;
   std::vector<Vec2> ring_uv_;
 };
@@ -830,11 +831,23 @@ double Relaxer::relax_vertex(int v, const RelaxOptions& options, RelaxStats& sta
   return moved;
 }
 
+// Only vertices that moved, or whose neighbour moved, by more than
+// options.wake_distance in the last sweep are visited: most of the surface
+// settles within a few sweeps while creases and corners keep moving.
 double Relaxer::sweep(const RelaxOptions& options, RelaxStats& stats) {
+  if (active_.empty()) active_.assign(place_.size(), 1);
+  std::vector<char> next(place_.size(), 0);
   double largest = 0.0;
-  for (int v = 0; v < static_cast<int>(place_.size()); ++v)
-    if (layout_.layout_vertex[v] < 0 && place_[v].home >= 0)
-      largest = std::max(largest, relax_vertex(v, options, stats));
+  for (int v = 0; v < static_cast<int>(place_.size()); ++v) {
+    if (!active_[v] || layout_.layout_vertex[v] >= 0 || place_[v].home < 0) continue;
+    const double moved = relax_vertex(v, options, stats);
+    largest = std::max(largest, moved);
+    if (moved > options.wake_distance) {
+      next[v] = 1;
+      for (const auto& [w, weight] : neighbours_[v]) next[w] = 1;
+    }
+  }
+  active_.swap(next);
   return largest;
 }
 

@@ -14,9 +14,12 @@
 namespace polypipe::detail {
 
 struct RelaxOptions {
-  int iterations = 50;       // Gauss-Seidel sweeps (0: only rebuild the charts)
+  int iterations = 20;       // Gauss-Seidel sweeps (0: only rebuild the charts)
   double tolerance = 1e-7;   // stop when no vertex moved further (square units)
   int max_halvings = 8;      // line search: a rejected move is halved this often
+  // A vertex is visited again only if it or a neighbour moved further than
+  // this (square units) in the sweep before.
+  double wake_distance = 1e-4;
   // Weigh each triangle's stretch so that every patch keeps its share of the
   // squares' area (weights blended over this many rings across patch
   // boundaries; 0: plain L2 stretch). Unweighted, boundaries migrate to even

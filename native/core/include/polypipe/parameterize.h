@@ -30,8 +30,12 @@ struct ParameterizeOptions {
   // Rounds of stretch-minimizing re-weighting of each patch's mean-value map
   // (Yoshizawa, Belyaev, Seidel 2004; 0: plain mean-value map).
   int stretch_iterations = 10;
-  // Sweeps of cross-patch relaxation (0: per-patch maps only).
-  int smoothing_iterations = 50;
+  // Sweeps of cross-patch relaxation (0: per-patch maps only). Twenty remove
+  // the kinks at patch boundaries; more keep lowering the stretch but let
+  // vertices drain off thin protrusions (armadillo's claws: Hausdorff 1.4 %
+  // at 20 sweeps, 2.1 % at 50) and cost time (relaxation is the slowest
+  // stage).
+  int smoothing_iterations = 20;
 };
 
 struct Parameterization {
