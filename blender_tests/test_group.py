@@ -92,12 +92,16 @@ class TestGroupRun(unittest.TestCase):
         s.make_morph = s.transfer_vertex_groups = s.animate_morph = True
         s.morph_frame_start, s.morph_frame_end = FRAMES
         cls.pairs = _rig(rows, s, cls.bridge, cls.engine)
-        cls.reference = 1
+        # The reference's cross-section counts are used for every model: the quadrupeds need the
+        # triceratops (camel's thin legs give the coarse cow and bull so many corners that the
+        # partition stalls; docs/fixtures.md, "Quadruped group").
+        names = [m.name for m, _ in cls.pairs]
+        cls.reference = names.index("triceratops") if "triceratops" in names else 1
         s.group_reference = cls.reference
         cls.unweighted = helpers.addon_module("scripting").automatic_weights(*cls.pairs[cls.reference])
         cls.snapshots = [cls.bridge.mesh_data_snapshot(m.data) for m, _ in cls.pairs]
         cls.weights = cls.bridge.vertex_group_weights(cls.pairs[cls.reference][0])
-        cls.names = [m.name for m, _ in cls.pairs]
+        cls.names = names
         cls.status = bpy.ops.polypipe.quadrangulate_group()
         cls.quads = [bpy.data.objects.get(n + ".quads") for n in cls.names]
         cls.morph = bpy.data.objects.get(cls.names[cls.reference] + ".morph")

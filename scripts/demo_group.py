@@ -36,7 +36,8 @@ ROOT = os.path.dirname(HERE)
 PREFIX = "demo_group.py: "
 GROUPS = ("quadruped", "humanoid")
 FRAMES_PER_MODEL = 24
-DEFAULT_REFERENCE = {"humanoid": "man"}   # else the first model
+# else the first model; quadrupeds need the triceratops (docs/fixtures.md, "Quadruped group")
+DEFAULT_REFERENCE = {"humanoid": "man", "quadruped": "triceratops"}
 
 
 def _argv():
