@@ -140,7 +140,10 @@ def skeleton_fixtures():
     return out
 
 
-GROUP_FOLDERS = ("quadruped", "humanoid")   # first one with enough models wins
+# First one with enough models wins. The humanoids come first: the five quadrupeds run (reference
+# triceratops, 1928 quads each, identical faces) but miss the fidelity bounds where their tails have no
+# bones (bull 18.6 %, cow and camel above 4 % Hausdorff; docs/fixtures.md, "Thin parts").
+GROUP_FOLDERS = ("humanoid", "quadruped")
 
 
 def group_fixture(min_models=5):

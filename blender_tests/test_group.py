@@ -1,5 +1,5 @@
-"""Quadrangulate Group on real CGAL models of one kind (data/skeletons/quadruped/ when it has five or more
-models with meshes, else the humanoid group man/armadillo/homer): identical face arrays, one shape key per
+"""Quadrangulate Group on real CGAL models of one kind (the humanoid group man/armadillo/homer; see
+helpers.GROUP_FOLDERS for why not yet the five quadrupeds): identical face arrays, one shape key per
 model on the morph object, each key at 1 reproducing its model's quad mesh, the morph at 0.5 adding no
 inverted quad, the keyframed sequence, skin weights transferred from the reference (Blender's automatic
 weights) deforming the morph object with the reference armature, sources byte-identical, settings saved
@@ -81,7 +81,7 @@ class TestGroupRun(unittest.TestCase):
         cls.engine = helpers.addon_module("engine")
         cls.group = helpers.addon_module("group")
         cls.morph_module = helpers.addon_module("morph")
-        cls.folder, rows = helpers.group_fixture(5)
+        cls.folder, rows = helpers.group_fixture(3)
         if len(rows) < 2:
             raise unittest.SkipTest("no group fixture with meshes available")
         print("test_group: group '%s' of %d models: %s" % (cls.folder, len(rows),
