@@ -22,7 +22,7 @@ struct FairingOptions {
   // Only vertices of a quad whose scaled Jacobian is below this move: the
   // samples elsewhere follow the map, which keeps the mesh on protrusions
   // (fingers, ears) that free smoothing would slide off.
-  double poor_quality = 0.3;
+  double poor_quality = 0.5;
   // How far, in units of its mean edge length, a vertex's quads may pass
   // from where the map sampled it.
   double sample_drift = 0.25;
