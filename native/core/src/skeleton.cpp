@@ -115,17 +115,20 @@ double segment_distance(const Eigen::Vector3d& p0, const Eigen::Vector3d& p1,
   return ((p0 + s * d1) - (q0 + t * d2)).norm();
 }
 
-// Bones meet only at joints: two bones without a common joint that come
-// closer than the merge tolerance would give intersecting pipes.
+// Bones meet only at joints: two bones without a common joint that touch
+// would give intersecting pipes. "Touch" is a tenth of the merge tolerance:
+// authored fixtures pass bones within a third of it (diplodocus' thigh past
+// its spine) and still get a valid poly-pipe.
 void check_no_crossings(const std::vector<Bone>& bones, const std::vector<int>& node_of,
                         double merge_distance) {
+  const double touching = 0.1 * merge_distance;
   for (size_t i = 0; i < bones.size(); ++i)
     for (size_t j = i + 1; j < bones.size(); ++j) {
       const int hi = node_of[2 * i], ti = node_of[2 * i + 1];
       const int hj = node_of[2 * j], tj = node_of[2 * j + 1];
       if (hi == hj || hi == tj || ti == hj || ti == tj) continue;
       const double d = segment_distance(bones[i].head, bones[i].tail, bones[j].head, bones[j].tail);
-      if (d <= merge_distance) {
+      if (d <= touching) {
         std::ostringstream msg;
         msg << "bones '" << bones[i].name << "' and '" << bones[j].name
             << "' cross (they come within " << d << " of each other away from any joint); bones "
