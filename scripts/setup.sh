@@ -17,6 +17,7 @@ PACKAGES=(
   libeigen3-dev libopenmesh-dev libcgal-dev libcgal-demo libtbb-dev nlohmann-json3-dev
   pybind11-dev libgtest-dev libgmock-dev libbenchmark-dev
   assimp-testmodels zip xvfb xauth
+  clang libclang-rt-14-dev
 )
 
 missing=()

@@ -101,6 +101,43 @@ std::vector<int> merge_joints(const std::vector<Bone>& bones, double merge_dista
   return node_of;
 }
 
+// Shortest distance between segments [p0, p1] and [q0, q1] (Ericson,
+// "Real-Time Collision Detection", 5.1.9), for segments of non-zero length.
+double segment_distance(const Eigen::Vector3d& p0, const Eigen::Vector3d& p1,
+                        const Eigen::Vector3d& q0, const Eigen::Vector3d& q1) {
+  const Eigen::Vector3d d1 = p1 - p0, d2 = q1 - q0, r = p0 - q0;
+  const double a = d1.squaredNorm(), e = d2.squaredNorm(), f = d2.dot(r);
+  const double c = d1.dot(r), b = d1.dot(d2), denom = a * e - b * b;
+  double s = denom > 1e-12 * a * e ? std::clamp((b * f - c * e) / denom, 0.0, 1.0) : 0.0;
+  double t = (b * s + f) / e;
+  if (t < 0) t = 0, s = std::clamp(-c / a, 0.0, 1.0);
+  else if (t > 1) t = 1, s = std::clamp((b - c) / a, 0.0, 1.0);
+  return ((p0 + s * d1) - (q0 + t * d2)).norm();
+}
+
+// Bones meet only at joints: two bones without a common joint that touch
+// would give intersecting pipes. "Touch" is a tenth of the merge tolerance:
+// authored fixtures pass bones within a third of it (diplodocus' thigh past
+// its spine) and still get a valid poly-pipe.
+void check_no_crossings(const std::vector<Bone>& bones, const std::vector<int>& node_of,
+                        double merge_distance) {
+  const double touching = 0.1 * merge_distance;
+  for (size_t i = 0; i < bones.size(); ++i)
+    for (size_t j = i + 1; j < bones.size(); ++j) {
+      const int hi = node_of[2 * i], ti = node_of[2 * i + 1];
+      const int hj = node_of[2 * j], tj = node_of[2 * j + 1];
+      if (hi == hj || hi == tj || ti == hj || ti == tj) continue;
+      const double d = segment_distance(bones[i].head, bones[i].tail, bones[j].head, bones[j].tail);
+      if (d <= touching) {
+        std::ostringstream msg;
+        msg << "bones '" << bones[i].name << "' and '" << bones[j].name
+            << "' cross (they come within " << d << " of each other away from any joint); bones "
+            << "may only meet at joints: join them there or move one";
+        throw SkeletonError(msg.str(), bones[i].name);
+      }
+    }
+}
+
 void check_connected(const Skeleton& s) {
   std::vector<char> seen(s.nodes.size(), 0);
   std::vector<int> stack = {0};
@@ -125,12 +162,26 @@ void check_connected(const Skeleton& s) {
 void choose_axes(Skeleton& s) {
   for (int v = 0; v < static_cast<int>(s.nodes.size()); ++v) {
     SkeletonNode& node = s.nodes[v];
-    if (node.valence() < 3) continue;
     std::vector<int> marked;
     for (int a : node.arcs) {
       const SkeletonArc& arc = s.arcs[a];
       const Bone& bone = s.bones[arc.bone];
       if (arc.nodes[0] == v ? bone.axis_head : bone.axis_tail) marked.push_back(a);
+    }
+    if (node.valence() < 3) {
+      // Only a branching joint has axes: a mark elsewhere is a leftover or a
+      // mark on the wrong end, and silently ignoring it would hide that.
+      if (!marked.empty()) {
+        const SkeletonArc& arc = s.arcs[marked[0]];
+        const std::string& name = s.bones[arc.bone].name;
+        throw SkeletonError("bone '" + name + "' marks its " + (arc.nodes[0] == v ? "head" : "tail") +
+                                " as an axis, but that joint is not a branching joint (" +
+                                std::to_string(node.valence()) +
+                                " bone(s) meet there, axes need 3 or more); clear the mark or "
+                                "mark the bone's other end",
+                            name);
+      }
+      continue;
     }
     if (marked.size() == 2) {
       node.axis = {marked[0], marked[1]};
@@ -227,6 +278,7 @@ Skeleton build_skeleton(std::vector<Bone> bones, const SkeletonOptions& options)
     s.nodes[t].arcs.push_back(b);
   }
   check_connected(s);
+  check_no_crossings(s.bones, node_of, options.merge_distance);
   s.rings = static_cast<int>(s.arcs.size()) - static_cast<int>(s.nodes.size()) + 1;
   choose_axes(s);
   split_hinge_to_hinge_paths(s);

@@ -53,12 +53,13 @@ SkeletonFile parse_skeleton_json(const std::string& text) {
   json j;
   try {
     j = json::parse(text);
-  } catch (const json::parse_error& e) {
+  } catch (const json::exception& e) {  // syntax errors and numbers beyond double (out_of_range)
     throw SkeletonError(std::string("skeleton JSON is not valid JSON: ") + e.what());
   }
-  if (!j.is_object() || j.value("format", "") != "polypipe-skeleton")
+  // Compared as JSON values, so a field of another type is a mismatch, not a type_error.
+  if (!j.is_object() || !j.contains("format") || j["format"] != "polypipe-skeleton")
     throw SkeletonError("skeleton JSON must be an object with \"format\": \"polypipe-skeleton\"");
-  if (j.value("version", 0) != 1)
+  if (!j.contains("version") || j["version"] != 1)
     throw SkeletonError("skeleton JSON version must be 1");
   if (!j.contains("bones") || !j["bones"].is_array())
     throw SkeletonError("skeleton JSON has no 'bones' array");

@@ -1,8 +1,9 @@
 #include "polypipe/topology.h"
 
 #include <algorithm>
-#include <map>
+#include <functional>
 #include <numeric>
+#include <tuple>
 #include <utility>
 
 namespace polypipe {
@@ -14,9 +15,122 @@ int TopologyReport::genus() const {
 
 namespace {
 
-int find_root(std::vector<int>& parent, int x) {
-  while (parent[x] != x) x = parent[x] = parent[parent[x]];
-  return x;
+// Union-find over 0..n-1.
+class DisjointSets {
+ public:
+  explicit DisjointSets(size_t n) : parent_(n) { std::iota(parent_.begin(), parent_.end(), 0); }
+  int find(int x) {
+    while (parent_[x] != x) x = parent_[x] = parent_[parent_[x]];
+    return x;
+  }
+  void join(int a, int b) { parent_[find(a)] = find(b); }
+
+ private:
+  std::vector<int> parent_;
+};
+
+// One side of an edge: face `face` runs from lo to hi when `forward`.
+struct HalfEdge {
+  int lo, hi, face;
+  bool forward;
+};
+
+// Half-edges of all faces, sorted so that the uses of one edge are adjacent.
+// Sorting (rather than a map of edges) keeps a million-triangle mesh at a few
+// tens of megabytes.
+std::vector<HalfEdge> sorted_half_edges(const std::vector<std::vector<int>>& faces) {
+  size_t total = 0;
+  for (const auto& face : faces) total += face.size();
+  std::vector<HalfEdge> out;
+  out.reserve(total);
+  for (int f = 0; f < static_cast<int>(faces.size()); ++f) {
+    const auto& face = faces[f];
+    for (size_t k = 0; k < face.size(); ++k) {
+      const int a = face[k], b = face[(k + 1) % face.size()];
+      if (a != b) out.push_back({std::min(a, b), std::max(a, b), f, a < b});
+    }
+  }
+  std::sort(out.begin(), out.end(), [](const HalfEdge& x, const HalfEdge& y) {
+    return std::tie(x.lo, x.hi, x.face) < std::tie(y.lo, y.hi, y.face);
+  });
+  return out;
+}
+
+// Walks the runs of half-edges that share an edge: edge counts, boundary
+// loops, orientation and face components.
+void count_edges(const std::vector<HalfEdge>& he, int num_faces, int num_vertices,
+                 TopologyReport& r) {
+  DisjointSets face_sets(num_faces), boundary_sets(num_vertices);
+  std::vector<char> on_boundary(num_vertices, 0);
+  for (size_t i = 0; i < he.size();) {
+    size_t j = i;
+    int forward = 0;
+    while (j < he.size() && he[j].lo == he[i].lo && he[j].hi == he[i].hi) forward += he[j++].forward;
+    const int n = static_cast<int>(j - i), backward = n - forward;
+    const std::array<int, 2> edge = {he[i].lo, he[i].hi};
+    ++r.num_edges;
+    if (n == 1) {
+      if (r.boundary_edges++ == 0) r.first_boundary_edge = edge;
+      on_boundary[edge[0]] = on_boundary[edge[1]] = 1;
+      boundary_sets.join(edge[0], edge[1]);
+    }
+    if (n >= 3 && r.nonmanifold_edges++ == 0) {
+      r.first_nonmanifold_edge = edge;
+      r.first_nonmanifold_edge_faces = n;
+    }
+    if (n == 2 && (forward == 2 || backward == 2) && r.inconsistent_edges++ == 0)
+      r.first_inconsistent_edge = edge;
+    for (size_t k = i + 1; k < j; ++k) face_sets.join(he[k].face, he[i].face);
+    i = j;
+  }
+  for (int v = 0; v < num_vertices; ++v)
+    if (on_boundary[v] && boundary_sets.find(v) == v) ++r.boundary_loops;
+  std::vector<int> size(num_faces, 0);
+  for (int f = 0; f < num_faces; ++f) ++size[face_sets.find(f)];
+  for (int f = 0; f < num_faces; ++f)
+    if (size[f] > 0 && face_sets.find(f) == f) r.component_faces.push_back(size[f]);
+  std::sort(r.component_faces.begin(), r.component_faces.end(), std::greater<int>());
+  r.components = static_cast<int>(r.component_faces.size());
+}
+
+// A manifold vertex's incident faces form one fan: connected through the
+// edges at that vertex. Lists vertices with more than one fan.
+std::vector<int> multi_fan_vertices(const std::vector<std::vector<int>>& faces, int num_vertices) {
+  std::vector<int> out;
+  // Faces at each vertex, compressed rows.
+  std::vector<int> start(num_vertices + 1, 0);
+  for (const auto& face : faces)
+    for (int v : face) ++start[v + 1];
+  std::partial_sum(start.begin(), start.end(), start.begin());
+  std::vector<int> incident(start.back()), fill(start.begin(), start.end() - 1);
+  for (int f = 0; f < static_cast<int>(faces.size()); ++f)
+    for (int v : faces[f]) incident[fill[v]++] = f;
+  std::vector<std::pair<int, int>> neighbor_face;  // (neighbour vertex, local face)
+  for (int v = 0; v < num_vertices; ++v) {
+    auto first = incident.begin() + start[v], last = incident.begin() + start[v + 1];
+    std::sort(first, last);
+    last = std::unique(first, last);
+    const int count = static_cast<int>(last - first);
+    if (count < 2) continue;
+    neighbor_face.clear();
+    for (int i = 0; i < count; ++i) {
+      const auto& face = faces[first[i]];
+      const int n = static_cast<int>(face.size());
+      for (int k = 0; k < n; ++k)
+        if (face[k] == v)
+          for (int w : {face[(k + 1) % n], face[(k + n - 1) % n]})
+            if (w != v) neighbor_face.emplace_back(w, i);
+    }
+    std::sort(neighbor_face.begin(), neighbor_face.end());
+    DisjointSets fans(count);
+    for (size_t k = 1; k < neighbor_face.size(); ++k)
+      if (neighbor_face[k].first == neighbor_face[k - 1].first)
+        fans.join(neighbor_face[k].second, neighbor_face[k - 1].second);
+    int roots = 0;
+    for (int i = 0; i < count; ++i) roots += fans.find(i) == i;
+    if (roots > 1) out.push_back(v);
+  }
+  return out;
 }
 
 }  // namespace
@@ -24,77 +138,87 @@ int find_root(std::vector<int>& parent, int x) {
 TopologyReport analyze_topology(const std::vector<std::vector<int>>& faces, int num_vertices) {
   TopologyReport r;
   r.num_faces = static_cast<int>(faces.size());
-
-  // Undirected edge -> (number of uses in each direction, faces using it).
-  struct EdgeUse {
-    int forward = 0, backward = 0;
-    std::vector<int> faces;
-  };
-  std::map<std::pair<int, int>, EdgeUse> edges;
   std::vector<char> used(num_vertices, 0);
+  std::vector<int> sorted;
   for (int f = 0; f < r.num_faces; ++f) {
-    const auto& face = faces[f];
-    std::vector<int> sorted = face;
+    sorted = faces[f];
     std::sort(sorted.begin(), sorted.end());
-    if (std::adjacent_find(sorted.begin(), sorted.end()) != sorted.end()) ++r.degenerate_faces;
-    for (size_t k = 0; k < face.size(); ++k) {
-      const int a = face[k], b = face[(k + 1) % face.size()];
-      used[a] = 1;
-      if (a == b) continue;
-      EdgeUse& e = edges[{std::min(a, b), std::max(a, b)}];
-      (a < b ? e.forward : e.backward)++;
-      e.faces.push_back(f);
-    }
+    if (std::adjacent_find(sorted.begin(), sorted.end()) != sorted.end() &&
+        r.degenerate_faces++ == 0)
+      r.first_degenerate_face = f;
+    for (int v : faces[f]) used[v] = 1;
   }
   r.num_vertices = static_cast<int>(std::count(used.begin(), used.end(), 1));
-  r.num_edges = static_cast<int>(edges.size());
+  count_edges(sorted_half_edges(faces), r.num_faces, num_vertices, r);
   r.euler = r.num_vertices - r.num_edges + r.num_faces;
+  const std::vector<int> fans = multi_fan_vertices(faces, num_vertices);
+  r.nonmanifold_vertices = static_cast<int>(fans.size());
+  if (!fans.empty()) r.first_nonmanifold_vertex = fans[0];
+  return r;
+}
 
-  std::vector<int> parent(r.num_faces);
-  std::iota(parent.begin(), parent.end(), 0);
-  for (const auto& [key, e] : edges) {
-    const int n = e.forward + e.backward;
-    if (n == 1) ++r.boundary_edges;
-    if (n >= 3) ++r.nonmanifold_edges;
-    if (n == 2 && (e.forward == 2 || e.backward == 2)) ++r.inconsistent_edges;
-    for (size_t k = 1; k < e.faces.size(); ++k)
-      parent[find_root(parent, e.faces[k])] = find_root(parent, e.faces[0]);
+std::vector<int> open_edge_vertices(const std::vector<std::vector<int>>& faces, int num_vertices) {
+  const std::vector<HalfEdge> he = sorted_half_edges(faces);
+  std::vector<char> open(num_vertices, 0);
+  for (size_t i = 0; i < he.size(); ++i) {
+    const bool alone = (i == 0 || he[i - 1].lo != he[i].lo || he[i - 1].hi != he[i].hi) &&
+                       (i + 1 == he.size() || he[i + 1].lo != he[i].lo || he[i + 1].hi != he[i].hi);
+    if (alone) open[he[i].lo] = open[he[i].hi] = 1;
   }
-  for (int f = 0; f < r.num_faces; ++f)
-    if (find_root(parent, f) == f) ++r.components;
+  std::vector<int> out;
+  for (int v = 0; v < num_vertices; ++v)
+    if (open[v]) out.push_back(v);
+  return out;
+}
 
-  // A manifold vertex's incident faces form one fan: connected through the
-  // edges at that vertex. Count fans per vertex with a local union-find.
-  std::vector<std::vector<int>> vertex_faces(num_vertices);
-  for (int f = 0; f < r.num_faces; ++f)
-    for (int v : faces[f]) vertex_faces[v].push_back(f);
-  for (int v = 0; v < num_vertices; ++v) {
-    auto& vf = vertex_faces[v];
-    if (vf.size() < 2) continue;
-    std::sort(vf.begin(), vf.end());
-    vf.erase(std::unique(vf.begin(), vf.end()), vf.end());
-    std::vector<int> local(vf.size());
-    std::iota(local.begin(), local.end(), 0);
-    // Faces sharing an edge (v, w) are in the same fan.
-    std::map<int, int> first_face_with_neighbor;
-    for (size_t i = 0; i < vf.size(); ++i) {
-      const auto& face = faces[vf[i]];
-      const int n = static_cast<int>(face.size());
-      for (int k = 0; k < n; ++k) {
-        if (face[k] != v) continue;
-        for (int w : {face[(k + 1) % n], face[(k + n - 1) % n]}) {
-          auto [it, inserted] = first_face_with_neighbor.emplace(w, static_cast<int>(i));
-          if (!inserted)
-            local[find_root(local, static_cast<int>(i))] = find_root(local, it->second);
+std::vector<int> nonmanifold_vertex_list(const std::vector<std::vector<int>>& faces,
+                                         int num_vertices) {
+  return multi_fan_vertices(faces, num_vertices);
+}
+
+std::vector<char> faces_to_flip_for_orientation(const std::vector<std::vector<int>>& faces) {
+  const std::vector<HalfEdge> he = sorted_half_edges(faces);
+  // Neighbours across each two-face edge, and whether both use it the same
+  // way (then exactly one of them must flip).
+  std::vector<std::vector<std::pair<int, bool>>> across(faces.size());
+  for (size_t i = 0; i < he.size();) {
+    size_t j = i;
+    while (j < he.size() && he[j].lo == he[i].lo && he[j].hi == he[i].hi) ++j;
+    if (j - i > 2) return {};
+    if (j - i == 2) {
+      const bool same = he[i].forward == he[i + 1].forward;
+      across[he[i].face].emplace_back(he[i + 1].face, same);
+      across[he[i + 1].face].emplace_back(he[i].face, same);
+    }
+    i = j;
+  }
+  std::vector<char> flip(faces.size(), 0), seen(faces.size(), 0);
+  for (size_t start = 0; start < faces.size(); ++start) {
+    if (seen[start]) continue;
+    seen[start] = 1;
+    std::vector<int> stack = {static_cast<int>(start)}, component;
+    while (!stack.empty()) {
+      const int f = stack.back();
+      stack.pop_back();
+      component.push_back(f);
+      for (const auto& [g, same] : across[f]) {
+        const char want = static_cast<char>(flip[f] ^ same);
+        if (!seen[g]) {
+          seen[g] = 1;
+          flip[g] = want;
+          stack.push_back(g);
+        } else if (flip[g] != want) {
+          return {};  // one-sided
         }
       }
     }
-    int fans = 0;
-    for (size_t i = 0; i < vf.size(); ++i)
-      if (find_root(local, static_cast<int>(i)) == static_cast<int>(i)) ++fans;
-    if (fans > 1) ++r.nonmanifold_vertices;
+    // Reverse the fewer faces of the component.
+    size_t flipped = 0;
+    for (int f : component) flipped += flip[f];
+    if (2 * flipped > component.size())
+      for (int f : component) flip[f] ^= 1;
   }
-  return r;
+  return flip;
 }
 
 }  // namespace polypipe

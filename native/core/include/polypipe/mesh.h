@@ -31,9 +31,30 @@ struct QuadMesh {
   RowMatrix4i Q;
 };
 
-// Reads OFF, OBJ or PLY (by extension). Polygons are fan-triangulated.
-// Throws MeshError if the file cannot be read or holds no triangles.
-TriMesh read_mesh(const std::string& path);
+// What reading a mesh file repaired (docs/robustness.md): only what cannot
+// change the surface's shape.
+struct MeshRepairs {
+  int welded_vertices = 0;        // duplicates (equal coordinates) on open edges joined
+  int triangulated_polygons = 0;  // faces of four or more corners, fan-triangulated
+  int dropped_faces = 0;          // faces left with fewer than three distinct corners
+  int dropped_vertices = 0;       // vertices no face uses
+  int flipped_faces = 0;          // reversed to agree with most of their neighbours
+  bool turned_outwards = false;   // every face reversed: the closed surface faced inwards
+  bool any() const {
+    return welded_vertices || triangulated_polygons || dropped_faces || dropped_vertices ||
+           flipped_faces || turned_outwards;
+  }
+};
+
+// Reads OFF or OBJ (own readers: every face is kept, so validation sees the
+// file's real defects) or PLY/STL (OpenMesh), by extension, then repairs as
+// MeshRepairs says. Throws MeshError naming the file (and line) if it cannot
+// be read or holds no faces.
+TriMesh read_mesh(const std::string& path, MeshRepairs* repairs = nullptr);
+
+// The same for OFF text in memory (`name` is used in messages).
+TriMesh parse_off(const std::string& text, const std::string& name = "OFF text",
+                  MeshRepairs* repairs = nullptr);
 
 // Writes a quad mesh as OBJ. Throws Error if the file cannot be written.
 void write_obj(const std::string& path, const QuadMesh& mesh);
@@ -48,9 +69,11 @@ std::optional<Eigen::Vector3d> barycentric_coordinates(const Eigen::Vector3d& a,
 // Length of the diagonal of the axis-aligned bounding box of V.
 double bounding_box_diagonal(const RowMatrix3d& V);
 
-// Throws MeshError naming `model` unless the mesh is usable as input to the
-// pipeline: non-empty, finite coordinates, valid indices, no degenerate
-// faces, closed, 2-manifold, one connected component. Returns the genus.
+// Throws MeshError naming `model` and the first offending vertex, face or
+// edge unless the mesh is usable as input to the pipeline: non-empty, finite
+// coordinates, valid indices, no degenerate (zero-area) faces, closed,
+// 2-manifold, oriented, one connected component, no loose vertices. Returns
+// the genus.
 int validate_input_mesh(const TriMesh& mesh, const std::string& model);
 
 }  // namespace polypipe
