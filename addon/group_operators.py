@@ -151,11 +151,4 @@ _classes = (POLYPIPE_OT_group_add, POLYPIPE_OT_group_remove, POLYPIPE_OT_group_s
             POLYPIPE_OT_animate_morph)
 
 
-def register():
-    for cls in _classes:
-        bpy.utils.register_class(cls)
-
-
-def unregister():
-    for cls in reversed(_classes):
-        bpy.utils.unregister_class(cls)
+register, unregister = bpy.utils.register_classes_factory(_classes)

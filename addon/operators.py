@@ -695,13 +695,14 @@ _classes = (POLYPIPE_OT_build_polypipe, POLYPIPE_OT_quadrangulate, POLYPIPE_OT_e
             POLYPIPE_OT_import_skeleton_json, POLYPIPE_OT_import_mesh_file)
 
 
+_register_classes, _unregister_classes = bpy.utils.register_classes_factory(_classes)
+
+
 def register():
-    for cls in _classes:
-        bpy.utils.register_class(cls)
+    _register_classes()
     bpy.types.TOPBAR_MT_file_import.append(_menu_import)
 
 
 def unregister():
     bpy.types.TOPBAR_MT_file_import.remove(_menu_import)
-    for cls in reversed(_classes):
-        bpy.utils.unregister_class(cls)
+    _unregister_classes()

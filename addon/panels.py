@@ -74,6 +74,18 @@ def _result_object(context):
     return bridge.find_result_object(source) if source is not None else None
 
 
+def _draw_job_and_run(layout, operator_idname):
+    """The running job's stage and progress (either modal operator's), then the big run button."""
+    job = operators.JobOperator.running
+    if job is not None and not job.done():
+        box = layout.box()
+        box.label(text="%s: %d%%" % (job.stage, int(round(100.0 * job.fraction))), icon='TIME')
+        box.label(text="Esc or right-click cancels")
+    row = layout.row()
+    row.scale_y = 1.4
+    row.operator(operator_idname, icon='MOD_REMESH')
+
+
 def _quads_object(context):
     """The quadrangulation result to show: the active object if it is one, else that of the panel's mesh
     (or of the active mesh)."""
@@ -142,14 +154,7 @@ class POLYPIPE_PT_quadrangulate(_SidebarPanel, bpy.types.Panel):
         row.enabled = settings.compute_metrics
         row.prop(settings, "distance_samples")
 
-        job = operators.JobOperator.running
-        if job is not None and not job.done():
-            box = layout.box()
-            box.label(text="%s: %d%%" % (job.stage, int(round(100.0 * job.fraction))), icon='TIME')
-            box.label(text="Esc or right-click cancels")
-        row = layout.row()
-        row.scale_y = 1.4
-        row.operator("polypipe.quadrangulate", icon='MOD_REMESH')
+        _draw_job_and_run(layout, "polypipe.quadrangulate")
 
         obj = _quads_object(context)
         if obj is not None:
@@ -214,14 +219,7 @@ class POLYPIPE_PT_group(_SidebarPanel, bpy.types.Panel):
         row.prop(settings, "morph_frame_start")
         row.prop(settings, "morph_frame_end")
 
-        job = operators.JobOperator.running
-        if job is not None and not job.done():
-            box = layout.box()
-            box.label(text="%s: %d%%" % (job.stage, int(round(100.0 * job.fraction))), icon='TIME')
-            box.label(text="Esc or right-click cancels")
-        row = layout.row()
-        row.scale_y = 1.4
-        row.operator("polypipe.quadrangulate_group", icon='MOD_REMESH')
+        _draw_job_and_run(layout, "polypipe.quadrangulate_group")
 
         obj = _morph_object(context)
         if obj is not None:
@@ -259,11 +257,4 @@ _classes = (POLYPIPE_PT_main, POLYPIPE_PT_quadrangulate, POLYPIPE_UL_group, POLY
             POLYPIPE_PT_bone_axes)
 
 
-def register():
-    for cls in _classes:
-        bpy.utils.register_class(cls)
-
-
-def unregister():
-    for cls in reversed(_classes):
-        bpy.utils.unregister_class(cls)
+register, unregister = bpy.utils.register_classes_factory(_classes)

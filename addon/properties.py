@@ -122,9 +122,11 @@ class PolyPipeSettings(bpy.types.PropertyGroup):
 _classes = (PolyPipeGroupModel, PolyPipeSettings)
 
 
+_register_classes, _unregister_classes = bpy.utils.register_classes_factory(_classes)
+
+
 def register():
-    for cls in _classes:
-        bpy.utils.register_class(cls)
+    _register_classes()
     bpy.types.Scene.polypipe = PointerProperty(type=PolyPipeSettings)
     for t in _BONE_TYPES:
         t.polypipe_axis_head = BoolProperty(name="Axis at Head", default=False,
@@ -140,5 +142,4 @@ def unregister():
                 delattr(t, name)
     if hasattr(bpy.types.Scene, "polypipe"):
         del bpy.types.Scene.polypipe
-    for cls in reversed(_classes):
-        bpy.utils.unregister_class(cls)
+    _unregister_classes()
