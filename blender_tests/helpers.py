@@ -326,13 +326,23 @@ class BlenderTestCase(unittest.TestCase):
                                  "%s bone %s %s" % (msg, x["name"], key))
 
 
-class NativeTempDirTestCase(BlenderTestCase):
-    """A BlenderTestCase that needs the native module (skipped without) and a temporary folder
-    ``self.tmp`` (a TemporaryDirectory, removed after the test)."""
+class NativeTestCase(BlenderTestCase):
+    """A BlenderTestCase that needs the native module (skipped without); ``self.bridge`` and
+    ``self.engine`` are the add-on's bpy<->numpy bridge and its native facade."""
 
     def setUp(self):
         super().setUp()
         require_native(self)
+        self.bridge = addon_module("bridge")
+        self.engine = addon_module("engine")
+
+
+class NativeTempDirTestCase(NativeTestCase):
+    """A NativeTestCase with a temporary folder ``self.tmp`` (a TemporaryDirectory, removed after
+    the test)."""
+
+    def setUp(self):
+        super().setUp()
         self.tmp = tempfile.TemporaryDirectory()
 
     def tearDown(self):

@@ -31,14 +31,11 @@ def _faces(me):
     return loops
 
 
-class TestFeatureAlignment(helpers.BlenderTestCase):
+class TestFeatureAlignment(helpers.NativeTestCase):
     def setUp(self):
         super().setUp()
-        helpers.require_native(self)
         path = helpers.require_mesh(self, "homer.off")
         skeleton = os.path.join(helpers.SKELETON_DIR, "humanoid", "homer.json")
-        self.bridge = helpers.addon_module("bridge")
-        self.engine = helpers.addon_module("engine")
         bones = self.engine.load_skeleton(skeleton)["bones"]
         s = bpy.context.scene.polypipe
         for key, value in FAST.items():

@@ -16,11 +16,9 @@ def _armature_snapshot(arm):
             helpers.to_np(arm.matrix_world))
 
 
-class BuildCase(helpers.BlenderTestCase):
+class BuildCase(helpers.NativeTestCase):
     def setUp(self):
         super().setUp()
-        helpers.require_native(self)
-        self.bridge = helpers.addon_module("bridge")
         path, self.bones, self.model = helpers.genus0_case(self)
         self.mesh = helpers.load_off_object(path, name=self.model, matrix_world=helpers.sample_matrix())
         self.result_name = self.mesh.name + ".polypipe"

@@ -300,12 +300,9 @@ class TestGroupRun(unittest.TestCase):
                 bpy.data.libraries.remove(bpy.data.libraries[os.path.basename(path)])
 
 
-class TestGroupErrors(helpers.BlenderTestCase):
+class TestGroupErrors(helpers.NativeTestCase):
     def setUp(self):
         super().setUp()
-        helpers.require_native(self)
-        self.bridge = helpers.addon_module("bridge")
-        self.engine = helpers.addon_module("engine")
         _folder, rows = helpers.group_fixture(2)
         if len(rows) < 2:
             self.skipTest("no group fixture with meshes available")

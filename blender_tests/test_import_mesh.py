@@ -2,7 +2,6 @@
 has no OFF importer); bad files end in an ERROR report, no object."""
 
 import os
-import tempfile
 
 import bpy
 import numpy as np
@@ -20,17 +19,7 @@ def _object_arrays(obj):
     return co.reshape(-1, 3).astype(np.float64), tri.reshape(-1, 3)
 
 
-class TestImportMesh(helpers.BlenderTestCase):
-    def setUp(self):
-        super().setUp()
-        helpers.require_native(self)
-        self.engine = helpers.addon_module("engine")
-        self.tmp = tempfile.TemporaryDirectory(prefix="polypipe-import-")
-
-    def tearDown(self):
-        self.tmp.cleanup()
-        super().tearDown()
-
+class TestImportMesh(helpers.NativeTempDirTestCase):
     def test_registered_and_in_import_menu(self):
         self.assertTrue(hasattr(bpy.ops.polypipe, "import_mesh_file"))
         self.assertIn("POLYPIPE_OT_import_mesh_file", dir(bpy.types))

@@ -93,16 +93,13 @@ def _draw(panel_cls):
     return log
 
 
-class QuadCase(helpers.BlenderTestCase):
+class QuadCase(helpers.NativeTestCase):
     def setUp(self):
         super().setUp()
-        helpers.require_native(self)
         src = _source()
         if src is None or not os.path.isfile(SKELETON):
             self.skipTest("man.off / data/skeletons/man.json not available")
         self.V, self.faces, self.genus = src
-        self.bridge = helpers.addon_module("bridge")
-        self.engine = helpers.addon_module("engine")
         self.bones = self.engine.load_skeleton(SKELETON)["bones"]
         self.mesh = self.bridge.new_mesh_object("man", self.V, self.faces,
                                                 matrix_world=helpers.sample_matrix())

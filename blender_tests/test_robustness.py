@@ -76,13 +76,7 @@ BAD_MESHES = (
 )
 
 
-class RobustCase(helpers.BlenderTestCase):
-    def setUp(self):
-        super().setUp()
-        helpers.require_native(self)
-        self.bridge = helpers.addon_module("bridge")
-        self.engine = helpers.addon_module("engine")
-
+class RobustCase(helpers.NativeTestCase):
     def target(self, name, V, faces, bones=None):
         """The mesh object and an armature (one bone through the middle unless ``bones``) set as the
         panel's targets."""

@@ -14,7 +14,6 @@
 namespace polypipe {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 
 // ------------------------------------------------------------- fixtures --
 
@@ -64,7 +63,7 @@ QuadMesh torus(int n, int m, double R, double r) {
   t.V.resize(n * m, 3);
   for (int i = 0; i < n; ++i)
     for (int j = 0; j < m; ++j) {
-      const double u = 2 * kPi * i / n, v = 2 * kPi * j / m;
+      const double u = 2 * EIGEN_PI * i / n, v = 2 * EIGEN_PI * j / m;
       t.V.row(i * m + j) << (R + r * std::cos(v)) * std::cos(u), (R + r * std::cos(v)) * std::sin(u),
           r * std::sin(v);
     }
@@ -86,7 +85,7 @@ TriMesh sphere(double radius, int rings = 96, int segments = 192) {
   s.V.row(nv - 1) << 0, 0, -radius;
   for (int k = 1; k < rings; ++k)
     for (int j = 0; j < segments; ++j) {
-      const double th = kPi * k / rings, ph = 2 * kPi * j / segments;
+      const double th = EIGEN_PI * k / rings, ph = 2 * EIGEN_PI * j / segments;
       s.V.row(1 + (k - 1) * segments + j) << radius * std::sin(th) * std::cos(ph),
           radius * std::sin(th) * std::sin(ph), radius * std::cos(th);
     }
@@ -282,7 +281,7 @@ TEST(SurfaceDistance, IsReproducibleAndDensityControlsCount) {
   EXPECT_EQ(r1.rms, r2.rms);
   o.samples_per_unit_area = 100;
   const SurfaceDistanceResult r3 = surface_distance(inner, outer, o);
-  const double area = 4 * kPi;  // within 1% for this tessellation
+  const double area = 4 * EIGEN_PI;  // within 1% for this tessellation
   EXPECT_NEAR(r3.samples_a - inner.V.rows(), 100 * area, 0.01 * 100 * area);
   EXPECT_GT(r3.samples_b, r3.samples_a);  // the outer sphere has more area
 }
@@ -377,7 +376,7 @@ TEST(QuadQuality, ReflexCornerIsInverted) {
   // e1 = (-0.3, 0.7), e2 = (0.7, -0.3): (0.09 - 0.49) / 0.58.
   EXPECT_NEAR(r.min_scaled_jacobian, -0.4 / 0.58, 1e-12);
   // The reflex corner reports its interior angle, beyond 180.
-  EXPECT_NEAR(r.max_angle, 360.0 - std::atan2(0.4, -0.42) * 180 / kPi, 1e-9);
+  EXPECT_NEAR(r.max_angle, 360.0 - std::atan2(0.4, -0.42) * 180 / EIGEN_PI, 1e-9);
   EXPECT_GT(r.max_angle, 180.0);
 }
 

@@ -249,7 +249,7 @@ TEST(PatchExtents, OfAnAffineChartAreItsIsoLineLengths) {
       0, 0, 1, 1, 0, 1,          //
       1, 0, 2, 0, 2, 1;          // outside: not home here
   param.charts = {chart};
-  const PatchExtent e = patch_extents(partition, param);
+  const PatchExtent e = patch_extents(partition, param, home_triangles(param));
   EXPECT_NEAR(e.width(0, 0), 3.0, 1e-12);
   EXPECT_NEAR(e.width(0, 1), std::sqrt(5.0), 1e-12);
   EXPECT_NEAR(e.area[0], 6.0, 1e-12);
@@ -259,7 +259,8 @@ TEST(PatchExtents, OfAnAffineChartAreItsIsoLineLengths) {
 // width times its other width is about its area (near-conformal charts).
 TEST(PatchExtents, OfTheCubeSphereMatchTheirAreas) {
   const SyntheticLayout s = testing::cube_sphere({12});
-  const PatchExtent e = patch_extents(s.partition, parameterize(s.partition));
+  const Parameterization param = parameterize(s.partition);
+  const PatchExtent e = patch_extents(s.partition, param, home_triangles(param));
   for (Eigen::Index q = 0; q < e.width.rows(); ++q) {
     EXPECT_NEAR(e.width(q, 0) / e.width(q, 1), 1.0, 0.05) << "patch " << q;
     EXPECT_NEAR(e.width(q, 0) * e.width(q, 1) / e.area[q], 1.0, 0.15) << "patch " << q;

@@ -17,7 +17,6 @@ namespace polypipe {
 
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 // Quality floor below which fairing may not push a quad that was above it.
 constexpr double kGoodEnough = 0.5;
 
@@ -120,14 +119,14 @@ std::vector<Eigen::Vector3d> spread_fan(const QuadMesh& mesh, int c, const std::
   for (int i = 0; i < m; ++i) {
     const Eigen::Vector3d d = Eigen::Vector3d(mesh.V.row(fan[i])) - x;
     double a = std::atan2(d.dot(e2), d.dot(e1));
-    while (a < previous) a += 2 * kPi;  // unwrapped, increasing CCW
+    while (a < previous) a += 2 * EIGEN_PI;  // unwrapped, increasing CCW
     angle[i] = previous = a;
     radius[i] = (d - d.dot(normal) * normal).norm();
-    offset += (a - 2 * kPi * i / m) / m;
+    offset += (a - 2 * EIGEN_PI * i / m) / m;
   }
   std::vector<Eigen::Vector3d> target(m);
   for (int i = 0; i < m; ++i) {
-    const double a = offset + 2 * kPi * i / m;
+    const double a = offset + 2 * EIGEN_PI * i / m;
     target[i] = x + radius[i] * (std::cos(a) * e1 + std::sin(a) * e2);
   }
   return target;

@@ -19,7 +19,6 @@ namespace polypipe {
 
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
 template <typename Faces>
@@ -248,7 +247,7 @@ CornerMeasure corner_measure(const QuadCorners& c, int i) {
   const Eigen::Vector3d e2 = c.p[(i + 3) % 4] - c.p[i];
   const Eigen::Vector3d cross = e1.cross(e2);
   CornerMeasure m;
-  m.angle_degrees = std::atan2(cross.norm(), e1.dot(e2)) * 180 / kPi;
+  m.angle_degrees = std::atan2(cross.norm(), e1.dot(e2)) * 180 / EIGEN_PI;
   if (c.degenerate) return m;
   const double turn = cross.dot(c.normal);
   m.scaled_jacobian = turn / (e1.norm() * e2.norm());

@@ -9,8 +9,8 @@
 
 namespace polypipe {
 
-std::vector<std::pair<int, Eigen::Index>> home_triangles(const Parameterization& param) {
-  std::vector<std::pair<int, Eigen::Index>> home;
+HomeTriangles home_triangles(const Parameterization& param) {
+  HomeTriangles home;
   std::unordered_set<std::uint64_t> seen;
   for (size_t c = 0; c < param.charts.size(); ++c) {
     const PatchChart& chart = param.charts[c];
@@ -29,13 +29,14 @@ std::vector<std::pair<int, Eigen::Index>> home_triangles(const Parameterization&
   return home;
 }
 
-PatchExtent patch_extents(const SurfacePartition& partition, const Parameterization& param) {
+PatchExtent patch_extents(const SurfacePartition& partition, const Parameterization& param,
+                          const HomeTriangles& home) {
   const Eigen::Index num_patches = static_cast<Eigen::Index>(param.charts.size());
   PatchExtent extent;
   extent.width = RowMatrix2d::Zero(num_patches, 2);
   extent.area = Eigen::VectorXd::Zero(num_patches);
   Eigen::VectorXd uv_area = Eigen::VectorXd::Zero(num_patches);
-  for (const auto& [q, k] : home_triangles(param)) {
+  for (const auto& [q, k] : home) {
     const PatchChart& chart = param.charts[q];
     const Eigen::Vector3d x0 = partition.mesh.V.row(chart.F(k, 0));
     Eigen::Matrix<double, 3, 2> dx;

@@ -1,10 +1,7 @@
 #include "polypipe/pipeline.h"
 
 #include <algorithm>
-#include <array>
 #include <chrono>
-#include <cstdint>
-#include <unordered_set>
 
 #include "polypipe/errors.h"
 
@@ -37,11 +34,12 @@ void cut_and_map(const ModelInput& model, QuadrangulationResult& r,
     return parameterize(r.partition, options.parameterize,
                         progress.sub(kPartitionEnd, kParameterizeEnd));
   });
+  r.home = home_triangles(r.parameterization);
 }
 
 // Per edge, the width its chord is sampled by (resample.h).
 Eigen::VectorXd sampling_widths(const QuadrangulationResult& r) {
-  return chord_widths(r.partition.quad_edges, patch_extents(r.partition, r.parameterization),
+  return chord_widths(r.partition.quad_edges, patch_extents(r.partition, r.parameterization, r.home),
                       path_lengths(r.partition));
 }
 
@@ -116,7 +114,7 @@ QualityReport measure(const TriMesh& input, const QuadrangulationResult& r,
                       const SurfaceDistanceOptions& distance) {
   QualityReport q;
   const SurfacePartition& p = r.partition;
-  const auto home = home_triangles(r.parameterization);
+  const HomeTriangles& home = r.home;
   const Eigen::Index count = static_cast<Eigen::Index>(home.size());
   RowMatrix3d V3(3 * count, 3);
   RowMatrix2d UV(3 * count, 2);

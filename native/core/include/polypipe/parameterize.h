@@ -45,7 +45,8 @@ struct Parameterization {
 // Each surface triangle once, in its home chart: the chart whose square holds
 // its uv centroid (after relaxation a triangle near a patch boundary shows in
 // every chart it meets). Pairs (chart, row of that chart's F and UV).
-std::vector<std::pair<int, Eigen::Index>> home_triangles(const Parameterization& param);
+using HomeTriangles = std::vector<std::pair<int, Eigen::Index>>;
+HomeTriangles home_triangles(const Parameterization& param);
 
 // How big each patch is on the surface, measured through its map.
 struct PatchExtent {
@@ -56,7 +57,9 @@ struct PatchExtent {
   Eigen::VectorXd area;  // #Q  3D area of the patch's home triangles
 };
 
-PatchExtent patch_extents(const SurfacePartition& partition, const Parameterization& param);
+// home  home_triangles(param), passed in because the metrics need it too.
+PatchExtent patch_extents(const SurfacePartition& partition, const Parameterization& param,
+                          const HomeTriangles& home);
 
 Parameterization parameterize(const SurfacePartition& partition,
                               const ParameterizeOptions& options = {},

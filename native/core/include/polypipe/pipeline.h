@@ -41,6 +41,7 @@ struct QuadrangulationResult {
   PolyPipeResult polypipe;
   SurfacePartition partition;
   Parameterization parameterization;
+  HomeTriangles home;             // each surface triangle once, in its chart
   Eigen::VectorXi edge_segments;  // #E  segments per poly-pipe edge
   ResampledMesh quads;             // sampled, then faired on the surface
   FairingResult fairing;
