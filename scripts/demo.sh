@@ -14,7 +14,9 @@
 #     (data/skeletons/quadruped when it has five or more models with meshes, else the humanoid group man,
 #     armadillo, homer) quadrangulated with identical faces into a rigged morph object with a keyframed
 #     sequence, saved as DIR/<group>_morph.blend; unless --no-render, scripts/render_group.py renders
-#     DIR/<group>_morph_{skeleton,polypipe,quads,morph}.png.
+#     DIR/<group>_morph_{skeleton,polypipe,quads,morph}.png and scripts/render_alignment.py moves a
+#     poly-pipe vertex of every model onto the tip of its head, runs the group again and renders
+#     DIR/<group>_morph_alignment.png (before and after).
 #
 # Defaults: MESH=data/meshes/man.off, SKELETON=data/skeletons/man.json, DIR=out/demo.
 # Environment: BLENDER (default: blender), BUILD_DIR (default: build).
@@ -95,7 +97,7 @@ blender_step() {
     "$@" >"$LOG" 2>&1
   local rc=$?
   set -e
-  grep -E '^(demo_[a-z]*\.py:|Info: PolyPipe|Error|Traceback|  )' "$LOG" || true
+  grep -E '^(demo_[a-z]*\.py:|render_alignment\.py:|Info: PolyPipe|Error|Traceback|  )' "$LOG" || true
   [ $rc -eq 0 ] || { echo "--- full Blender log: ---" >&2; cat "$LOG" >&2; fail "$script exited with $rc"; }
 }
 written() { sed -n "s/^wrote \(.*\.$1\)\$/\1/p" "$LOG"; }
@@ -121,6 +123,8 @@ if [ "$MORPH" = 1 ]; then
   MORPH_FILES+=("$MORPH_BLEND")
   if [ "$RENDER" = 1 ]; then
     blender_step render_group.py "$MORPH_BLEND" -- --out "$OUT"
+    mapfile -t -O "${#MORPH_FILES[@]}" MORPH_FILES < <(written png)
+    blender_step render_alignment.py -- --zip "$ZIP" --blend "$MORPH_BLEND" --out "$OUT"
     mapfile -t -O "${#MORPH_FILES[@]}" MORPH_FILES < <(written png)
   fi
 fi

@@ -57,8 +57,16 @@ def parse_args(argv):
 
 # ------------------------------------------------------------------------------------- sandbox/add-on
 
-def _rerun_in_sandbox(argv):
-    return blender_script.rerun_in_sandbox(__file__, argv, "polypipe-demo-", SANDBOX_ENV)
+def rerun_unless_ready(script, argv, args):
+    """None once the add-on can be used in this Blender: with ``args.no_install`` as it is, else in the
+    throw-away user config, where ``args.zip`` is installed now.  Outside that sandbox, runs ``script``
+    again with ``argv`` in a sandboxed Blender and returns that run's exit code."""
+    if args.no_install:
+        return None
+    if os.environ.get(SANDBOX_ENV) != "1" or not os.environ.get("BLENDER_USER_SCRIPTS"):
+        return blender_script.rerun_in_sandbox(script, argv, "polypipe-demo-", SANDBOX_ENV)
+    install_addon(os.path.abspath(args.zip))
+    return None
 
 
 def install_addon(zip_path):
@@ -259,10 +267,9 @@ def build_demo(mesh_path, skeleton_path, out_dir, blend_name=""):
 def main():
     argv = _argv()
     args = parse_args(argv)
-    if not args.no_install:
-        if os.environ.get(SANDBOX_ENV) != "1" or not os.environ.get("BLENDER_USER_SCRIPTS"):
-            return _rerun_in_sandbox(argv)
-        install_addon(os.path.abspath(args.zip))
+    code = rerun_unless_ready(__file__, argv, args)
+    if code is not None:
+        return code
     info = build_demo(args.mesh, args.skeleton, args.out, args.blend)
     print(PREFIX + "'%s': %d vertices, %d triangles; armature '%s': %d bones"
           % (info["mesh"], info["mesh_vertices"], info["mesh_triangles"], info["armature"], info["bones"]))

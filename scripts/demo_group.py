@@ -145,10 +145,9 @@ def build_morph_demo(args):
 def main():
     argv = _argv()
     args = parse_args(argv)
-    if not args.no_install:
-        if os.environ.get(demo_blender.SANDBOX_ENV) != "1" or not os.environ.get("BLENDER_USER_SCRIPTS"):
-            return blender_script.rerun_in_sandbox(__file__, argv, "polypipe-demo-", demo_blender.SANDBOX_ENV)
-        demo_blender.install_addon(os.path.abspath(args.zip))
+    code = demo_blender.rerun_unless_ready(__file__, argv, args)
+    if code is not None:
+        return code
     print("wrote %s" % build_morph_demo(args), flush=True)
     return 0
 
