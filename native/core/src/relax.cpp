@@ -113,15 +113,36 @@ struct StretchTerm {
   Eigen::Matrix2d hessian = Eigen::Matrix2d::Zero();
 };
 
-StretchTerm stretch_term(const Triangle2& uv, const std::array<Eigen::Vector3d, 3>& x, double area3) {
+// The quantities of E that its value and its derivatives share.
+struct StretchParts {
+  Eigen::Vector3d e, alpha, beta;
+  double Q = 0, D = 0;
+};
+
+StretchParts stretch_parts(const Triangle2& uv, const std::array<Eigen::Vector3d, 3>& x) {
   const Vec2 &p = uv[0], &b = uv[1], &c = uv[2];
-  const Eigen::Vector3d e = x[2] - x[1];
-  const Eigen::Vector3d alpha = x[0] * (b.y() - c.y()) + x[1] * c.y() - x[2] * b.y() + p.y() * e;
-  const Eigen::Vector3d beta = x[0] * (c.x() - b.x()) - x[1] * c.x() + x[2] * b.x() - p.x() * e;
-  const double Q = alpha.squaredNorm() + beta.squaredNorm();
-  const Vec2 dQ(-2 * e.dot(beta), 2 * e.dot(alpha));
-  const double D = (b - p).x() * (c - p).y() - (c - p).x() * (b - p).y();
-  const Vec2 dD(-(c - b).y(), (c - b).x());
+  StretchParts s;
+  s.e = x[2] - x[1];
+  s.alpha = x[0] * (b.y() - c.y()) + x[1] * c.y() - x[2] * b.y() + p.y() * s.e;
+  s.beta = x[0] * (c.x() - b.x()) - x[1] * c.x() + x[2] * b.x() - p.x() * s.e;
+  s.Q = s.alpha.squaredNorm() + s.beta.squaredNorm();
+  s.D = (b - p).x() * (c - p).y() - (c - p).x() * (b - p).y();
+  return s;
+}
+
+// E alone: all a line search compares.
+double stretch_energy(const Triangle2& uv, const std::array<Eigen::Vector3d, 3>& x, double area3) {
+  const StretchParts s = stretch_parts(uv, x);
+  const double k = area3 / 2;
+  return k * s.Q / (s.D * s.D);
+}
+
+StretchTerm stretch_term(const Triangle2& uv, const std::array<Eigen::Vector3d, 3>& x, double area3) {
+  const StretchParts s = stretch_parts(uv, x);
+  const Eigen::Vector3d& e = s.e;
+  const double Q = s.Q, D = s.D;
+  const Vec2 dQ(-2 * e.dot(s.beta), 2 * e.dot(s.alpha));
+  const Vec2 dD(-(uv[2] - uv[1]).y(), (uv[2] - uv[1]).x());
   StretchTerm term;
   const double k = area3 / 2;
   term.energy = k * Q / (D * D);
@@ -291,6 +312,24 @@ struct CornerPoint {
   Vec2 zeta = Vec2::Zero();
 };
 
+// One vertex's 1-ring while it is relaxed: the vertex and its neighbours,
+// their positions in the ring's local chart, and per triangle of the ring
+// which entries are its corners (the vertex first), so trial moves only
+// index arrays.
+struct Ring {
+  struct Face {
+    int t = -1;
+    std::array<int, 3> at{};                // entries of ids, the vertex first
+    std::array<Eigen::Vector3d, 3> x;       // 3D corners in the same order
+    double weight = 0;                      // 3D area times energy weight
+  };
+  std::vector<int> ids;       // the vertex, then neighbours_ order
+  Chart chart;
+  std::vector<Vec2> uv;       // per entry of ids, in chart
+  std::vector<Face> faces;    // vertex_faces_ order
+  std::vector<double> energy; // per face: its energy at the last evaluation
+};
+
 class Relaxer {
  public:
   Relaxer(const SurfacePartition& partition, const Parameterization& per_patch, int area_blend_rings);
@@ -328,15 +367,19 @@ class Relaxer {
   bool included(const std::array<int, 3>& tri, int q, const Triangle2& uv) const;
   std::optional<Triangle2> representative_uv(const std::array<int, 3>& tri, const Chart& chart) const;
   Chart triangle_chart(const std::array<int, 3>& tri) const;
+  template <class Ids>
+  int shared_square(const Ids& ids) const;
   double triangle_energy(int t) const;
-  double ring_energy(int v) const;
+  double ring_energy(Ring& ring, bool reuse);
   std::array<Eigen::Vector3d, 3> corners_3d(int t, int first) const;
 
-  Triangle2 local_triangle(int t, int v) const;
-  Vec2 stretch_step(int v) const;
-  Vec2 mean_value_step(int v) const;
-  double try_step(int v, const Vec2& step, double energy_before, const RelaxOptions& options, RelaxStats& stats);
-  double relax_vertex(int v, const RelaxOptions& options, RelaxStats& stats);
+  bool build_ring(int v, Ring& ring) const;
+  static Triangle2 local_triangle(const Ring& ring, const Ring::Face& face);
+  static Vec2 stretch_step(const Ring& ring);
+  Vec2 mean_value_step(const Ring& ring) const;
+  double try_step(Ring& ring, const Vec2& step, double energy_before, const RelaxOptions& options,
+                  RelaxStats& stats);
+  double relax_vertex(int v, Ring& ring, const RelaxOptions& options, RelaxStats& stats);
   std::vector<int> nearby_quads(int q) const;
 
   const SurfacePartition& partition_;
@@ -346,12 +389,12 @@ class Relaxer {
   std::vector<std::vector<int>> vertex_faces_;                  // #V
   std::vector<double> area_3d_;                                 // #F
   std::vector<double> energy_weight_;                           // #F
-  // Scratch of relax_vertex: the 1-ring (vertex first), its local chart and
-  // positions there.
-  std::vector<int> ring_;
+  // #F  triangle_energy at the current placements, NaN where not known yet:
+  // a triangle's energy depends on its own corners only, so it stays valid
+  // until one of them moves (and then the move's evaluation is stored).
+  std::vector<double> face_energy_;
   std::vector<char> active_;  // #V  visited in the next sweep
-  Chart current_chart_;
-  std::vector<Vec2> ring_uv_;
+  Ring ring_;                 // scratch of relax_vertex
 };
 
 Relaxer::Relaxer(const SurfacePartition& partition, const Parameterization& per_patch, int area_blend_rings)
@@ -371,6 +414,7 @@ Relaxer::Relaxer(const SurfacePartition& partition, const Parameterization& per_
   place_from_charts(per_patch);
   compute_mean_value_weights();
   compute_energy_weights(area_blend_rings);
+  face_energy_.assign(F.rows(), std::numeric_limits<double>::quiet_NaN());
 }
 
 // Triangle t's stretch counts with weight (mean patch area / area of its
@@ -714,19 +758,38 @@ Chart Relaxer::triangle_chart(const std::array<int, 3>& tri) const {
 // one test keeps the triangle unflipped everywhere.
 double Relaxer::triangle_energy(int t) const {
   const std::array<int, 3> tri = triangle(t);
-  const auto uv = representative_uv(tri, triangle_chart(tri));
+  const int q = shared_square(tri);
+  const auto uv = q >= 0 ? Triangle2{place_[tri[0]].uv, place_[tri[1]].uv, place_[tri[2]].uv}
+                         : representative_uv(tri, triangle_chart(tri));
   if (!uv || !(signed_area(*uv) > kMinArea)) return std::numeric_limits<double>::infinity();
-  return stretch_term(*uv, corners_3d(t, tri[0]), area_3d_[t] * energy_weight_[t]).energy;
+  return stretch_energy(*uv, corners_3d(t, tri[0]), area_3d_[t] * energy_weight_[t]);
 }
 
-// The stretch of v's 1-ring, infinite if a triangle of it is flipped in the
-// local chart (which keeps v inside the kernel of its ring there) or where
-// it is represented.
-double Relaxer::ring_energy(int v) const {
+// The square every vertex of ids is homed in, or -1 (several, or a layout
+// corner among them, which has no home): in that square's own chart the
+// positions are the placements, and every chart choice above picks it.
+template <class Ids>
+int Relaxer::shared_square(const Ids& ids) const {
+  const int q = place_[ids[0]].home;
+  for (int w : ids)
+    if (place_[w].home != q) return -1;
+  return q;
+}
+
+// The stretch of the ring's triangles (each into ring.energy), infinite if
+// one is flipped in the local chart (which keeps the vertex inside the
+// kernel of its ring there) or where it is represented. With `reuse`, known
+// energies are taken from face_energy_ and new ones stored there (the
+// placements are the current ones); trial positions are evaluated afresh.
+double Relaxer::ring_energy(Ring& ring, bool reuse) {
   double sum = 0;
-  for (int t : vertex_faces_[v]) {
-    if (!(signed_area(local_triangle(t, v)) > kMinArea)) return std::numeric_limits<double>::infinity();
-    sum += triangle_energy(t);
+  for (size_t i = 0; i < ring.faces.size(); ++i) {
+    const Ring::Face& face = ring.faces[i];
+    if (!(signed_area(local_triangle(ring, face)) > kMinArea)) return std::numeric_limits<double>::infinity();
+    double& known = face_energy_[face.t];
+    ring.energy[i] = reuse && !std::isnan(known) ? known : triangle_energy(face.t);
+    if (reuse) known = ring.energy[i];
+    sum += ring.energy[i];
   }
   return sum;
 }
@@ -739,26 +802,19 @@ std::array<Eigen::Vector3d, 3> Relaxer::corners_3d(int t, int first) const {
   return x;
 }
 
-// The 1-ring's triangles in the local chart (ring_uv_), v first in each.
-Triangle2 Relaxer::local_triangle(int t, int v) const {
-  int c0 = 0;
-  while (partition_.mesh.F(t, c0) != v) ++c0;
-  Triangle2 uv;
-  for (int k = 0; k < 3; ++k) {
-    const int w = partition_.mesh.F(t, (c0 + k) % 3);
-    uv[k] = ring_uv_[std::find(ring_.begin(), ring_.end(), w) - ring_.begin()];
-  }
-  return uv;
+// A triangle of the ring in the local chart, the vertex first.
+Triangle2 Relaxer::local_triangle(const Ring& ring, const Ring::Face& face) {
+  return {ring.uv[face.at[0]], ring.uv[face.at[1]], ring.uv[face.at[2]]};
 }
 
 // A Newton step on the 1-ring's stretch in the local chart (a gradient
 // step where the Hessian is not positive definite), no longer than half
 // the ring's mean edge so one step cannot leap across the ring.
-Vec2 Relaxer::stretch_step(int v) const {
+Vec2 Relaxer::stretch_step(const Ring& ring) {
   Vec2 gradient = Vec2::Zero();
   Eigen::Matrix2d hessian = Eigen::Matrix2d::Zero();
-  for (int t : vertex_faces_[v]) {
-    const StretchTerm term = stretch_term(local_triangle(t, v), corners_3d(t, v), area_3d_[t] * energy_weight_[t]);
+  for (const Ring::Face& face : ring.faces) {
+    const StretchTerm term = stretch_term(local_triangle(ring, face), face.x, face.weight);
     gradient += term.gradient;
     hessian += term.hessian;
   }
@@ -766,45 +822,48 @@ Vec2 Relaxer::stretch_step(int v) const {
   if (hessian.determinant() > 0 && hessian.trace() > 0) step = -hessian.inverse() * gradient;
   else if (hessian.norm() > 0) step = -gradient / hessian.norm();
   double reach = 0;
-  for (size_t i = 1; i < ring_.size(); ++i) reach += (ring_uv_[i] - ring_uv_[0]).norm();
-  reach *= 0.5 / std::max<size_t>(1, ring_.size() - 1);
+  for (size_t i = 1; i < ring.ids.size(); ++i) reach += (ring.uv[i] - ring.uv[0]).norm();
+  reach *= 0.5 / std::max<size_t>(1, ring.ids.size() - 1);
   if (step.norm() > reach) step *= reach / step.norm();
   return step.allFinite() ? step : Vec2::Zero();
 }
 
 // Towards the mean-value average of the neighbours (a convex combination).
-Vec2 Relaxer::mean_value_step(int v) const {
+Vec2 Relaxer::mean_value_step(const Ring& ring) const {
+  const auto& weights = neighbours_[ring.ids[0]];
   Vec2 sum = Vec2::Zero();
   double total = 0.0;
-  for (size_t i = 1; i < ring_.size(); ++i) {
-    sum += neighbours_[v][i - 1].second * ring_uv_[i];
-    total += neighbours_[v][i - 1].second;
+  for (size_t i = 1; i < ring.ids.size(); ++i) {
+    sum += weights[i - 1].second * ring.uv[i];
+    total += weights[i - 1].second;
   }
-  return total > 0 ? Vec2(sum / total - ring_uv_[0]) : Vec2::Zero();
+  return total > 0 ? Vec2(sum / total - ring.uv[0]) : Vec2::Zero();
 }
 
 // Tries start + step, halving it, until the vertex lands in a square,
 // nothing flips and the 1-ring's stretch goes down. Returns the distance
 // moved (0: v is back where it was).
-double Relaxer::try_step(int v, const Vec2& step, double energy_before, const RelaxOptions& options,
+double Relaxer::try_step(Ring& ring, const Vec2& step, double energy_before, const RelaxOptions& options,
                          RelaxStats& stats) {
   if (!(step.norm() > options.tolerance)) return 0.0;  // converged here
+  const int v = ring.ids[0];
   const Placement old = place_[v];
-  const Vec2 start = ring_uv_[0];
+  const Vec2 start = ring.uv[0];
   double scale = 1.0;
   for (int attempt = 0; attempt <= options.max_halvings; ++attempt, scale *= 0.5) {
-    const auto placement = placement_at(current_chart_, start + scale * step);
+    const auto placement = placement_at(ring.chart, start + scale * step);
     if (!placement) continue;
     place_[v] = *placement;
-    ring_uv_[0] = start + scale * step;
-    if (ring_energy(v) < energy_before) {
+    ring.uv[0] = start + scale * step;
+    if (ring_energy(ring, false) < energy_before) {
+      for (size_t i = 0; i < ring.faces.size(); ++i) face_energy_[ring.faces[i].t] = ring.energy[i];
       ++stats.moves;
       if (placement->home != old.home) ++stats.rehomed;
       return scale * step.norm();
     }
   }
   place_[v] = old;
-  ring_uv_[0] = start;
+  ring.uv[0] = start;
   return 0.0;
 }
 
@@ -812,23 +871,44 @@ double Relaxer::try_step(int v, const Vec2& step, double energy_before, const Re
 // 2001, as Praun et al. 2001 do across patches), falling back on the
 // mean-value average; both only ever lower it, so the sweeps cannot undo
 // bijectivity or raise the total stretch.
-double Relaxer::relax_vertex(int v, const RelaxOptions& options, RelaxStats& stats) {
-  ring_.assign(1, v);
-  for (const auto& [w, weight] : neighbours_[v]) ring_.push_back(w);
-  current_chart_ = choose_chart(ring_, gather(ring_), place_[v].home);
-  if (current_chart_.kind == Chart::Kind::kNone) return 0.0;
-  ring_uv_.resize(ring_.size());
-  for (size_t i = 0; i < ring_.size(); ++i) {
-    const auto p = chart_position(current_chart_, ring_[i]);
-    if (!p) return 0.0;
-    ring_uv_[i] = *p;
-  }
-  const double energy = ring_energy(v);
+double Relaxer::relax_vertex(int v, Ring& ring, const RelaxOptions& options, RelaxStats& stats) {
+  if (!build_ring(v, ring)) return 0.0;
+  const double energy = ring_energy(ring, true);
   if (!std::isfinite(energy)) return 0.0;
-  double moved = try_step(v, stretch_step(v), energy, options, stats);
-  if (moved == 0.0) moved = try_step(v, mean_value_step(v), energy, options, stats);
+  double moved = try_step(ring, stretch_step(ring), energy, options, stats);
+  if (moved == 0.0) moved = try_step(ring, mean_value_step(ring), energy, options, stats);
   if (moved == 0.0) ++stats.rejected;
   return moved;
+}
+
+// v's ring in its local chart; false where no chart holds it all.
+bool Relaxer::build_ring(int v, Ring& ring) const {
+  ring.ids.assign(1, v);
+  for (const auto& [w, weight] : neighbours_[v]) ring.ids.push_back(w);
+  const int q = shared_square(ring.ids);
+  ring.chart = q >= 0 ? Chart{Chart::Kind::kStar, q, -1} : choose_chart(ring.ids, gather(ring.ids), place_[v].home);
+  if (ring.chart.kind == Chart::Kind::kNone) return false;
+  ring.uv.resize(ring.ids.size());
+  for (size_t i = 0; i < ring.ids.size(); ++i) {
+    const auto p = q >= 0 ? std::optional<Vec2>(place_[ring.ids[i]].uv) : chart_position(ring.chart, ring.ids[i]);
+    if (!p) return false;
+    ring.uv[i] = *p;
+  }
+  ring.faces.resize(vertex_faces_[v].size());
+  ring.energy.resize(ring.faces.size());
+  for (size_t i = 0; i < ring.faces.size(); ++i) {
+    Ring::Face& face = ring.faces[i];
+    face.t = vertex_faces_[v][i];
+    face.x = corners_3d(face.t, v);
+    face.weight = area_3d_[face.t] * energy_weight_[face.t];
+    int c0 = 0;
+    while (partition_.mesh.F(face.t, c0) != v) ++c0;
+    for (int k = 0; k < 3; ++k) {
+      const int w = partition_.mesh.F(face.t, (c0 + k) % 3);
+      face.at[k] = static_cast<int>(std::find(ring.ids.begin(), ring.ids.end(), w) - ring.ids.begin());
+    }
+  }
+  return true;
 }
 
 // Only vertices that moved, or whose neighbour moved, by more than
@@ -840,7 +920,7 @@ double Relaxer::sweep(const RelaxOptions& options, RelaxStats& stats) {
   double largest = 0.0;
   for (int v = 0; v < static_cast<int>(place_.size()); ++v) {
     if (!active_[v] || layout_.layout_vertex[v] >= 0 || place_[v].home < 0) continue;
-    const double moved = relax_vertex(v, options, stats);
+    const double moved = relax_vertex(v, ring_, options, stats);
     largest = std::max(largest, moved);
     if (moved > options.wake_distance) {
       next[v] = 1;
