@@ -4,6 +4,7 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <numeric>
 #include <string>
 #include <unordered_set>
 #include <vector>
@@ -12,6 +13,7 @@
 #include <Eigen/SparseLU>
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
 
 #include "polypipe/errors.h"
 #include "polypipe/metrics.h"
@@ -176,53 +178,69 @@ std::vector<Eigen::Triplet<double>> mean_value_weights(const SurfacePartition& p
 
 // uv of every local vertex: boundary fixed, each interior vertex the
 // weighted mean of its neighbours (one sparse solve, two right-hand sides).
-//   result  #n by 2
-//   divisor  #n  per-vertex factor dividing the weights of edges towards it (1: plain mean value)
-RowMatrix2d solve_weighted_map(int q, const PatchDisk& disk,
-                               const std::vector<Eigen::Triplet<double>>& weights,
-                               const Eigen::VectorXd& divisor) {
-  const int n = static_cast<int>(disk.vertices.size());
-  RowMatrix2d uv = RowMatrix2d::Zero(n, 2);
-  std::vector<int> unknown(n, -1);
-  std::vector<bool> fixed(n, false);
-  for (size_t i = 0; i < disk.boundary.size(); ++i) {
-    fixed[disk.boundary[i]] = true;
-    uv.row(disk.boundary[i]) = disk.boundary_uv[i].transpose();
+// The matrix has the same pattern for every divisor, so its fill-reducing
+// ordering and symbolic analysis are made once, by the first solve.
+class WeightedMapSolver {
+ public:
+  WeightedMapSolver(int q, const PatchDisk& disk, const std::vector<Eigen::Triplet<double>>& weights)
+      : q_(q), weights_(weights), unknown_(disk.vertices.size(), 0) {
+    const int n = static_cast<int>(disk.vertices.size());
+    fixed_uv_ = RowMatrix2d::Zero(n, 2);
+    for (size_t i = 0; i < disk.boundary.size(); ++i) {
+      unknown_[disk.boundary[i]] = kFixed;
+      fixed_uv_.row(disk.boundary[i]) = disk.boundary_uv[i].transpose();
+    }
+    for (int v = 0; v < n; ++v)
+      if (unknown_[v] != kFixed) unknown_[v] = num_unknowns_++;
   }
-  int num_unknowns = 0;
-  for (int v = 0; v < n; ++v)
-    if (!fixed[v]) unknown[v] = num_unknowns++;
-  if (num_unknowns == 0) return uv;
 
-  std::vector<Eigen::Triplet<double>> entries;
-  Eigen::MatrixXd rhs = Eigen::MatrixXd::Zero(num_unknowns, 2);
-  std::vector<double> diagonal(num_unknowns, 0.0);
-  for (const auto& t : weights) {
-    const int row = unknown[t.row()];
-    if (row < 0) continue;
-    const double w = t.value() / divisor[t.col()];
-    diagonal[row] += w;
-    if (unknown[t.col()] >= 0)
-      entries.emplace_back(row, unknown[t.col()], -w);
-    else
-      rhs.row(row) += w * uv.row(t.col());
+  //   divisor  #n  per-vertex factor dividing the weights of edges towards it (1: plain mean value)
+  //   result   #n by 2
+  RowMatrix2d solve(const Eigen::VectorXd& divisor) {
+    RowMatrix2d uv = fixed_uv_;
+    if (num_unknowns_ == 0) return uv;
+    std::vector<Eigen::Triplet<double>> entries;
+    entries.reserve(weights_.size() + num_unknowns_);
+    Eigen::MatrixXd rhs = Eigen::MatrixXd::Zero(num_unknowns_, 2);
+    std::vector<double> diagonal(num_unknowns_, 0.0);
+    for (const auto& t : weights_) {
+      const int row = unknown_[t.row()];
+      if (row < 0) continue;
+      const double w = t.value() / divisor[t.col()];
+      diagonal[row] += w;
+      if (unknown_[t.col()] >= 0)
+        entries.emplace_back(row, unknown_[t.col()], -w);
+      else
+        rhs.row(row) += w * uv.row(t.col());
+    }
+    for (int r = 0; r < num_unknowns_; ++r) {
+      if (!(diagonal[r] > 0)) throw Error(patch_name(q_) + " has a vertex with no usable neighbours");
+      entries.emplace_back(r, r, diagonal[r]);
+    }
+    Eigen::SparseMatrix<double> A(num_unknowns_, num_unknowns_);
+    A.setFromTriplets(entries.begin(), entries.end());
+    if (!analyzed_) lu_.analyzePattern(A);
+    analyzed_ = true;
+    lu_.factorize(A);
+    if (lu_.info() != Eigen::Success) throw Error(patch_name(q_) + ": mean-value system is singular");
+    const Eigen::MatrixXd x = lu_.solve(rhs);
+    if (lu_.info() != Eigen::Success || !x.allFinite())
+      throw Error(patch_name(q_) + ": mean-value system could not be solved");
+    for (Eigen::Index v = 0; v < uv.rows(); ++v)
+      if (unknown_[v] >= 0) uv.row(v) = x.row(unknown_[v]);
+    return uv;
   }
-  for (int r = 0; r < num_unknowns; ++r) {
-    if (!(diagonal[r] > 0)) throw Error(patch_name(q) + " has a vertex with no usable neighbours");
-    entries.emplace_back(r, r, diagonal[r]);
-  }
-  Eigen::SparseMatrix<double> A(num_unknowns, num_unknowns);
-  A.setFromTriplets(entries.begin(), entries.end());
-  Eigen::SparseLU<Eigen::SparseMatrix<double>> lu;
-  lu.compute(A);
-  if (lu.info() != Eigen::Success) throw Error(patch_name(q) + ": mean-value system is singular");
-  const Eigen::MatrixXd x = lu.solve(rhs);
-  if (lu.info() != Eigen::Success || !x.allFinite())
-    throw Error(patch_name(q) + ": mean-value system could not be solved");
-  for (int v = 0; v < n; ++v)
-    if (unknown[v] >= 0) uv.row(v) = x.row(unknown[v]);
-  return uv;
-}
+
+ private:
+  static constexpr int kFixed = -1;
+  int q_;
+  const std::vector<Eigen::Triplet<double>>& weights_;
+  std::vector<int> unknown_;  // #n  row of each interior vertex, kFixed on the boundary
+  int num_unknowns_ = 0;
+  RowMatrix2d fixed_uv_;      // #n by 2  boundary places, zero inside
+  Eigen::SparseLU<Eigen::SparseMatrix<double>> lu_;
+  bool analyzed_ = false;
+};
 
 // L2 stretch of each triangle of the patch and of the patch as a whole.
 StretchResult patch_stretch(const SurfacePartition& partition, const PatchDisk& disk,
@@ -240,9 +258,10 @@ StretchResult patch_stretch(const SurfacePartition& partition, const PatchDisk& 
 RowMatrix2d stretch_minimizing_map(const SurfacePartition& partition, int q, const PatchDisk& disk,
                                    int iterations) {
   const auto weights = mean_value_weights(partition, disk);
+  WeightedMapSolver solver(q, disk, weights);
   const Eigen::Index n = static_cast<Eigen::Index>(disk.vertices.size());
   Eigen::VectorXd divisor = Eigen::VectorXd::Ones(n);
-  RowMatrix2d best = solve_weighted_map(q, disk, weights, divisor);
+  RowMatrix2d best = solver.solve(divisor);
   StretchResult best_stretch = patch_stretch(partition, disk, best);
   RowMatrix2d uv = best;
   StretchResult stretch = best_stretch;
@@ -263,7 +282,7 @@ RowMatrix2d stretch_minimizing_map(const SurfacePartition& partition, int q, con
     for (Eigen::Index v = 0; v < n; ++v)
       if (area[v] > 0 && sum[v] > 0) divisor[v] *= std::sqrt(sum[v] / area[v]);
     divisor /= divisor.maxCoeff();  // only ratios matter; keep numbers tame
-    uv = solve_weighted_map(q, disk, weights, divisor);
+    uv = solver.solve(divisor);
     stretch = patch_stretch(partition, disk, uv);
     if (stretch.flipped == 0 && stretch.degenerate == 0 &&
         stretch.l2_normalized < best_stretch.l2_normalized) {
@@ -316,18 +335,27 @@ void check_partition_sizes(const SurfacePartition& partition) {
 
 // Phase 1: independent per-patch maps, in batches so progress and
 // cancellation are handled on the caller's thread between batches.
+// Largest patches first, and several per thread in a batch, so that the
+// threads finish a batch together (bunny00 has 26 patches of 200 to 2,600
+// vertices).
 std::vector<PatchChart> map_patches_to_squares(const SurfacePartition& partition,
                                                int stretch_iterations, const Progress& progress) {
   const int num_quads = static_cast<int>(partition.quad_edges.rows());
   std::vector<std::vector<int>> faces = faces_by_patch(partition, num_quads);
+  std::vector<int> order(num_quads);
+  std::iota(order.begin(), order.end(), 0);
+  std::stable_sort(order.begin(), order.end(),
+                   [&](int a, int b) { return faces[a].size() > faces[b].size(); });
   std::vector<PatchChart> charts(num_quads);
-  const int batch = std::max(1, num_quads / 20);
+  const int batch = std::max(4 * tbb::this_task_arena::max_concurrency(), num_quads / 20);
   progress.report("parameterize", 0.0);
   for (int begin = 0; begin < num_quads; begin += batch) {
     const int end = std::min(num_quads, begin + batch);
-    tbb::parallel_for(tbb::blocked_range<int>(begin, end), [&](const tbb::blocked_range<int>& r) {
-      for (int q = r.begin(); q < r.end(); ++q)
+    tbb::parallel_for(tbb::blocked_range<int>(begin, end, 1), [&](const tbb::blocked_range<int>& r) {
+      for (int i = r.begin(); i < r.end(); ++i) {
+        const int q = order[i];
         charts[q] = map_patch_to_square(partition, q, std::move(faces[q]), stretch_iterations);
+      }
     });
     progress.report("parameterize", static_cast<double>(end) / num_quads);
   }
