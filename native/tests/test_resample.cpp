@@ -179,6 +179,27 @@ TEST(ChordWidths, FallBackOnTheEdgeLengthsWhereNothingWasMeasured) {
   EXPECT_THROW(chord_widths(s.partition.quad_edges, extents, lengths), Error);
 }
 
+// ------------------------------------------------------- group widths --
+
+// A model 200 times the size of the others (CGAL's armadillo beside the man)
+// must not set the group's proportions: only shapes count, in the
+// reference's units.
+TEST(GroupChordWidths, AreScaleFreeGeometricMeansInTheReferencesUnits) {
+  Eigen::VectorXd small(3), big(3), other(3);
+  small << 1, 2, 4;
+  big = 200 * small;
+  other << 4, 2, 1;
+  const Eigen::VectorXd same = group_chord_widths({small, big}, 0);
+  for (int e = 0; e < 3; ++e) EXPECT_NEAR(same[e], small[e], 1e-12);
+  EXPECT_NEAR(group_chord_widths({small, big}, 1)[2], 800.0, 1e-9);
+  // Mirrored proportions meet in the middle: all chords equal, sqrt(1 * 4) wide.
+  const Eigen::VectorXd mixed = group_chord_widths({small, 100 * other}, 0);
+  for (int e = 0; e < 3; ++e) EXPECT_NEAR(mixed[e], 2.0, 1e-12);
+  EXPECT_THROW(group_chord_widths({small, Eigen::VectorXd::Ones(2)}, 0), Error);
+  EXPECT_THROW(group_chord_widths({small, -small}, 0), Error);
+  EXPECT_THROW(group_chord_widths({small}, 1), Error);
+}
+
 // ------------------------------------------------------- segment counts --
 
 TEST(ChordSegmentCounts, HitTheQuadTargetAndAgreeOnOppositeSides) {

@@ -88,17 +88,15 @@ std::vector<QuadrangulationResult> quadrangulate_compatible(const std::vector<Mo
   const auto share = [&](size_t i, double a, double b) {
     return progress.sub(0.05 + 0.95 * (i + a) / n, 0.05 + 0.95 * (i + b) / n);
   };
-  Eigen::VectorXd mean_length;
+  std::vector<Eigen::VectorXd> widths(n);
   for (size_t i = 0; i < n; ++i) {
     results[i].polypipe = std::move(polypipes[i]);
     cut_and_map(models[i], results[i], options, share(i, 0.0, kParameterizeEnd));
-    const Eigen::VectorXd len = sampling_widths(results[i]);
-    mean_length = i == 0 ? len : Eigen::VectorXd(mean_length + len);
+    widths[i] = sampling_widths(results[i]);
   }
-  mean_length /= static_cast<double>(n);
   // One count per chord for the whole group keeps the face arrays equal.
-  const Eigen::VectorXi segments =
-      chord_segment_counts(results[reference].partition.quad_edges, mean_length, options.resample);
+  const Eigen::VectorXi segments = chord_segment_counts(
+      results[reference].partition.quad_edges, group_chord_widths(widths, reference), options.resample);
   for (size_t i = 0; i < n; ++i) {
     results[i].edge_segments = segments;
     sample_and_measure(models[i], results[i], options, share(i, kParameterizeEnd, 1.0));

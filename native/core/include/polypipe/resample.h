@@ -3,6 +3,8 @@
 // opposite edges), so neighbouring patches agree on every shared edge.
 #pragma once
 
+#include <vector>
+
 #include <Eigen/Core>
 
 #include "polypipe/mesh.h"
@@ -33,8 +35,15 @@ Eigen::VectorXi chords(const RowMatrix4i& quad_edges, int num_edges);
 Eigen::VectorXd chord_widths(const RowMatrix4i& quad_edges, const PatchExtent& extents,
                              const Eigen::VectorXd& fallback);
 
+// The widths a compatible group is sampled by: each model's chord widths
+// (#E, chord_widths) over their mean, so no model's units outweigh the
+// others' (CGAL's armadillo is 200 times the man's size), geometric mean over
+// the models, back in the reference's units (a target edge length means the
+// reference's).
+Eigen::VectorXd group_chord_widths(const std::vector<Eigen::VectorXd>& widths, int reference);
+
 // Segments per edge (equal along a chord) from edge lengths (#E; for a group
-// of models their mean), at least 1 each.
+// of models group_chord_widths), at least 1 each.
 Eigen::VectorXi chord_segment_counts(const RowMatrix4i& quad_edges,
                                      const Eigen::VectorXd& edge_lengths,
                                      const ResampleOptions& options);
