@@ -50,6 +50,7 @@ __all__ = [
     "build_polypipe", "build_compatible_polypipes", "summary",
     "QUAD_DEFAULTS", "MAX_QUADS", "quadrangulate", "quadrangulate_compatible", "quad_metrics",
     "check_placed_vertices", "locate_on_surface", "interpolate_on_surface", "quad_quality",
+    "metric_figures", "quad_mesh_metrics",
 ]
 
 DEFAULT_MERGE_TOLERANCE = 0.005
@@ -665,22 +666,29 @@ def quad_metrics(result):
     except (TypeError, ValueError, AttributeError):
         out["seconds"] = 0.0
     m = report.get("metrics") or {}
-    computed = int(_get(m, "validity", "components", default=0)) > 0
-    if computed:
-        out.update({
-            "genus": int(_get(m, "validity", "genus", default=out["genus"])),
-            "parameterization_stretch": float(_get(m, "parameterization_stretch", "l2_normalized",
-                                                   default=0.0)),
-            "quad_mesh_stretch": float(_get(m, "quad_mesh_stretch", "l2_normalized", default=0.0)),
-            "hausdorff": float(_get(m, "distance", "hausdorff_relative", default=0.0)),
-            "rms": float(_get(m, "distance", "rms_relative", default=0.0)),
-            "inverted_quads": int(_get(m, "quads", "inverted_quads", default=0)),
-            "irregular_vertices": int(_get(m, "quads", "irregular_vertices", default=0)),
-            "min_scaled_jacobian": float(_get(m, "quads", "min_scaled_jacobian", default=0.0)),
-            "mean_angle_deviation": float(_get(m, "quads", "mean_angle_deviation_degrees", default=0.0)),
-            "valid": bool(_get(m, "validity", "valid", default=False)),
-        })
+    if int(_get(m, "validity", "components", default=0)) > 0:   # else the metrics were not computed
+        out.update(metric_figures(m))
+        out["parameterization_stretch"] = float(_get(m, "parameterization_stretch", "l2_normalized",
+                                                     default=0.0))
     return out
+
+
+def metric_figures(metrics):
+    """Flat figures of a metrics dict (a report's ``metrics``, or :func:`quad_mesh_metrics`):
+    ``genus``, ``quad_mesh_stretch``, ``hausdorff``, ``rms``, ``inverted_quads``, ``irregular_vertices``,
+    ``min_scaled_jacobian``, ``mean_angle_deviation``, ``valid``."""
+    m = metrics
+    return {
+        "genus": int(_get(m, "validity", "genus", default=-1)),
+        "quad_mesh_stretch": float(_get(m, "quad_mesh_stretch", "l2_normalized", default=0.0)),
+        "hausdorff": float(_get(m, "distance", "hausdorff_relative", default=0.0)),
+        "rms": float(_get(m, "distance", "rms_relative", default=0.0)),
+        "inverted_quads": int(_get(m, "quads", "inverted_quads", default=0)),
+        "irregular_vertices": int(_get(m, "quads", "irregular_vertices", default=0)),
+        "min_scaled_jacobian": float(_get(m, "quads", "min_scaled_jacobian", default=0.0)),
+        "mean_angle_deviation": float(_get(m, "quads", "mean_angle_deviation_degrees", default=0.0)),
+        "valid": bool(_get(m, "validity", "valid", default=False)),
+    }
 
 
 # ------------------------------------------------------------------------------- carrying data across
@@ -719,3 +727,19 @@ def quad_quality(vertices, quads):
     res = dict(native.load().quad_quality(V, Q))
     res["per_quad_scaled_jacobian"] = np.asarray(res["per_quad_scaled_jacobian"], dtype=np.float64)
     return res
+
+
+def quad_mesh_metrics(vertices, triangles, quad_vertices, quads, distance_samples=200000, model=""):
+    """The figures of docs/metrics.md for any quad mesh (another remesher's, say) against the input
+    triangle mesh, computed by the same core code as :func:`quadrangulate`'s report: a dict laid out as
+    that report's ``metrics`` (``quad_mesh_stretch``, ``distance``, ``quads``, ``validity`` for the input's
+    genus; no ``parameterization_stretch``).  :func:`metric_figures` flattens it."""
+    V, F = check_mesh(vertices, triangles, model)
+    QV = np.ascontiguousarray(quad_vertices, dtype=np.float64).reshape(-1, 3)
+    Q = np.ascontiguousarray(quads, dtype=np.int32).reshape(-1, 4)
+    if not len(Q):
+        raise InputError("%sthe quad mesh has no quads" % _where(model), model)
+    if Q.min() < 0 or Q.max() >= len(QV):
+        raise InputError("%squads index past the %d vertices" % (_where(model), len(QV)), model)
+    samples = _int_option("distance_samples", 0, _INT32_MAX)(distance_samples, model)
+    return native.load().quad_mesh_metrics(V, F, QV, Q, samples)

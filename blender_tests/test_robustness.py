@@ -13,7 +13,7 @@ import numpy as np
 import helpers
 
 sys.path.insert(0, os.path.join(helpers.ROOT, "scripts"))
-from large_mesh_memory import subdivide  # noqa: E402
+from benchlib import split_triangles  # noqa: E402
 
 
 def _off(name):
@@ -148,7 +148,7 @@ class TestCancelledLongRun(RobustCase):
         s.target_quads, s.smoothing_iterations, s.compute_metrics = 1000, 5, False
         self.assertEqual(bpy.ops.polypipe.quadrangulate(), {'FINISHED'})   # an earlier result to keep
         # The same surface with every triangle split in four (140k triangles): a long run.
-        big_V, big_F = subdivide(V, _tri_array(faces))
+        big_V, big_F = split_triangles(V, _tri_array(faces), 2)
         old = mesh.data
         mesh.data = self.bridge.new_mesh_data("man_fine", big_V, big_F)
         bpy.data.meshes.remove(old)

@@ -18,6 +18,8 @@ import tempfile
 
 import numpy as np
 
+from benchlib import split_triangles
+
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 
@@ -31,19 +33,6 @@ def read_off(path):
     V = np.array(rows[start:start + nv], dtype=np.float64)[:, :3]
     F = np.array([r[1:4] for r in rows[start + nv:start + nv + nf]], dtype=np.int64)
     return V, F
-
-
-def subdivide(V, F):
-    """Every triangle into four at its edge midpoints (shared midpoints welded)."""
-    edges = np.sort(np.concatenate([F[:, [0, 1]], F[:, [1, 2]], F[:, [2, 0]]]), axis=1)
-    unique, inverse = np.unique(edges, axis=0, return_inverse=True)
-    mid = len(V) + inverse.reshape(3, -1).T          # midpoint index of edges (01, 12, 20) per face
-    V2 = np.vstack([V, 0.5 * (V[unique[:, 0]] + V[unique[:, 1]])])
-    a, b, c = F.T
-    ab, bc, ca = mid.T
-    F2 = np.vstack([np.stack([a, ab, ca], 1), np.stack([ab, b, bc], 1),
-                    np.stack([ca, bc, c], 1), np.stack([ab, bc, ca], 1)])
-    return V2, F2
 
 
 def write_off(path, V, F):
@@ -79,7 +68,7 @@ def main():
         level = 0
         for target in sorted(args.levels):
             while level < target:
-                V, F = subdivide(V, F)
+                V, F = split_triangles(V, F, 2)
                 level += 1
             path = os.path.join(tmp, "%s_x%d.off" % (args.mesh, 4 ** level))
             write_off(path, V, F)

@@ -36,11 +36,20 @@ def run_model(model, quads, work):
     return report, None
 
 
-def validity(m):
+def topology_problems(m):
+    """What keeps a quad mesh with metrics ``m`` (a report's ``metrics``) from being a closed, manifold,
+    oriented surface of one piece with the input's genus: a list of short texts."""
     v = m["validity"]
-    problems = [k for k in ("closed", "manifold", "oriented") if not v[k]]
+    problems = ["not " + k for k in ("closed", "manifold", "oriented") if not v[k]]
+    if v["components"] != 1:
+        problems.append("%d components" % v["components"])
     if v["genus"] != v["expected_genus"]:
         problems.append("genus %d" % v["genus"])
+    return problems
+
+
+def validity(m):
+    problems = topology_problems(m)
     if m["quads"]["inverted_quads"]:
         problems.append("inverted quads")
     return "yes" if not problems else "no: " + ", ".join(problems)

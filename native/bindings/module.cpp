@@ -15,6 +15,7 @@
 #include "polypipe/report.h"
 #include "polypipe/skeleton_json.h"
 #include "polypipe/surface.h"
+#include "polypipe/topology.h"
 
 namespace py = pybind11;
 using namespace polypipe;  // bindings file only, not a header
@@ -314,4 +315,25 @@ PYBIND11_MODULE(polypipe_native, m) {
   }, py::arg("vertices"), py::arg("quads"),
      "Shape quality of a quad mesh (docs/metrics.md): inverted and degenerate quad counts, minimum and "
      "per-quad scaled Jacobian, mean |angle - 90| in degrees.");
+
+  // Scores another tool's quad mesh exactly as quadrangulate scores ours.
+  m.def("quad_mesh_metrics", [](const RowMatrix3d& V, const RowMatrix3i& F, const RowMatrix3d& QV,
+                                const RowMatrix4i& Q, int samples) {
+    const TriMesh input{V, F};
+    const QuadMesh quads{QV, Q};
+    SurfaceDistanceOptions distance;
+    distance.samples = samples;
+    QualityReport q;
+    {
+      py::gil_scoped_release release;
+      q = measure_quad_mesh(input, quads, analyze_topology(F, static_cast<int>(V.rows())).genus(),
+                            distance);
+    }
+    py::dict d = py::module_::import("json").attr("loads")(quality_report_json(q));
+    d.attr("pop")("parameterization_stretch");  // not defined for a foreign mesh
+    return d;
+  }, py::arg("vertices"), py::arg("triangles"), py::arg("quad_vertices"), py::arg("quads"),
+     py::arg("distance_samples") = 200000,
+     "The figures of docs/metrics.md for any quad mesh against the input triangles: quad_mesh_stretch, "
+     "distance, quads (quality, irregular vertices), validity (for the input's genus).");
 }

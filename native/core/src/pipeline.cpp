@@ -108,9 +108,22 @@ std::vector<QuadrangulationResult> quadrangulate_compatible(const std::vector<Mo
   return results;
 }
 
+QualityReport measure_quad_mesh(const TriMesh& input, const QuadMesh& quads, int expected_genus,
+                                const SurfaceDistanceOptions& distance,
+                                const SurfaceQuery* input_surface) {
+  QualityReport q;
+  q.quad_mesh = quad_mesh_stretch(quads);
+  q.distance = input_surface ? surface_distance(input, *input_surface, quads, distance)
+                             : surface_distance(input, quads, distance);
+  q.quads = quad_quality(quads);
+  q.validity = validity(quads, expected_genus);
+  return q;
+}
+
 QualityReport measure(const TriMesh& input, const QuadrangulationResult& r,
                       const SurfaceDistanceOptions& distance) {
-  QualityReport q;
+  QualityReport q = measure_quad_mesh(input, r.quads.mesh, r.polypipe.genus, distance,
+                                      r.polypipe.surface ? r.polypipe.surface.get() : nullptr);
   const SurfacePartition& p = r.partition;
   const HomeTriangles& home = r.home;
   const Eigen::Index count = static_cast<Eigen::Index>(home.size());
@@ -127,12 +140,6 @@ QualityReport measure(const TriMesh& input, const QuadrangulationResult& r,
     }
   }
   q.parameterization = parameterization_stretch(V3, UV, F);
-  q.quad_mesh = quad_mesh_stretch(r.quads.mesh);
-  q.distance = r.polypipe.surface
-                   ? surface_distance(input, *r.polypipe.surface, r.quads.mesh, distance)
-                   : surface_distance(input, r.quads.mesh, distance);
-  q.quads = quad_quality(r.quads.mesh);
-  q.validity = validity(r.quads.mesh, r.polypipe.genus);
   return q;
 }
 

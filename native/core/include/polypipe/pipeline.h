@@ -60,6 +60,15 @@ std::vector<QuadrangulationResult> quadrangulate_compatible(
     const std::vector<ModelInput>& models, int reference,
     const QuadrangulateOptions& options = {}, const Progress& progress = {});
 
+// The figures of any quad mesh, from any remesher, against the input surface:
+// quad-mesh stretch, distance, quad quality and validity for `expected_genus`
+// (`parameterization` stays empty: a foreign mesh has none). measure() uses it,
+// and the QuadriFlow benchmark scores both tools' outputs with it alike.
+// `input_surface`, if given, is an index of `input` built earlier.
+QualityReport measure_quad_mesh(const TriMesh& input, const QuadMesh& quads, int expected_genus,
+                                const SurfaceDistanceOptions& distance = {},
+                                const SurfaceQuery* input_surface = nullptr);
+
 // The metrics of one result (used by quadrangulate when compute_metrics).
 QualityReport measure(const TriMesh& input, const QuadrangulationResult& result,
                       const SurfaceDistanceOptions& distance = {});

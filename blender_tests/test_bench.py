@@ -1,0 +1,128 @@
+"""The QuadriFlow benchmark's machinery (scripts/bench_quadriflow.py, docs/benchmarks-quadriflow.md) on
+one small CGAL mesh at about 500 quads: both tools give a row from their jobs (each a background Blender
+of its own), ours a closed quad mesh near the target with its stages timed, QuadriFlow success or a
+stated failure; the report renders them.  No timing is asserted (the machine is shared)."""
+
+import os
+import sys
+import unittest
+
+import numpy as np
+
+import helpers
+
+sys.path.insert(0, os.path.join(helpers.ROOT, "scripts"))
+import bench_quadriflow as bench  # noqa: E402
+import bench_report  # noqa: E402
+import benchlib  # noqa: E402
+
+PYTHON = "/usr/bin/python3"     # the system Python Blender runs (numpy for benchlib)
+MODEL, TARGET = "eight", 500
+SAMPLES = 20000
+
+
+class BenchRows(unittest.TestCase):
+    rows = None
+
+    def setUp(self):
+        helpers.require_native(self)
+        mesh = helpers.require_mesh(self, MODEL + ".off")
+        skeleton = os.path.join(helpers.SKELETON_DIR, MODEL + ".json")
+        if BenchRows.rows is None:       # one pair of runs serves every test of the class
+            source = {"mesh": mesh, "skeleton": skeleton}
+            BenchRows.rows = {tool: bench.job(tool, MODEL, source, TARGET, SAMPLES, timeout=600)
+                              for tool in (bench.OURS, bench.QUADRIFLOW)}
+
+    def test_ours_succeeds_near_the_target(self):
+        row = self.rows[bench.OURS]
+        self.assertEqual(row["result"], "yes", row)
+        self.assertLessEqual(abs(row["quads"] - TARGET), 0.1 * TARGET)
+        self.assertEqual(row["other_faces"], 0)
+        validity = row["metrics"]["validity"]
+        self.assertTrue(validity["closed"] and validity["manifold"])
+        self.assertEqual(validity["genus"], 2)
+        self.assertGreater(row["metrics"]["quad_mesh_stretch"]["l2_normalized"], 1.0)
+        self.assertLess(row["metrics"]["distance"]["hausdorff_relative"], 0.05)
+
+    def test_ours_times_every_stage_including_blender(self):
+        stages = self.rows[bench.OURS]["stages"]
+        for name in ("read from Blender", "parameterize", "resample", "write-back"):
+            self.assertIn(name, stages)
+        self.assertAlmostEqual(sum(stages.values()), self.rows[bench.OURS]["wall_seconds"],
+                               delta=0.2 * self.rows[bench.OURS]["wall_seconds"] + 0.05)
+
+    def test_quadriflow_reports_success_or_a_stated_failure(self):
+        row = self.rows[bench.QUADRIFLOW]
+        self.assertIn("wall_seconds", row, row)
+        if row["result"] == "yes":
+            self.assertGreater(row["quads"], 0)
+            self.assertEqual(row["other_faces"], 0)
+            self.assertTrue(row["metrics"]["validity"]["closed"])
+        else:
+            self.assertRegex(row["result"], r"^no: \S")
+
+    def test_memory_is_measured_in_the_child(self):
+        for row in self.rows.values():
+            self.assertGreater(row["before_mb"], 10.0, row)
+            self.assertGreaterEqual(row["peak_mb"], row["before_mb"], row)
+            self.assertGreater(row["cpu_seconds"], 0.0, row)
+
+    def test_report_has_both_rows_and_the_targets(self):
+        class Args:
+            samples = SAMPLES
+            scaling_model = MODEL
+        env = {"command": "test", "when": "now", "commit": "x", "blender": "3.4", "cpus": 2,
+               "load": (0.0, 0.0, 0.0), "load_after": (0.0, 0.0, 0.0)}
+        text = bench_report.report(Args, env, list(self.rows.values()), [])
+        self.assertIn("| %s | PolyPipe | %d | yes |" % (MODEL, TARGET), text)
+        self.assertIn("| %s | QuadriFlow | %d |" % (MODEL, TARGET), text)
+        self.assertIn("## Targets (issue #5)", text)
+
+
+class IsolatedJobs(unittest.TestCase):
+    def test_a_crashing_job_is_a_row(self):
+        row = benchlib.run_isolated(lambda _result: [PYTHON, "-c", "import os; os.abort()"], timeout=60)
+        self.assertEqual(row, {"error": "crashed (SIGABRT)"})
+
+    def test_a_raising_job_names_the_error(self):
+        code = ("import sys; sys.path.insert(0, %r); import benchlib\n"
+                "def work(state): raise ValueError('bad input')\n"
+                "benchlib.measure(lambda: None, work, None, sys.argv[1])" % os.path.join(helpers.ROOT, "scripts"))
+        row = benchlib.run_isolated(lambda result: [PYTHON, "-c", code, result], timeout=60)
+        self.assertEqual(row, {"error": "ValueError: bad input"})
+
+    def test_a_job_measures_its_peak(self):
+        code = ("import sys; sys.path.insert(0, %r); import benchlib\n"
+                "benchlib.measure(lambda: None, lambda s: bytearray(200 << 20), lambda s, m: {'n': len(m)}, "
+                "sys.argv[1])" % os.path.join(helpers.ROOT, "scripts"))
+        row = benchlib.run_isolated(lambda result: [PYTHON, "-c", code, result], timeout=60)
+        self.assertEqual(row["n"], 200 << 20)
+        self.assertGreater(row["peak_mb"] - row["before_mb"], 190)
+
+
+class SplitTriangles(unittest.TestCase):
+    def test_keeps_the_surface_and_its_topology(self):
+        V, faces = helpers.read_off(helpers.require_mesh(self, "eight.off"))
+        F = np.array(faces)
+        area = _area(V, F)
+        for n in (2, 3):
+            V2, F2 = benchlib.split_triangles(V, F, n)
+            self.assertEqual(len(F2), n * n * len(F))
+            self.assertAlmostEqual(_area(V2, F2), area, places=9)
+            edges = np.unique(np.sort(np.concatenate([F2[:, [0, 1]], F2[:, [1, 2]], F2[:, [2, 0]]]), axis=1),
+                              axis=0)
+            self.assertEqual(len(V2) - len(edges) + len(F2), -2)     # genus 2 still, every point used
+            self.assertEqual(len(np.unique(F2)), len(V2))
+
+    def test_factor_for_a_target(self):
+        self.assertEqual(benchlib.split_factor_for(10000, 1000000), 10)
+        self.assertEqual(benchlib.split_factor_for(10000, 100000), 3)
+        self.assertEqual(benchlib.split_factor_for(10000, 5000), 1)
+
+
+def _area(V, F):
+    return 0.5 * np.linalg.norm(np.cross(V[F[:, 1]] - V[F[:, 0]], V[F[:, 2]] - V[F[:, 0]]), axis=1).sum()
+
+
+if __name__ == "__main__":
+    unittest.main()
