@@ -14,3 +14,15 @@ add_custom_target(bench
   WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
   USES_TERMINAL
   COMMENT "Benchmarking the pipeline on the CGAL models (docs/benchmarks.md)")
+
+# `cmake --build BUILD --target bench_quadriflow`: scripts/bench.sh with this
+# build's add-on (PolyPipe and QuadriFlow in Blender, scaling; rewrites
+# docs/benchmarks-quadriflow.md). Never part of ALL or of ctest.
+if(TARGET polypipe_native)
+  add_custom_target(bench_quadriflow
+    COMMAND ${CMAKE_COMMAND} -E env BUILD_DIR=${CMAKE_BINARY_DIR} bash ${PROJECT_SOURCE_DIR}/scripts/bench.sh
+    DEPENDS polypipe_native
+    WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
+    USES_TERMINAL
+    COMMENT "PolyPipe and QuadriFlow side by side in Blender (docs/benchmarks-quadriflow.md)")
+endif()

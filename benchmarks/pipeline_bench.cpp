@@ -182,7 +182,9 @@ std::string table(const Arguments& a, const std::vector<Row>& rows,
      << " runs per row; `total` is reading the mesh and skeleton through writing the quad OBJ";
   if (a.metrics) md << ", without the metrics";
   md << ". The machine is shared: compare rows of one table, not tables of different days. "
-        "What each stage covers: [quadrangulation.md](quadrangulation.md#speed).\n\n";
+        "What each stage covers: [quadrangulation.md](quadrangulation.md#speed). Inside Blender, side by "
+        "side with QuadriFlow, with peak memory and scaling to a million triangles: "
+        "[benchmarks-quadriflow.md](benchmarks-quadriflow.md) (`scripts/bench.sh`).\n\n";
   md << "| model | vertices in | target quads | quads out |";
   for (const auto& c : columns) md << " " << c << " |";
   md << " total |\n|---|---|---|---|";

@@ -85,19 +85,24 @@ class IsolatedJobs(unittest.TestCase):
         self.assertEqual(row, {"error": "crashed (SIGABRT)"})
 
     def test_a_raising_job_names_the_error(self):
-        code = ("import sys; sys.path.insert(0, %r); import benchlib\n"
-                "def work(state): raise ValueError('bad input')\n"
-                "benchlib.measure(lambda: None, work, None, sys.argv[1])" % os.path.join(helpers.ROOT, "scripts"))
-        row = benchlib.run_isolated(lambda result: [PYTHON, "-c", code, result], timeout=60)
+        row = benchlib.run_isolated(_python_job("def work(state): raise ValueError('bad input')",
+                                                "benchlib.measure(lambda: None, work, None, sys.argv[1])"),
+                                    timeout=60)
         self.assertEqual(row, {"error": "ValueError: bad input"})
 
     def test_a_job_measures_its_peak(self):
-        code = ("import sys; sys.path.insert(0, %r); import benchlib\n"
-                "benchlib.measure(lambda: None, lambda s: bytearray(200 << 20), lambda s, m: {'n': len(m)}, "
-                "sys.argv[1])" % os.path.join(helpers.ROOT, "scripts"))
-        row = benchlib.run_isolated(lambda result: [PYTHON, "-c", code, result], timeout=60)
+        row = benchlib.run_isolated(_python_job("benchlib.measure(lambda: None, lambda s: bytearray(200 << 20), "
+                                                "lambda s, m: {'n': len(m)}, sys.argv[1])"), timeout=60)
         self.assertEqual(row["n"], 200 << 20)
         self.assertGreater(row["peak_mb"] - row["before_mb"], 190)
+
+
+def _python_job(*lines):
+    """A command for benchlib.run_isolated: these lines of Python (benchlib imported, the result path in
+    sys.argv[1])."""
+    code = "\n".join(["import sys", "sys.path.insert(0, %r)" % os.path.join(helpers.ROOT, "scripts"),
+                      "import benchlib"] + list(lines))
+    return lambda result: [PYTHON, "-c", code, result]
 
 
 class SplitTriangles(unittest.TestCase):

@@ -344,6 +344,25 @@ class TestQuadrangulateEngine(QuadCase):
         self.assertEqual(job.fraction, 1.0)
         self.assertEqual(job.result["quads"].shape[1], 4)
 
+    def test_quad_mesh_metrics_score_any_quad_mesh_as_the_report_does(self):
+        e = self.engine
+        V, F = self.arrays()
+        res = e.quadrangulate(V, F, self.bones, model="man", options=FAST)
+        scored = e.quad_mesh_metrics(V, F, res["vertices"], res["quads"],
+                                     distance_samples=FAST["distance_samples"])
+        report = res["report"]["metrics"]
+        self.assertNotIn("parameterization_stretch", scored)
+        for key in ("quad_mesh_stretch", "quads", "validity"):
+            self.assertEqual(scored[key], report[key], key)
+        for key in ("hausdorff_relative", "rms_relative"):
+            self.assertAlmostEqual(scored["distance"][key], report["distance"][key], places=12)
+        self.assertEqual(e.metric_figures(scored)["hausdorff"], e.quad_metrics(res)["hausdorff"])
+        holed = e.quad_mesh_metrics(V, F, res["vertices"], res["quads"][1:], distance_samples=1000)
+        self.assertFalse(holed["validity"]["closed"])
+        self.assertFalse(holed["validity"]["valid"])
+        with self.assertRaises(e.InputError):
+            e.quad_mesh_metrics(V, F, res["vertices"], res["quads"][:0])
+
     def test_option_checks(self):
         e = self.engine
         V, F = self.arrays()
