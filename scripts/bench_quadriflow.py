@@ -170,13 +170,18 @@ def run_ours(state, target):
 def run_quadriflow(state, target):
     """``quadriflow_remesh`` on the input object (it replaces the object's mesh data when it succeeds)."""
     import bpy
+    output, error = [], ""
     start = time.perf_counter()
     try:
-        bpy.ops.object.quadriflow_remesh(mode='FACES', target_faces=target)
-        error = ""
+        with benchlib.captured_output(output):
+            bpy.ops.object.quadriflow_remesh(mode='FACES', target_faces=target)
     except RuntimeError as exc:    # QuadriFlow's ERROR reports ("Remeshing failed")
         error = str(exc).strip().replace("Error: ", "")
-    return {"output": state["name"], "wall_seconds": time.perf_counter() - start, "error": error}
+    seconds = time.perf_counter() - start
+    # Its warnings (a mesh it refuses, left unchanged) are only printed.
+    warnings = [line.split("Warning: ", 1)[1] for line in "".join(output).splitlines() if "Warning: " in line]
+    return {"output": state["name"], "wall_seconds": seconds, "error": "; ".join([error] + warnings if error
+                                                                                else warnings)}
 
 
 def output_faces(obj):
@@ -201,6 +206,8 @@ def score(state, measured, samples):
         metrics = addon("engine").quad_mesh_metrics(state["V"], state["F"], V, Q, distance_samples=samples)
     row = dict(measured, quads=len(Q), other_faces=others, unchanged=unchanged, metrics=metrics,
                triangles=len(state["F"]), vertices_in=len(state["V"]))
+    if unchanged:
+        row["near_zero_edges"] = benchlib.near_zero_edges(state["V"], state["F"])
     row["result"] = bench_report.outcome(row)
     return row
 

@@ -27,7 +27,10 @@ def outcome(row):
     """"yes" when the tool gave a closed, manifold, oriented quad-only mesh of one piece with the input's
     genus (inverted quads are a quality figure, reported apart), else "no: " and what is wrong."""
     if row.get("unchanged"):
-        return "no: mesh left unchanged" + (" (%s)" % row["error"] if row.get("error") else "")
+        why = [row["error"]] if row.get("error") else []
+        if row.get("near_zero_edges"):
+            why.append("the input has %d edges within 1e-4 in every coordinate" % row["near_zero_edges"])
+        return "no: mesh left unchanged" + (" (%s)" % "; ".join(why) if why else "")
     problems = [row["error"]] if row.get("error") else []
     if row.get("other_faces"):
         problems.append("%d non-quad faces (not measured)" % row["other_faces"])
@@ -74,12 +77,13 @@ def comparison_table(rows):
 
 
 def pairs(rows):
-    """``[(ours, quadriflow)]`` rows of one model and target, both timed."""
+    """``[(ours, quadriflow)]`` rows of one model and target where both tools made quads (a mesh
+    QuadriFlow refused in a few milliseconds says nothing of its speed)."""
     by_key = {(r["model"], r["target"], r["tool"]): r for r in rows}
     out = []
     for r in rows:
         other = by_key.get((r["model"], r["target"], QUADRIFLOW))
-        if r["tool"] == OURS and other and r.get("wall_seconds") and other.get("wall_seconds"):
+        if r["tool"] == OURS and other and r.get("quads") and other.get("quads"):
             out.append((r, other))
     return out
 
@@ -147,7 +151,7 @@ def targets(comparison, scaling):
         out.append(("40k vertices -> 10k quads in under 1 s", "no such run", "not measured"))
     ratios = [b["wall_seconds"] / a["wall_seconds"] for a, b in pairs(comparison)]
     if ratios:
-        out.append(("at least %gx faster than QuadriFlow (wall, same run)" % SPEEDUP,
+        out.append(("at least %gx faster than QuadriFlow (wall, same run, where both made quads)" % SPEEDUP,
                     "QuadriFlow / PolyPipe: min %.1fx, median %.1fx, max %.1fx over %d runs"
                     % (min(ratios), statistics.median(ratios), max(ratios), len(ratios)),
                     "yes" if min(ratios) >= SPEEDUP else
@@ -188,7 +192,10 @@ tool's output is read back from its Blender object and measured by the same core
 file (`engine.quad_mesh_metrics`: `docs/metrics.md`); **succeeded** means a closed, manifold, oriented,
 quad-only mesh of one piece with the input's genus (inverted quads are counted apart), otherwise it says
 what is wrong: a mesh QuadriFlow left unchanged, non-quad faces (not measured), holes, extra components,
-another genus. Hausdorff and RMS are fractions of the input's bounding-box diagonal (shown in %), the
+another genus. Before remeshing, Blender's QuadriFlow checks that the mesh is manifold and consistently
+oriented, and also counts an edge whose ends are within 1e-4 in every coordinate as zero length (an
+absolute tolerance, whatever the model's size); such a mesh it leaves unchanged with a warning, which
+the row quotes together with the number of those edges. Hausdorff and RMS are fractions of the input's bounding-box diagonal (shown in %), the
 stretch is the normalized quad-mesh L2 stretch (1 is ideal)."""
 
 

@@ -12,6 +12,7 @@ reported beside it; their difference is what the work added.  The process also r
 (user + system, all threads) of the work: on a shared machine they say more than wall seconds do.
 """
 
+import contextlib
 import ctypes
 import gc
 import json
@@ -20,6 +21,7 @@ import os
 import resource
 import signal
 import subprocess
+import sys
 import tempfile
 import traceback
 
@@ -107,6 +109,33 @@ def run_isolated(command, timeout=1800):
     return {"error": "the job's process ended with code %d and no result" % proc.returncode}
 
 
+@contextlib.contextmanager
+def captured_output(sink):
+    """Collect what the block writes to file descriptors 1 and 2, C code's output included (Blender
+    prints an operator's warnings there, and QuadriFlow says only so why it left a mesh alone), into the
+    list ``sink``; it is written out again afterwards, so the log keeps it."""
+    libc = ctypes.CDLL(None)
+    sys.stdout.flush()
+    sys.stderr.flush()
+    saved = [os.dup(1), os.dup(2)]
+    with tempfile.TemporaryFile() as tmp:
+        os.dup2(tmp.fileno(), 1)
+        os.dup2(tmp.fileno(), 2)
+        try:
+            yield
+        finally:
+            sys.stdout.flush()
+            sys.stderr.flush()
+            libc.fflush(None)                     # C stdio buffers, before the descriptors change back
+            for fd, copy in ((1, saved[0]), (2, saved[1])):
+                os.dup2(copy, fd)
+                os.close(copy)
+            tmp.seek(0)
+            sink.append(tmp.read().decode(errors="replace"))
+    sys.stdout.write(sink[-1])
+    sys.stdout.flush()
+
+
 # ---------------------------------------------------------------------------------- larger meshes
 
 def _grid(n):
@@ -160,6 +189,16 @@ def split_triangles(V, F, n):
             k_inner += 1
         positions[ids[:, k]] = (w[0] * V[F[:, 0]] + w[1] * V[F[:, 1]] + w[2] * V[F[:, 2]]) / n
     return positions, ids[:, tris].reshape(-1, 3)
+
+
+def near_zero_edges(V, F, tolerance=1e-4):
+    """Edges of the triangles F whose two ends are within ``tolerance`` in every coordinate.  Blender's
+    QuadriFlow refuses a mesh with such an edge (it takes it for one of zero length, whatever the mesh's
+    size) with its "needs to be manifold" warning; counting them says why a manifold mesh was refused."""
+    F = np.asarray(F, dtype=np.int64)
+    edges = np.unique(np.sort(np.concatenate([F[:, [0, 1]], F[:, [1, 2]], F[:, [2, 0]]]), axis=1), axis=0)
+    V = np.asarray(V, dtype=np.float32)                  # as Blender holds them
+    return int((np.abs(V[edges[:, 0]] - V[edges[:, 1]]) <= tolerance).all(axis=1).sum())
 
 
 def split_factor_for(triangles, target):
