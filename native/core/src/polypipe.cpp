@@ -1,5 +1,6 @@
 #include "polypipe/polypipe.h"
 
+#include <algorithm>
 #include <chrono>
 #include <memory>
 #include <optional>
@@ -31,9 +32,10 @@ Eigen::Vector3d corner_direction(const Frame& f, int k) {
 // ends), then pipes between them, projecting every vertex as it is made.
 class Assembler {
  public:
-  Assembler(const Skeleton& s, const SurfaceQuery& surface, const PolyPipeOptions& options,
-            const PolyPipeLayout* reference, const std::map<int, Eigen::Vector3d>& placed)
-      : s_(s), surface_(surface), options_(options), reference_(reference), placed_(placed),
+  Assembler(const Skeleton& s, const TriMesh& mesh, const SurfaceQuery& surface,
+            const PolyPipeOptions& options, const PolyPipeLayout* reference,
+            const std::map<int, Eigen::Vector3d>& placed)
+      : s_(s), mesh_(mesh), surface_(surface), options_(options), reference_(reference), placed_(placed),
         hinge_face_(s.nodes.size()), hinge_arc_(s.nodes.size(), -1) {}
 
   PolyPipe run(PolyPipeLayout& layout, std::map<int, HingeFrame>& frames) {
@@ -179,35 +181,90 @@ class Assembler {
     int arc;  // for naming the bone in errors
   };
 
-  // Mean distance from a point on an arc to the surface, orthogonally to it.
-  double local_radius(const Eigen::Vector3d& p, const Eigen::Vector3d& t) const {
+  // The limb around a point of an arc, from rays orthogonal to it: the mean
+  // and the largest distance to the surface, and the mean edge length of the
+  // triangles hit.
+  struct Section {
+    double radius = 0.0, reach = 0.0, edge = 0.0;  // 0: no ray met the surface
+  };
+  Section local_section(const Eigen::Vector3d& p, const Eigen::Vector3d& t) const {
     const Frame f = make_frame(t, Eigen::Vector3d(0.267, 0.534, 0.802));
-    double sum = 0.0;
+    Section s;
     int hits = 0;
     for (int k = 0; k < 8; ++k) {
       const double a = k * M_PI / 4;
       if (const auto hit = surface_.first_hit(p, std::cos(a) * f.u + std::sin(a) * f.v)) {
-        sum += hit->distance;
+        s.radius += hit->distance;
+        s.reach = std::max(s.reach, hit->distance);
+        s.edge += mean_edge_length(hit->face);
         ++hits;
       }
     }
-    return hits ? sum / hits : 0.0;
+    if (hits) s.radius /= hits, s.edge /= hits;
+    return s;
+  }
+  double local_radius(const Eigen::Vector3d& p, const Eigen::Vector3d& t) const {
+    return local_section(p, t).radius;
+  }
+  double mean_edge_length(int face) const {
+    const auto x = [&](int k) { return mesh_.V.row(mesh_.F(face, k)); };
+    return ((x(0) - x(1)).norm() + (x(1) - x(2)).norm() + (x(2) - x(0)).norm()) / 3.0;
   }
 
-  int arc_segments(int arc, PolyPipeLayout& layout) const {
-    if (reference_) return reference_->arc_segments.at(arc);
-    int segments = 1;
-    const double aspect = options_.pipe_segment_aspect;
-    if (aspect > 0) {
-      const Eigen::Vector3d a = s_.nodes[s_.arcs[arc].nodes[0]].position;
-      const Eigen::Vector3d b = s_.nodes[s_.arcs[arc].nodes[1]].position;
-      // A square inscribed in a circle of radius r has side r * sqrt(2).
-      const double side = std::sqrt(2.0) * local_radius(0.5 * (a + b), (b - a).normalized());
-      if (side > 0) segments = std::max(1, static_cast<int>(std::lround((b - a).norm() / (aspect * side))));
-      segments = std::min(segments, options_.max_pipe_segments);
+  // Cross-sections wanted per unit length at evenly spaced points of an arc:
+  // one per pipe_segment_aspect times the side of the square inscribed in the
+  // section (r * sqrt(2)), at most one per min_segment_edges mesh edges. The
+  // section's reach, not its mean radius: where a leg's bone still runs
+  // inside the body some rays cross the body, and a square there would have
+  // corners on far flanks (folded faces at the top of the leg).
+  std::vector<double> section_density(int arc) const {
+    constexpr int kSamples = 16;
+    const Eigen::Vector3d a = s_.nodes[s_.arcs[arc].nodes[0]].position;
+    const Eigen::Vector3d b = s_.nodes[s_.arcs[arc].nodes[1]].position;
+    std::vector<double> density(kSamples, 0.0);
+    for (int k = 0; k < kSamples; ++k) {
+      const Section sec = local_section(a + (b - a) * ((k + 0.5) / kSamples), (b - a).normalized());
+      const double spacing = std::max(options_.pipe_segment_aspect * std::sqrt(2.0) * sec.reach,
+                                      options_.min_segment_edges * sec.edge);
+      if (spacing > 0) density[k] = 1.0 / spacing;
     }
+    return density;
+  }
+
+  // Where the cross-sections inside an arc go, as fractions of its length:
+  // their number from the density integrated along the arc (or the
+  // reference's, for compatibility), their places at equal shares of it, so
+  // that a bone running from the body into a thin leg gets its squares in
+  // the leg, not inside the body where their rays would reach far flanks.
+  std::vector<double> section_fractions(int arc, PolyPipeLayout& layout) const {
+    if (options_.pipe_segment_aspect <= 0 && !reference_) {
+      layout.arc_segments[arc] = 1;
+      return {};
+    }
+    const std::vector<double> density = section_density(arc);
+    const double n = static_cast<double>(density.size());
+    std::vector<double> cumulative = {0.0};
+    for (double d : density) cumulative.push_back(cumulative.back() + d / n);
+    const double total = cumulative.back();
+    const double length = (s_.nodes[s_.arcs[arc].nodes[1]].position -
+                           s_.nodes[s_.arcs[arc].nodes[0]].position).norm();
+    int segments = reference_ ? reference_->arc_segments.at(arc)
+                              : static_cast<int>(std::lround(total * length));
+    segments = std::clamp(segments, 1, options_.max_pipe_segments);
     layout.arc_segments[arc] = segments;
-    return segments;
+    std::vector<double> fractions;
+    for (int j = 1; j < segments; ++j) {
+      const double share = static_cast<double>(j) / segments;
+      if (total <= 0) {  // no section measured: evenly
+        fractions.push_back(share);
+        continue;
+      }
+      const auto k = std::upper_bound(cumulative.begin(), cumulative.end(), share * total) -
+                     cumulative.begin() - 1;
+      const double inside = density[k] > 0 ? (share * total - cumulative[k]) * n / density[k] : 0.0;
+      fractions.push_back((static_cast<double>(k) + inside) / n);
+    }
+    return fractions;
   }
 
   std::vector<Station> stations(const std::vector<int>& nodes, const std::vector<int>& arcs,
@@ -227,9 +284,13 @@ class Assembler {
       const int arc = arcs[i];
       const Eigen::Vector3d a = s_.nodes[node].position;
       const Eigen::Vector3d b = s_.nodes[nodes[(i + 1) % n]].position;
-      const int m = arc_segments(arc, layout);
-      for (int j = 1; j < m; ++j)
-        out.push_back({a + (b - a) * (static_cast<double>(j) / m), (b - a).normalized(), arc});
+      // Fractions run along the arc's own direction, which the walk may go against.
+      std::vector<double> fractions = section_fractions(arc, layout);
+      if (s_.arcs[arc].nodes[0] != node) {
+        std::reverse(fractions.begin(), fractions.end());
+        for (double& f : fractions) f = 1.0 - f;
+      }
+      for (double f : fractions) out.push_back({a + (b - a) * f, (b - a).normalized(), arc});
     }
     return out;
   }
@@ -352,6 +413,7 @@ class Assembler {
   };
 
   const Skeleton& s_;
+  const TriMesh& mesh_;  // the model, for the edge lengths of the triangles rays meet
   const SurfaceQuery& surface_;
   const PolyPipeOptions& options_;
   const PolyPipeLayout* reference_;
@@ -410,7 +472,7 @@ PolyPipeResult assemble(const ModelInput& model, PreparedModel& prepared,
   r.genus = prepared.genus;
   const auto start = Clock::now();
   try {
-    Assembler assembler(prepared.skeleton, *prepared.surface, options, reference,
+    Assembler assembler(prepared.skeleton, model.mesh, *prepared.surface, options, reference,
                         model.placed_vertices);
     r.polypipe = assembler.run(r.layout, r.hinge_frames);
     timings["projection"] = assembler.projection_seconds();

@@ -25,8 +25,14 @@ struct PolyPipeOptions {
   double merge_tolerance = 0.005;
   // Pipe faces along a bone are made about this many times as long as they
   // are wide, by adding cross-sections between joints (0: squares only at
-  // the artist's joints, as in the paper).
+  // the artist's joints, as in the paper). Cross-sections are spaced by the
+  // local width, so few sit where a limb's bone still runs inside the body.
   double pipe_segment_aspect = 1.0;
+  // ...but never shorter than this many local mesh edge lengths: on a strand
+  // thinner than the mesh's triangles (a tail) squares as long as they are
+  // wide put several corners on each triangle, and the partition then spends
+  // its time refining around them.
+  double min_segment_edges = 2.0;
   int max_pipe_segments = 64;  // per bone piece
   HingeOptions hinge;
 };
