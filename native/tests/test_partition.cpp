@@ -62,6 +62,18 @@ TEST(Partition, StarsOnSphere) {
   }
 }
 
+// The camel's tail has bones down to near its tip, on a strand with three
+// mesh edges around it: the partition must trace it into valid patches
+// without refining the mesh around crowded corners over and over (it used to
+// stall there for minutes, the refined mesh growing with every round).
+TEST(Partition, ThinCamelTailGivesValidPatches) {
+  const ModelInput m = testing::fixture_model("camel", "camel.json");
+  const PolyPipeResult r = build_polypipe(m);
+  const SurfacePartition p = partition_surface(m.mesh, *r.surface, r.polypipe);
+  expect_valid_partition(p, r.polypipe);
+  EXPECT_LT(p.mesh.V.rows(), 3 * m.mesh.V.rows());
+}
+
 // The pipeline hands the poly-pipe's surface index to the partition; the
 // result must not depend on which index is used (guides are traced in
 // parallel, so this also pins that their order does not matter).

@@ -65,6 +65,27 @@ INSTANTIATE_TEST_SUITE_P(CgalModels, Quadrangulate,
                                            ModelCase{"eight", "eight.json", 2}),
                          testing::case_name);
 
+// The camel alone: thin legs whose bones start inside the body, a tail with
+// bones down to near its tip, foot pads 1 % thick. Its quads used to fold at
+// the tops of the legs (Hausdorff 6.5 %, RMS 0.76 %, 832 inverted quads at
+// 8000 quads).
+TEST(QuadrangulateCamel, FollowsItsThinLimbsAndTail) {
+  const ModelInput model = testing::fixture_model("camel", "camel.json");
+  QuadrangulateOptions options;
+  options.resample.target_quads = 6000;
+  options.distance.samples = 50000;
+  const QuadrangulationResult r = quadrangulate(model, options);
+  const QuadMesh& q = r.quads.mesh;
+  const TopologyReport t = analyze_topology(q.Q, static_cast<int>(q.V.rows()));
+  EXPECT_TRUE(t.closed() && t.manifold() && t.oriented());
+  EXPECT_EQ(t.genus(), 0);
+  EXPECT_EQ(r.metrics.parameterization.flipped, 0);
+  // 1.2 % and 0.064 % at 8000 quads, 1.6 % and 0.095 % at 5000
+  EXPECT_LT(r.metrics.distance.hausdorff_relative, 0.02);
+  EXPECT_LT(r.metrics.distance.rms_relative, 0.0012);
+  EXPECT_LT(r.metrics.quads.inverted_quads, 0.01 * q.Q.rows());
+}
+
 // Compatible quadrangulation of the humanoid group (man, armadillo, homer):
 // identical quads for all, each a valid mesh on its own surface.
 TEST(QuadrangulateCompatible, HumanoidsShareQuads) {

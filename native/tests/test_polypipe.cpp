@@ -123,6 +123,53 @@ TEST_P(CompatibleGroup, SharesFaceArrays) {
 INSTANTIATE_TEST_SUITE_P(CgalGroups, CompatibleGroup, ::testing::Values("humanoid", "quadruped"),
                          [](const ::testing::TestParamInfo<std::string>& info) { return info.param; });
 
+// The camel's leg bones start inside the body (the shoulder and hip joints run
+// sideways into the top of each leg). Squares spaced evenly along such a bone
+// sat inside the body too, with corners projected onto the far flank: the
+// faces between them and the hinge turned inside out (their normals against
+// the surface's, agreement -0.43 and -0.47), and the quad mesh folded at the
+// tops of the legs. Those two faces still stand about square to the surface
+// (they wrap from the hinge's flank face around the top of the leg, -0.01).
+TEST(PolyPipeOnCamel, NoFaceTurnsInsideOut) {
+  const ModelInput m = testing::fixture_model("camel", "camel.json");
+  const PolyPipeResult r = build_polypipe(m);
+  const PolyPipe& pp = r.polypipe;
+  double worst = 1.0;
+  for (Eigen::Index q = 0; q < pp.Q.rows(); ++q) {
+    const auto corner = [&](int k) -> Eigen::Vector3d { return pp.V.row(pp.Q(q, k)); };
+    const Eigen::Vector3d n = (corner(2) - corner(0)).cross(corner(3) - corner(1)).normalized();
+    Eigen::Vector3d surface_normal = Eigen::Vector3d::Zero();
+    for (int k = 0; k < 4; ++k) surface_normal += r.surface->face_normal(pp.surface_face[pp.Q(q, k)]);
+    const double agreement = n.dot(surface_normal.normalized());
+    EXPECT_GT(agreement, -0.1) << "poly-pipe face " << q;
+    worst = std::min(worst, agreement);
+  }
+  RecordProperty("worst_agreement", std::to_string(worst));
+}
+
+// On a strand thinner than the mesh's triangles (the camel's tail, three
+// edges around) cross-sections are spaced by mesh edges, not by the strand's
+// width: each pipe face along the tail is at least a mesh edge long.
+TEST(PolyPipeOnCamel, TailSectionsAreAtLeastAMeshEdgeApart) {
+  const ModelInput m = testing::fixture_model("camel", "camel.json");
+  const PolyPipeResult r = build_polypipe(m);
+  double mean_edge = 0.0;
+  for (Eigen::Index f = 0; f < m.mesh.F.rows(); ++f)
+    mean_edge += (m.mesh.V.row(m.mesh.F(f, 0)) - m.mesh.V.row(m.mesh.F(f, 1))).norm();
+  mean_edge /= static_cast<double>(m.mesh.F.rows());
+  const auto& s = r.skeleton;
+  int tail_arcs = 0;
+  for (size_t a = 0; a < s.arcs.size(); ++a) {
+    const std::string& name = s.bones[s.arcs[a].bone].name;
+    if (name != "tail.2" && name != "tail.3") continue;  // the strand below the root
+    ++tail_arcs;
+    const double length = (s.nodes[s.arcs[a].nodes[1]].position - s.nodes[s.arcs[a].nodes[0]].position).norm();
+    const int segments = r.layout.arc_segments.at(static_cast<int>(a));
+    EXPECT_GE(length / segments, mean_edge) << name << ": " << segments << " segments";
+  }
+  EXPECT_EQ(tail_arcs, 2);
+}
+
 TEST(CompatiblePolyPipes, MismatchedConnectivityNamesModelAndBone) {
   std::vector<ModelInput> models = group("humanoid");
   ASSERT_GE(models.size(), 2u);
