@@ -141,8 +141,8 @@ def skeleton_fixtures():
 
 
 # First one with enough models wins. The humanoids come first: the five quadrupeds run (reference
-# triceratops, 1928 quads each, identical faces) but miss the fidelity bounds where their tails have no
-# bones (bull 18.6 %, cow and camel above 4 % Hausdorff; docs/fixtures.md, "Thin parts").
+# triceratops, identical faces) but miss the fidelity bounds where their tails have no bones (bull
+# 16.7 %, cow 3.9 %, camel 2.1 % Hausdorff at 8000 quads; docs/fixtures.md, "Quadruped group").
 GROUP_FOLDERS = ("humanoid", "quadruped")
 
 
