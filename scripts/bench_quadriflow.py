@@ -261,6 +261,11 @@ def environment():
             "commit": commit or "?", "blender": bpy.app.version_string, "cpus": os.cpu_count()}
 
 
+def size_label(triangles):
+    """10k, 100k, 1M."""
+    return "%gM" % (triangles / 1e6) if triangles >= 1000000 else "%gk" % (triangles / 1e3)
+
+
 def run(args):
     demo_blender.empty_scene()
     env = environment()
@@ -275,7 +280,7 @@ def run(args):
                 mesh, skeleton = model_files(model)
                 comparison.append(job(tool, model, {"mesh": mesh, "skeleton": skeleton}, target, args.samples,
                                       args.timeout))
-    scaling = [job(OURS, "%s %dk" % (args.scaling_model, size // 1000),
+    scaling = [job(OURS, "%s %s" % (args.scaling_model, size_label(size)),
                    {"scale": args.scaling_model, "triangles": size}, SCALING_QUADS, args.samples, args.timeout)
                for size in args.scaling_triangles]
     env["load_after"] = os.getloadavg()
