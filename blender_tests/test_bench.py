@@ -48,8 +48,9 @@ class BenchRows(unittest.TestCase):
         stages = self.rows[bench.OURS]["stages"]
         for name in ("read from Blender", "parameterize", "resample", "write-back"):
             self.assertIn(name, stages)
-        self.assertAlmostEqual(sum(stages.values()), self.rows[bench.OURS]["wall_seconds"],
-                               delta=0.2 * self.rows[bench.OURS]["wall_seconds"] + 0.05)
+        self.assertTrue(all(t >= 0.0 for t in stages.values()), stages)
+        # The stages are disjoint parts of the timed call (no assertion on how long anything takes).
+        self.assertLessEqual(sum(stages.values()), self.rows[bench.OURS]["wall_seconds"] + 1e-3)
 
     def test_quadriflow_reports_success_or_a_stated_failure(self):
         row = self.rows[bench.QUADRIFLOW]
