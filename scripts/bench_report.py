@@ -172,7 +172,7 @@ def targets(comparison, scaling):
 
 
 HOW = """\
-How it is measured. Each job runs in a child process forked from the one Blender session
+Each job runs in a child process forked from the one Blender session
 (`scripts/benchlib.py`), so every job starts from the same state and one job's memory cannot be
 counted against another's. The child first builds its input (the mesh as a Blender object, with its
 armature; not timed), resets its resident-set high-water mark (`/proc/self/clear_refs`), runs the timed
@@ -204,11 +204,14 @@ def report(args, env, comparison, scaling):
     lines = ["# PolyPipe and Blender's QuadriFlow side by side", "",
              "Produced by `%s` on %s (commit %s, Blender %s), in one background Blender session. The machine "
              "has %d cores and is **shared with other sessions** working at the same time: load average "
-             "(1, 5, 15 min) %.2f %.2f %.2f before and %.2f %.2f %.2f after the run. Compare rows of this table, "
+             "(1, 5, 15 min, as `uptime` shows it) %.2f %.2f %.2f before and %.2f %.2f %.2f after the run. Compare rows of this table, "
              "not tables of different runs; the CPU seconds are less sensitive to the load than the wall "
              "seconds. %d distance samples per surface." % (
                  env["command"], env["when"], env["commit"], env["blender"], env["cpus"], *env["load"],
-                 *env["load_after"], args.samples), "", HOW, ""]
+                 *env["load_after"], args.samples), ""]
+    lines += ["## Targets (issue #5)", ""]
+    lines += markdown_table(["target", "measured", "met"], [list(t) for t in targets(comparison, scaling)])
+    lines += ["", "## How it is measured", "", HOW, ""]
     lines += ["## Side by side", ""] + comparison_table(comparison) + [""]
     lines += ["## Speed", ""] + speed_table(comparison) + [""]
     lines += ["## PolyPipe per stage (seconds)", "",
@@ -225,7 +228,5 @@ def report(args, env, comparison, scaling):
             lines += ["Growth exponents (least-squares slope of log value against log triangles): wall time "
                       "n^%.2f, CPU time n^%.2f, memory the work added (peak - before) n^%.2f." % (
                           e["wall"], e["cpu"], e["memory"]), ""]
-        lines += stage_table(scaling) + [""]
-    lines += ["## Targets (issue #5)", ""]
-    lines += markdown_table(["target", "measured", "met"], [list(t) for t in targets(comparison, scaling)])
+        lines += stage_table(scaling)
     return "\n".join(lines) + "\n"

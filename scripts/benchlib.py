@@ -219,10 +219,9 @@ def growth_exponent(sizes, values):
 
 def markdown_table(header, rows):
     """Lines of a Markdown table; numbers right-aligned."""
-    def numeric(cell):
+    def numeric(cell):                 # "-" stands for a number that is missing
         try:
-            float(str(cell).rstrip("%x"))
-            return True
+            return str(cell) == "-" or float(str(cell).rstrip("%x")) is not None
         except ValueError:
             return False
     align = ["---:" if rows and all(numeric(r[c]) for r in rows) else "---" for c in range(len(header))]
