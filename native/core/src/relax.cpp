@@ -11,6 +11,7 @@
 
 #include <Eigen/Core>
 #include <tbb/blocked_range.h>
+#include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
 
 #include "polypipe/errors.h"
@@ -312,22 +313,41 @@ struct CornerPoint {
   Vec2 zeta = Vec2::Zero();
 };
 
-// One vertex's 1-ring while it is relaxed: the vertex and its neighbours,
-// their positions in the ring's local chart, and per triangle of the ring
-// which entries are its corners (the vertex first), so trial moves only
-// index arrays.
+// A triangle of a vertex's 1-ring as the ring's moves see it. Fixed by the
+// mesh, so made once per vertex.
+struct RingFace {
+  int t = -1;
+  std::array<int, 3> at{};           // its corners as entries of the ring (0: the vertex), the vertex first
+  std::array<Eigen::Vector3d, 3> x;  // 3D corners in the same order
+  double weight = 0;                 // 3D area times energy weight
+};
+
+// The ring faces of one vertex, in vertex_faces_ order.
+struct RingFaces {
+  const RingFace* first = nullptr;
+  const RingFace* last = nullptr;
+  const RingFace* begin() const { return first; }
+  const RingFace* end() const { return last; }
+  size_t size() const { return static_cast<size_t>(last - first); }
+  const RingFace& operator[](size_t i) const { return first[i]; }
+};
+
+// A triangle seen from a poly-pipe corner: its corners' wedges and corner
+// frame coordinates, and the direction of the centroid of their polar images
+// (atan2, in (-pi, pi]).
+struct CornerView {
+  std::array<CornerPoint, 3> points;
+  double centroid_angle = 0;
+};
+
+// One vertex's 1-ring while it is relaxed: the vertex and its neighbours
+// and their positions in the ring's local chart.
 struct Ring {
-  struct Face {
-    int t = -1;
-    std::array<int, 3> at{};                // entries of ids, the vertex first
-    std::array<Eigen::Vector3d, 3> x;       // 3D corners in the same order
-    double weight = 0;                      // 3D area times energy weight
-  };
-  std::vector<int> ids;       // the vertex, then neighbours_ order
+  std::vector<int> ids;        // the vertex, then neighbours_ order
   Chart chart;
-  std::vector<Vec2> uv;       // per entry of ids, in chart
-  std::vector<Face> faces;    // vertex_faces_ order
-  std::vector<double> energy; // per face: its energy at the last evaluation
+  std::vector<Vec2> uv;        // per entry of ids, in chart
+  RingFaces faces;
+  std::vector<double> energy;  // per face: its energy at the last evaluation
 };
 
 class Relaxer {
@@ -342,6 +362,7 @@ class Relaxer {
   void place_from_charts(const Parameterization& per_patch);
   void compute_mean_value_weights();
   void compute_energy_weights(int blend_rings);
+  void colour_vertices();
 
   std::array<int, 3> triangle(int t) const;
   template <class Ids>
@@ -364,6 +385,8 @@ class Relaxer {
 
   std::optional<Triangle2> unfold(const std::array<int, 3>& tri, int q) const;
   std::optional<Triangle2> corner_unfold(const std::array<int, 3>& tri, int c, int q) const;
+  std::optional<CornerView> corner_view(const std::array<int, 3>& tri, int c) const;
+  Triangle2 unfold_about(int c, int iq, const CornerView& view) const;
   bool included(const std::array<int, 3>& tri, int q, const Triangle2& uv) const;
   std::optional<Triangle2> representative_uv(const std::array<int, 3>& tri, const Chart& chart) const;
   Chart triangle_chart(const std::array<int, 3>& tri) const;
@@ -374,7 +397,8 @@ class Relaxer {
   std::array<Eigen::Vector3d, 3> corners_3d(int t, int first) const;
 
   bool build_ring(int v, Ring& ring) const;
-  static Triangle2 local_triangle(const Ring& ring, const Ring::Face& face);
+  static Triangle2 local_triangle(const Ring& ring, const RingFace& face);
+  void make_ring_faces();
   static Vec2 stretch_step(const Ring& ring);
   Vec2 mean_value_step(const Ring& ring) const;
   double try_step(Ring& ring, const Vec2& step, double energy_before, const RelaxOptions& options,
@@ -394,7 +418,11 @@ class Relaxer {
   // until one of them moves (and then the move's evaluation is stored).
   std::vector<double> face_energy_;
   std::vector<char> active_;  // #V  visited in the next sweep
-  Ring ring_;                 // scratch of relax_vertex
+  std::vector<RingFace> ring_faces_;      // each vertex's ring faces, one after the other
+  std::vector<size_t> ring_face_start_;  // #V+1  where each vertex's begin
+  // The free vertices by colour: no two of one colour are neighbours.
+  std::vector<std::vector<int>> colours_;
+  tbb::enumerable_thread_specific<Ring> rings_;  // scratch of relax_vertex
 };
 
 Relaxer::Relaxer(const SurfacePartition& partition, const Parameterization& per_patch, int area_blend_rings)
@@ -415,6 +443,8 @@ Relaxer::Relaxer(const SurfacePartition& partition, const Parameterization& per_
   compute_mean_value_weights();
   compute_energy_weights(area_blend_rings);
   face_energy_.assign(F.rows(), std::numeric_limits<double>::quiet_NaN());
+  make_ring_faces();
+  colour_vertices();
 }
 
 // Triangle t's stretch counts with weight (mean patch area / area of its
@@ -689,19 +719,32 @@ std::optional<Triangle2> Relaxer::unfold(const std::array<int, 3>& tri, int q) c
 }
 
 std::optional<Triangle2> Relaxer::corner_unfold(const std::array<int, 3>& tri, int c, int q) const {
-  const auto& fan = layout_.sectors[c];
-  const int m = static_cast<int>(fan.size());
-  const int iq = sector_of(layout_, c, q);
-  std::array<CornerPoint, 3> points;
+  const auto view = corner_view(tri, c);
+  if (!view) return std::nullopt;
+  return unfold_about(c, sector_of(layout_, c, q), *view);
+}
+
+std::optional<CornerView> Relaxer::corner_view(const std::array<int, 3>& tri, int c) const {
+  CornerView view;
   Vec2 centroid = Vec2::Zero();
   for (int k = 0; k < 3; ++k) {
     const auto point = corner_point(c, tri[k]);
     if (!point) return std::nullopt;
-    points[k] = *point;
+    view.points[k] = *point;
     centroid += polar(c, *point);
   }
+  view.centroid_angle = std::atan2(centroid.y(), centroid.x());
+  return view;
+}
+
+// The triangle laid out in wedge iq's square, each corner rotated by the
+// wedges between its own and the one holding the centroid.
+Triangle2 Relaxer::unfold_about(int c, int iq, const CornerView& view) const {
+  const auto& fan = layout_.sectors[c];
+  const int m = static_cast<int>(fan.size());
+  const auto& points = view.points;
   const double sector_angle = 2 * kPi / m;
-  double psi = std::atan2(centroid.y(), centroid.x()) - (iq + 0.5) * sector_angle;
+  double psi = view.centroid_angle - (iq + 0.5) * sector_angle;
   psi = std::remainder(psi, 2 * kPi);
   const int reference_offset = static_cast<int>(std::lround(psi / sector_angle));
   const int reference = ((iq + reference_offset) % m + m) % m;
@@ -737,12 +780,12 @@ std::optional<Triangle2> Relaxer::representative_uv(const std::array<int, 3>& tr
     return uv;
   }
   const int m = static_cast<int>(layout_.sectors[chart.corner].size());
-  Vec2 centroid = Vec2::Zero();
-  for (int w : tri) centroid += *chart_position(chart, w);  // chart_for made them all
-  double angle = std::atan2(centroid.y(), centroid.x());
+  const auto view = corner_view(tri, chart.corner);
+  if (!view) return std::nullopt;
+  double angle = view->centroid_angle;
   if (angle < 0) angle += 2 * kPi;
   const int i = std::clamp(static_cast<int>(std::floor(angle * m / (2 * kPi))), 0, m - 1);
-  return corner_unfold(tri, chart.corner, layout_.sectors[chart.corner][i].quad);
+  return unfold_about(chart.corner, i, *view);  // wedge i is quad fan[i]
 }
 
 Chart Relaxer::triangle_chart(const std::array<int, 3>& tri) const {
@@ -784,7 +827,7 @@ int Relaxer::shared_square(const Ids& ids) const {
 double Relaxer::ring_energy(Ring& ring, bool reuse) {
   double sum = 0;
   for (size_t i = 0; i < ring.faces.size(); ++i) {
-    const Ring::Face& face = ring.faces[i];
+    const RingFace& face = ring.faces[i];
     if (!(signed_area(local_triangle(ring, face)) > kMinArea)) return std::numeric_limits<double>::infinity();
     double& known = face_energy_[face.t];
     ring.energy[i] = reuse && !std::isnan(known) ? known : triangle_energy(face.t);
@@ -803,7 +846,7 @@ std::array<Eigen::Vector3d, 3> Relaxer::corners_3d(int t, int first) const {
 }
 
 // A triangle of the ring in the local chart, the vertex first.
-Triangle2 Relaxer::local_triangle(const Ring& ring, const Ring::Face& face) {
+Triangle2 Relaxer::local_triangle(const Ring& ring, const RingFace& face) {
   return {ring.uv[face.at[0]], ring.uv[face.at[1]], ring.uv[face.at[2]]};
 }
 
@@ -813,7 +856,7 @@ Triangle2 Relaxer::local_triangle(const Ring& ring, const Ring::Face& face) {
 Vec2 Relaxer::stretch_step(const Ring& ring) {
   Vec2 gradient = Vec2::Zero();
   Eigen::Matrix2d hessian = Eigen::Matrix2d::Zero();
-  for (const Ring::Face& face : ring.faces) {
+  for (const RingFace& face : ring.faces) {
     const StretchTerm term = stretch_term(local_triangle(ring, face), face.x, face.weight);
     gradient += term.gradient;
     hessian += term.hessian;
@@ -894,41 +937,86 @@ bool Relaxer::build_ring(int v, Ring& ring) const {
     if (!p) return false;
     ring.uv[i] = *p;
   }
-  ring.faces.resize(vertex_faces_[v].size());
+  ring.faces = {ring_faces_.data() + ring_face_start_[v], ring_faces_.data() + ring_face_start_[v + 1]};
   ring.energy.resize(ring.faces.size());
-  for (size_t i = 0; i < ring.faces.size(); ++i) {
-    Ring::Face& face = ring.faces[i];
-    face.t = vertex_faces_[v][i];
-    face.x = corners_3d(face.t, v);
-    face.weight = area_3d_[face.t] * energy_weight_[face.t];
-    int c0 = 0;
-    while (partition_.mesh.F(face.t, c0) != v) ++c0;
-    for (int k = 0; k < 3; ++k) {
-      const int w = partition_.mesh.F(face.t, (c0 + k) % 3);
-      face.at[k] = static_cast<int>(std::find(ring.ids.begin(), ring.ids.end(), w) - ring.ids.begin());
-    }
-  }
   return true;
+}
+
+void Relaxer::make_ring_faces() {
+  const auto& F = partition_.mesh.F;
+  ring_face_start_.assign(1, 0);
+  for (size_t v = 0; v < vertex_faces_.size(); ++v) {
+    for (int t : vertex_faces_[v]) {
+      RingFace face;
+      face.t = t;
+      face.x = corners_3d(t, static_cast<int>(v));
+      face.weight = area_3d_[t] * energy_weight_[t];
+      int c0 = 0;
+      while (F(t, c0) != static_cast<int>(v)) ++c0;
+      for (int k = 1; k < 3; ++k) {  // neighbour i is entry i + 1 of the ring
+        const int w = F(t, (c0 + k) % 3);
+        const auto& n = neighbours_[v];
+        face.at[k] = 1 + static_cast<int>(std::find_if(n.begin(), n.end(), [w](const auto& e) { return e.first == w; }) - n.begin());
+      }
+      ring_faces_.push_back(face);
+    }
+    ring_face_start_.push_back(ring_faces_.size());
+  }
 }
 
 // Only vertices that moved, or whose neighbour moved, by more than
 // options.wake_distance in the last sweep are visited: most of the surface
 // settles within a few sweeps while creases and corners keep moving.
+//
+// The colours go one after the other, the vertices of one colour in
+// parallel: a vertex's move reads only its 1-ring and writes only its own
+// placement and its triangles' energies, so no two vertices of a colour
+// touch each other's data, and the result is the same for any number of
+// threads.
 double Relaxer::sweep(const RelaxOptions& options, RelaxStats& stats) {
   if (active_.empty()) active_.assign(place_.size(), 1);
+  std::vector<double> moved(place_.size(), 0.0);
+  tbb::enumerable_thread_specific<RelaxStats> counts;
+  for (const std::vector<int>& colour : colours_)
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, colour.size()), [&](const tbb::blocked_range<size_t>& r) {
+      Ring& ring = rings_.local();
+      RelaxStats& local = counts.local();
+      for (size_t i = r.begin(); i < r.end(); ++i)
+        if (active_[colour[i]]) moved[colour[i]] = relax_vertex(colour[i], ring, options, local);
+    });
+  for (const RelaxStats& local : counts) {
+    stats.moves += local.moves;
+    stats.rejected += local.rejected;
+    stats.rehomed += local.rehomed;
+  }
   std::vector<char> next(place_.size(), 0);
   double largest = 0.0;
-  for (int v = 0; v < static_cast<int>(place_.size()); ++v) {
-    if (!active_[v] || layout_.layout_vertex[v] >= 0 || place_[v].home < 0) continue;
-    const double moved = relax_vertex(v, ring_, options, stats);
-    largest = std::max(largest, moved);
-    if (moved > options.wake_distance) {
+  for (size_t v = 0; v < place_.size(); ++v) {
+    largest = std::max(largest, moved[v]);
+    if (moved[v] > options.wake_distance) {
       next[v] = 1;
       for (const auto& [w, weight] : neighbours_[v]) next[w] = 1;
     }
   }
   active_.swap(next);
   return largest;
+}
+
+// Greedy colouring of the free vertices (not layout corners, placed) in
+// index order, each the smallest colour none of its neighbours has.
+void Relaxer::colour_vertices() {
+  std::vector<int> colour(place_.size(), -1);
+  std::vector<char> taken;
+  for (size_t v = 0; v < place_.size(); ++v) {
+    if (layout_.layout_vertex[v] >= 0 || place_[v].home < 0) continue;
+    taken.assign(colours_.size() + 1, 0);
+    for (const auto& [w, weight] : neighbours_[v])
+      if (colour[w] >= 0) taken[colour[w]] = 1;
+    const int c = static_cast<int>(std::find(taken.begin(), taken.end(), 0) - taken.begin());
+    if (c == static_cast<int>(colours_.size())) colours_.emplace_back();
+    colour[v] = c;
+    colours_[c].push_back(static_cast<int>(v));
+  }
 }
 
 // q, its side neighbours and every quad round its corners: the only squares
