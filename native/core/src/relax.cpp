@@ -1040,9 +1040,20 @@ Parameterization Relaxer::charts() const {
   // Per triangle, the charts that show it, found in parallel, then gathered
   // in triangle order so the result does not depend on scheduling.
   std::vector<std::vector<std::pair<int, Triangle2>>> shown(num_triangles);
+  // A triangle inside one square shows in that chart only: every other
+  // chart lays the square out beside its own, turned by fewer than four
+  // quarter turns, unless a corner of it has eight or more wedges.
+  std::vector<char> alone_inside(num_quads, 1);
+  for (int q = 0; q < num_quads; ++q)
+    for (int c : layout_.corners[q]) alone_inside[q] &= layout_.valence[c] < 8;
   tbb::parallel_for(tbb::blocked_range<int>(0, num_triangles), [&](const tbb::blocked_range<int>& range) {
     for (int t = range.begin(); t < range.end(); ++t) {
       const std::array<int, 3> tri = triangle(t);
+      const int home = shared_square(tri);
+      if (home >= 0 && alone_inside[home]) {
+        shown[t].emplace_back(home, Triangle2{place_[tri[0]].uv, place_[tri[1]].uv, place_[tri[2]].uv});
+        continue;
+      }
       std::vector<int> candidates;
       for (int w : tri) {
         const int c = layout_.layout_vertex[w];
