@@ -94,6 +94,9 @@ double seconds_since(Clock::time_point start) {
 struct Run {
   std::map<std::string, double> stages;
   double total = 0;  // wall time of everything but the metrics
+  // CPU seconds of the process over the run, all threads (with the metrics
+  // when they are on): on a loaded machine this moves less than wall time.
+  double cpu = 0;
   long vertices_in = 0, quads_out = 0;
 };
 
@@ -101,6 +104,7 @@ Run run_once(const fs::path& mesh, const fs::path& skeleton, int quads, bool met
              const fs::path& work) {
   Run run;
   const auto start = Clock::now();
+  const std::clock_t cpu_start = std::clock();
   polypipe::ModelInput model;
   model.mesh = polypipe::read_mesh(mesh.string());
   model.bones = polypipe::read_skeleton_json(skeleton.string()).bones;
@@ -115,6 +119,7 @@ Run run_once(const fs::path& mesh, const fs::path& skeleton, int quads, bool met
   polypipe::write_obj((work / (model.name + ".quads.obj")).string(), r.quads.mesh);
   run.stages["write"] = seconds_since(write_start);
   run.total = seconds_since(start) - (metrics ? run.stages["metrics"] : 0.0);
+  run.cpu = static_cast<double>(std::clock() - cpu_start) / CLOCKS_PER_SEC;
   run.vertices_in = static_cast<long>(model.mesh.V.rows());
   run.quads_out = static_cast<long>(r.quads.mesh.Q.rows());
   return run;
@@ -181,14 +186,16 @@ std::string table(const Arguments& a, const std::vector<Row>& rows,
      << " after). Median wall seconds over " << a.repeats
      << " runs per row; `total` is reading the mesh and skeleton through writing the quad OBJ";
   if (a.metrics) md << ", without the metrics";
+  md << "; `cpu` is the CPU seconds of all threads over the same run";
+  if (a.metrics) md << " (with the metrics)";
   md << ". The machine is shared: compare rows of one table, not tables of different days. "
         "What each stage covers: [quadrangulation.md](quadrangulation.md#speed). Inside Blender, side by "
         "side with QuadriFlow, with peak memory and scaling to a million triangles: "
         "[benchmarks-quadriflow.md](benchmarks-quadriflow.md) (`scripts/bench.sh`).\n\n";
   md << "| model | vertices in | target quads | quads out |";
   for (const auto& c : columns) md << " " << c << " |";
-  md << " total |\n|---|---|---|---|";
-  for (size_t i = 0; i <= columns.size(); ++i) md << "---|";
+  md << " total | cpu |\n|---|---|---|---|";
+  for (size_t i = 0; i <= columns.size() + 1; ++i) md << "---|";
   md << "\n";
   for (const Row& row : rows) {
     md << "| " << row.model << " | " << row.runs[0].vertices_in << " | " << row.target << " | "
@@ -200,9 +207,12 @@ std::string table(const Arguments& a, const std::vector<Row>& rows,
       if (values.empty()) md << " |";
       else md << " " << std::setprecision(3) << median(values) << " |";
     }
-    std::vector<double> totals;
-    for (const Run& run : row.runs) totals.push_back(run.total);
-    md << " " << std::setprecision(3) << median(totals) << " |\n";
+    std::vector<double> totals, cpu;
+    for (const Run& run : row.runs) {
+      totals.push_back(run.total);
+      cpu.push_back(run.cpu);
+    }
+    md << " " << std::setprecision(3) << median(totals) << " | " << median(cpu) << " |\n";
   }
   if (!skipped.empty()) {
     md << "\nSkipped:\n\n";
