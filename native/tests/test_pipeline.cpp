@@ -86,6 +86,20 @@ TEST(QuadrangulateCamel, FollowsItsThinLimbsAndTail) {
   EXPECT_LT(r.metrics.quads.inverted_quads, 0.01 * q.Q.rows());
 }
 
+// The armadillo with bones in its claws and ears (thin flaps 0.4 % of the
+// diagonal thick): without them its hands and ear tips were 1.57 % away.
+TEST(QuadrangulateArmadillo, ReachesItsClawsAndEars) {
+  const ModelInput model = testing::fixture_model("armadillo", "armadillo.json");
+  QuadrangulateOptions options;
+  options.resample.target_quads = 8000;
+  options.distance.samples = 100000;
+  const QuadrangulationResult r = quadrangulate(model, options);
+  EXPECT_EQ(r.metrics.parameterization.flipped, 0);
+  // 0.94 % and 0.093 % measured
+  EXPECT_LT(r.metrics.distance.hausdorff_relative, 0.011);
+  EXPECT_LT(r.metrics.distance.rms_relative, 0.001);
+}
+
 // Compatible quadrangulation of the humanoid group (man, armadillo, homer):
 // identical quads for all, each a valid mesh on its own surface.
 TEST(QuadrangulateCompatible, HumanoidsShareQuads) {
