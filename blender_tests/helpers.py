@@ -18,6 +18,7 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(HERE)
 MESH_DIR = os.path.join(ROOT, "data", "meshes")
 SKELETON_DIR = os.path.join(ROOT, "data", "skeletons")
+NPM_DIR = os.path.join(ROOT, "data", "npm", "node_modules")   # scripts/install_npm_models.sh
 CGAL_TARBALLS = ("/usr/share/doc/libcgal-dev/data.tar.gz", "/usr/share/doc/libcgal-demo/data.tar.gz",
                  "/usr/share/doc/libcgal-demo/demo.tar.gz")
 FBX_DIR = "/usr/share/assimp/models/FBX"

@@ -62,10 +62,25 @@ def _sphere_with_nan():
     return V, faces
 
 
+def _stl_bunny():
+    """npm stl-models' Stanford bunny (the scan's holes at its base) as Blender's STL import makes it."""
+    path = os.path.join(helpers.NPM_DIR, "stl-models", "objects", "bunny.bin.stl")
+    if not os.path.isfile(path):
+        raise unittest.SkipTest("%s missing (scripts/install_npm_models.sh)" % path)
+    before = set(bpy.data.objects)
+    bpy.ops.import_mesh.stl(filepath=path)
+    (obj,) = set(bpy.data.objects) - before
+    V, F = helpers.addon_module("bridge").mesh_to_arrays(obj)
+    bpy.data.objects.remove(obj)
+    return V, F.tolist()
+
+
 # (case, mesh builder -> (V, faces), text the error must contain)
 BAD_MESHES = (
     ("open (CGAL lion)", lambda: _off("lion.off"), "not closed: 205 boundary edges around"),
     ("open with holes (CGAL elephant-with-holes)", lambda: _off("elephant-with-holes.off"), "not closed"),
+    ("open with holes (npm stl-models bunny through Blender's STL import)", _stl_bunny,
+     "not closed: 223 boundary edges around"),
     ("three components (CGAL blobby_3cc)", lambda: _off("blobby_3cc.off"), "3 connected components"),
     ("non-manifold vertex", _two_spheres_touching, "non-manifold vertices where separate sheets touch"),
     ("non-manifold edge", _two_tetrahedra_on_an_edge, "shared by 4 faces"),
@@ -114,7 +129,10 @@ class TestBadMeshes(RobustCase):
         for case, build, expected in BAD_MESHES:
             with self.subTest(case=case):
                 helpers.clear_scene()
-                V, faces = build()
+                try:
+                    V, faces = build()
+                except unittest.SkipTest as skip:
+                    self.skipTest(str(skip))
                 self.target("bad", np.asarray(V, dtype=np.float64).reshape(-1, 3), faces)
                 before = self.scene_state()
                 for op in (bpy.ops.polypipe.build_polypipe, bpy.ops.polypipe.quadrangulate):

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Installs what is missing (Debian packages), extracts the third-party test
-# meshes, builds the native core, the command-line program and the Python
-# module for Blender's Python, and packages the add-on.
+# meshes (CGAL data set, npm models), builds the native core, the command-line
+# program and the Python module for Blender's Python, and packages the add-on.
 #
 #   scripts/setup.sh            # idempotent; safe to run again
 #
@@ -24,6 +24,8 @@ missing=()
 for p in "${PACKAGES[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
 done
+# npm fetches the npm test models; any npm will do (Debian's, or a Node.js install's).
+command -v npm >/dev/null || missing+=(npm)
 if [ ${#missing[@]} -gt 0 ]; then
   echo "setup: installing ${missing[*]}"
   SUDO=""
@@ -33,6 +35,7 @@ if [ ${#missing[@]} -gt 0 ]; then
 fi
 
 "$ROOT/scripts/extract_test_data.sh"
+"$ROOT/scripts/install_npm_models.sh"
 
 # Blender runs Debian's /usr/bin/python3: build the module for exactly that.
 cmake -S "$ROOT" -B "$BUILD_DIR" -DCMAKE_BUILD_TYPE=Release -DPython_EXECUTABLE=/usr/bin/python3 >/dev/null
