@@ -11,11 +11,10 @@
 #     viewport and saves DIR/<model>_polypipe.blend;
 #  3. unless --no-render: scripts/render_views.py renders DIR/<model>_polypipe_{front,side,back}.png;
 #  4. unless --no-morph: background Blender with scripts/demo_group.py: a compatible group of real models
-#     (data/skeletons/quadruped when it has five or more models with meshes, else the humanoid group man,
-#     armadillo, homer) quadrangulated with identical faces into a rigged morph object with a keyframed
+#     (the humanoid group man, armadillo, homer) quadrangulated with identical faces into a rigged morph object with a keyframed
 #     sequence, saved as DIR/<group>_morph.blend; unless --no-render, scripts/render_group.py renders
 #     DIR/<group>_morph_{skeleton,polypipe,quads,morph}.png and scripts/render_alignment.py moves a
-#     poly-pipe vertex of every model onto the tip of its head, runs the group again and renders
+#     poly-pipe vertex of every model onto the tip of its nose, runs the group again and renders
 #     DIR/<group>_morph_alignment.png (before and after).
 #
 # Defaults: MESH=data/meshes/man.off, SKELETON=data/skeletons/man.json, DIR=out/demo.
@@ -124,7 +123,8 @@ if [ "$MORPH" = 1 ]; then
   if [ "$RENDER" = 1 ]; then
     blender_step render_group.py "$MORPH_BLEND" -- --out "$OUT"
     mapfile -t -O "${#MORPH_FILES[@]}" MORPH_FILES < <(written png)
-    blender_step render_alignment.py -- --zip "$ZIP" --blend "$MORPH_BLEND" --out "$OUT"
+    # the humanoids face -y: their noses
+    blender_step render_alignment.py -- --zip "$ZIP" --blend "$MORPH_BLEND" --out "$OUT" --toward=-y
     mapfile -t -O "${#MORPH_FILES[@]}" MORPH_FILES < <(written png)
   fi
 fi

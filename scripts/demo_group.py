@@ -18,8 +18,7 @@ through the scripting API (``polypipe_blender.scripting``) on an empty scene:
    and quads under the morph object (which its armature binds in place), and saves
    ``OUT/<group>_morph.blend``, printing ``wrote <absolute path>``.
 
-Default group: data/skeletons/quadruped when it has five or more models with meshes, else the humanoid
-group.  Exit code 0 on success, 1 on failure (``demo_group.py: error: ...``).
+Default group: data/skeletons/humanoid (man, armadillo, homer; see DEFAULT_GROUP).  Exit code 0 on success, 1 on failure (``demo_group.py: error: ...``).
 """
 
 import argparse
@@ -34,7 +33,9 @@ import demo_blender  # noqa: E402  (install, empty scene, part colours)
 
 ROOT = os.path.dirname(HERE)
 PREFIX = "demo_group.py: "
-GROUPS = ("quadruped", "humanoid")
+# The humanoids by default: the quadrupeds' hanging tails and horns still miss the fidelity bounds
+# (docs/fixtures.md, "Quadruped group"); --group data/skeletons/quadruped runs those five.
+DEFAULT_GROUP = os.path.join(ROOT, "data", "skeletons", "humanoid")
 FRAMES_PER_MODEL = 24
 # else the first model; quadrupeds need the triceratops (docs/fixtures.md, "Quadruped group")
 DEFAULT_REFERENCE = {"humanoid": "man", "quadruped": "triceratops"}
@@ -47,7 +48,7 @@ def _argv():
 def parse_args(argv):
     p = argparse.ArgumentParser(prog="scripts/demo_group.py")
     p.add_argument("--out", required=True, help="output folder")
-    p.add_argument("--group", default="", help="folder of skeleton JSON files (default: see above)")
+    p.add_argument("--group", default="", help="folder of skeleton JSON files (default: %s)" % DEFAULT_GROUP)
     p.add_argument("--meshes", default=os.path.join(ROOT, "data", "meshes"), help="folder of the meshes")
     p.add_argument("--reference", default="", help="reference model name (default: man for the humanoid "
                    "group, else the first)")
@@ -57,16 +58,6 @@ def parse_args(argv):
     p.add_argument("--no-install", action="store_true",
                    help="use the add-on already enabled in this Blender (no sandbox, no install)")
     return p.parse_args(argv)
-
-
-def default_group(scripting, meshes):
-    best = ""
-    for name in GROUPS:
-        folder = os.path.join(ROOT, "data", "skeletons", name)
-        if os.path.isdir(folder) and len(scripting.find_models(folder, meshes)) >= 5:
-            return folder
-        best = best or (folder if os.path.isdir(folder) else "")
-    return best
 
 
 def line_up(pairs, out, names, reference, group_module):
@@ -89,7 +80,7 @@ def line_up(pairs, out, names, reference, group_module):
 def build_morph_demo(args):
     import bpy
     scripting = importlib.import_module(demo_blender.ADDON + ".scripting")
-    folder = os.path.abspath(args.group or default_group(scripting, args.meshes))
+    folder = os.path.abspath(args.group or DEFAULT_GROUP)
     rows = scripting.find_models(folder, args.meshes)
     if len(rows) < 2:
         raise demo_blender.DemoError("the group %s has %d model(s) with meshes in %s; at least 2 needed"
