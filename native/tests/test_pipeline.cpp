@@ -65,40 +65,45 @@ INSTANTIATE_TEST_SUITE_P(CgalModels, Quadrangulate,
                                            ModelCase{"eight", "eight.json", 2}),
                          testing::case_name);
 
-// The camel alone: thin legs whose bones start inside the body, a tail with
-// bones down to near its tip, foot pads 1 % thick. Its quads used to fold at
-// the tops of the legs (Hausdorff 6.5 %, RMS 0.76 %, 832 inverted quads at
-// 8000 quads).
-TEST(QuadrangulateCamel, FollowsItsThinLimbsAndTail) {
-  const ModelInput model = testing::fixture_model("camel", "camel.json");
+// Models whose thin parts have bones down to near their tips: the quads must
+// reach them.
+struct ThinPartsCase {
+  const char* model;
+  int quads;
+  double max_hausdorff, max_rms;  // fractions of the bounding-box diagonal
+};
+
+class QuadrangulateThinParts : public ::testing::TestWithParam<ThinPartsCase> {};
+
+TEST_P(QuadrangulateThinParts, FollowsThem) {
+  const ThinPartsCase& c = GetParam();
+  const ModelInput model = testing::fixture_model(c.model, std::string(c.model) + ".json");
   QuadrangulateOptions options;
-  options.resample.target_quads = 6000;
-  options.distance.samples = 50000;
+  options.resample.target_quads = c.quads;
+  options.distance.samples = 100000;
   const QuadrangulationResult r = quadrangulate(model, options);
   const QuadMesh& q = r.quads.mesh;
   const TopologyReport t = analyze_topology(q.Q, static_cast<int>(q.V.rows()));
   EXPECT_TRUE(t.closed() && t.manifold() && t.oriented());
   EXPECT_EQ(t.genus(), 0);
   EXPECT_EQ(r.metrics.parameterization.flipped, 0);
-  // 1.2 % and 0.064 % at 8000 quads, 1.6 % and 0.095 % at 5000
-  EXPECT_LT(r.metrics.distance.hausdorff_relative, 0.02);
-  EXPECT_LT(r.metrics.distance.rms_relative, 0.0012);
+  EXPECT_LT(r.metrics.distance.hausdorff_relative, c.max_hausdorff);
+  EXPECT_LT(r.metrics.distance.rms_relative, c.max_rms);
   EXPECT_LT(r.metrics.quads.inverted_quads, 0.01 * q.Q.rows());
 }
 
-// The armadillo with bones in its claws and ears (thin flaps 0.4 % of the
-// diagonal thick): without them its hands and ear tips were 1.57 % away.
-TEST(QuadrangulateArmadillo, ReachesItsClawsAndEars) {
-  const ModelInput model = testing::fixture_model("armadillo", "armadillo.json");
-  QuadrangulateOptions options;
-  options.resample.target_quads = 8000;
-  options.distance.samples = 100000;
-  const QuadrangulationResult r = quadrangulate(model, options);
-  EXPECT_EQ(r.metrics.parameterization.flipped, 0);
-  // 0.94 % and 0.093 % measured
-  EXPECT_LT(r.metrics.distance.hausdorff_relative, 0.011);
-  EXPECT_LT(r.metrics.distance.rms_relative, 0.001);
-}
+INSTANTIATE_TEST_SUITE_P(
+    CgalModels, QuadrangulateThinParts,
+    ::testing::Values(
+        // Thin legs whose bones start inside the body, a tail, foot pads 1 %
+        // thick; its quads used to fold at the tops of the legs (Hausdorff
+        // 6.5 %, RMS 0.76 %, 832 inverted quads at 8000 quads). Now 1.2 % and
+        // 0.064 % at 8000 quads, 1.6 % and 0.095 % at 5000.
+        ThinPartsCase{"camel", 6000, 0.02, 0.0012},
+        // Claws and ear flaps 0.4 % thick: without their bones the hands and
+        // ear tips were 1.57 % away; 0.94 % and 0.093 % measured.
+        ThinPartsCase{"armadillo", 8000, 0.011, 0.001}),
+    [](const ::testing::TestParamInfo<ThinPartsCase>& info) { return std::string(info.param.model); });
 
 // Compatible quadrangulation of the humanoid group (man, armadillo, homer):
 // identical quads for all, each a valid mesh on its own surface.
