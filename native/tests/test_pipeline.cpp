@@ -4,6 +4,7 @@
 // in docs/results.md.
 #include <gtest/gtest.h>
 
+#include "polypipe/errors.h"
 #include "polypipe/pipeline.h"
 #include "polypipe/topology.h"
 #include "test_data.h"
@@ -129,6 +130,26 @@ TEST(QuadrangulateCompatible, HumanoidsShareQuads) {
   }
   // Same quads, different shapes.
   EXPECT_GT((results[0].quads.mesh.V - results[2].quads.mesh.V).norm(), 1e-3);
+}
+
+// A stage that gives up on one model of a group says which model: here two
+// placed poly-pipe vertices snap onto one surface point of the second copy.
+TEST(QuadrangulateCompatible, AFailingStageNamesTheModel) {
+  ModelInput first = testing::fixture_model("eight", "eight.json");
+  ModelInput second = first;
+  second.name = "eight_copy";
+  const PolyPipeResult pipe = build_polypipe(first);
+  second.placed_vertices[0] = pipe.polypipe.V.row(1).transpose();
+  second.placed_vertices[1] = pipe.polypipe.V.row(1).transpose();
+  QuadrangulateOptions options;
+  options.resample.target_quads = 500;
+  options.compute_metrics = false;
+  try {
+    quadrangulate_compatible({first, second}, 0, options);
+    FAIL() << "expected an Error";
+  } catch (const Error& e) {
+    EXPECT_EQ(std::string(e.what()).rfind("model 'eight_copy': ", 0), 0u) << e.what();
+  }
 }
 
 }  // namespace

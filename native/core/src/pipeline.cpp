@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <typeinfo>
 
 #include "polypipe/errors.h"
 
@@ -23,18 +24,33 @@ auto timed(std::map<std::string, double>& timings, const std::string& name, F&& 
 // Progress fractions of the stages after the poly-pipe, per model.
 constexpr double kPartitionEnd = 0.35, kParameterizeEnd = 0.8, kResampleEnd = 0.9;
 
+// Runs a stage of one model. A plain Error (the stage gave up on this
+// surface) is given the model's name, so a group run says which model failed;
+// the typed errors name their input already, and cancelling passes through.
+template <typename F>
+void for_model(const ModelInput& model, F&& stage) {
+  try {
+    stage();
+  } catch (const Error& e) {
+    if (typeid(e) != typeid(Error)) throw;
+    throw Error("model '" + model.name + "': " + e.what());
+  }
+}
+
 // Partition and parameterize one model whose poly-pipe is built.
 void cut_and_map(const ModelInput& model, QuadrangulationResult& r,
                  const QuadrangulateOptions& options, const Progress& progress) {
-  r.partition = timed(r.timings, "partition", [&] {
-    return partition_surface(model.mesh, *r.polypipe.surface, r.polypipe.polypipe,
-                             options.partition, progress.sub(0.0, kPartitionEnd));
+  for_model(model, [&] {
+    r.partition = timed(r.timings, "partition", [&] {
+      return partition_surface(model.mesh, *r.polypipe.surface, r.polypipe.polypipe,
+                               options.partition, progress.sub(0.0, kPartitionEnd));
+    });
+    r.parameterization = timed(r.timings, "parameterize", [&] {
+      return parameterize(r.partition, options.parameterize,
+                          progress.sub(kPartitionEnd, kParameterizeEnd));
+    });
+    r.home = home_triangles(r.parameterization);
   });
-  r.parameterization = timed(r.timings, "parameterize", [&] {
-    return parameterize(r.partition, options.parameterize,
-                        progress.sub(kPartitionEnd, kParameterizeEnd));
-  });
-  r.home = home_triangles(r.parameterization);
 }
 
 // Per edge, the width its chord is sampled by (resample.h).
@@ -73,7 +89,7 @@ QuadrangulationResult quadrangulate(const ModelInput& model, const Quadrangulate
   r.edge_segments = timed(r.timings, "resample", [&] {
     return chord_segment_counts(r.partition.quad_edges, sampling_widths(r), options.resample);
   });
-  sample_and_measure(model, r, options, rest);
+  for_model(model, [&] { sample_and_measure(model, r, options, rest); });
   return r;
 }
 
@@ -99,7 +115,7 @@ std::vector<QuadrangulationResult> quadrangulate_compatible(const std::vector<Mo
       results[reference].partition.quad_edges, group_chord_widths(widths, reference), options.resample);
   for (size_t i = 0; i < n; ++i) {
     results[i].edge_segments = segments;
-    sample_and_measure(models[i], results[i], options, share(i, kParameterizeEnd, 1.0));
+    for_model(models[i], [&] { sample_and_measure(models[i], results[i], options, share(i, kParameterizeEnd, 1.0)); });
   }
   for (size_t i = 0; i < n; ++i)
     if (results[i].quads.mesh.Q != results[reference].quads.mesh.Q)
