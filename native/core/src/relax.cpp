@@ -929,11 +929,13 @@ bool Relaxer::build_ring(int v, Ring& ring) const {
   ring.ids.assign(1, v);
   for (const auto& [w, weight] : neighbours_[v]) ring.ids.push_back(w);
   const int q = shared_square(ring.ids);
-  ring.chart = q >= 0 ? Chart{Chart::Kind::kStar, q, -1} : choose_chart(ring.ids, gather(ring.ids), place_[v].home);
+  ring.chart = q >= 0 ? Chart{Chart::Kind::kStar, q, -1}
+                       : choose_chart(ring.ids, gather(ring.ids), place_[v].home);
   if (ring.chart.kind == Chart::Kind::kNone) return false;
   ring.uv.resize(ring.ids.size());
   for (size_t i = 0; i < ring.ids.size(); ++i) {
-    const auto p = q >= 0 ? std::optional<Vec2>(place_[ring.ids[i]].uv) : chart_position(ring.chart, ring.ids[i]);
+    const auto p =
+        q >= 0 ? std::optional<Vec2>(place_[ring.ids[i]].uv) : chart_position(ring.chart, ring.ids[i]);
     if (!p) return false;
     ring.uv[i] = *p;
   }
@@ -956,7 +958,8 @@ void Relaxer::make_ring_faces() {
       for (int k = 1; k < 3; ++k) {  // neighbour i is entry i + 1 of the ring
         const int w = F(t, (c0 + k) % 3);
         const auto& n = neighbours_[v];
-        face.at[k] = 1 + static_cast<int>(std::find_if(n.begin(), n.end(), [w](const auto& e) { return e.first == w; }) - n.begin());
+        const auto entry = std::find_if(n.begin(), n.end(), [w](const auto& e) { return e.first == w; });
+        face.at[k] = 1 + static_cast<int>(entry - n.begin());
       }
       ring_faces_.push_back(face);
     }
