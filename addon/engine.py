@@ -249,6 +249,7 @@ QUAD_DEFAULTS = {
     "guide_weight": 4.0,
     "smoothing_iterations": 20,
     "fairing_iterations": 10,
+    "untangle_iterations": 20,
     "target_quads": 8000,
     "target_edge_length": 0.0,
     "compute_metrics": True,
@@ -312,6 +313,8 @@ _OPTION_CHECKS = {
                                         what="sweeps of cross-patch relaxation"),
     "fairing_iterations": _int_option("fairing_iterations", 0, 100000,
                                       what="sweeps of fairing the quads on the surface"),
+    "untangle_iterations": _int_option("untangle_iterations", 0, 100000,
+                                       what="sweeps of untangling inverted quads on the surface"),
     "target_quads": _int_option("target_quads", 1, MAX_QUADS),
     "target_edge_length": _real_option("target_edge_length", 0.0, 1e30,
                                        what="mesh units; 0 uses target_quads"),
@@ -335,6 +338,8 @@ def check_options(options=None, model="", **overrides):
     * ``smoothing_iterations`` -- sweeps of cross-patch relaxation, 0..100000 (0: per-patch maps only);
     * ``fairing_iterations`` -- sweeps of fairing the sampled quads on the surface, 0..100000 (0: raw
       samples; see docs/quadrangulation.md);
+    * ``untangle_iterations`` -- sweeps of untangling the quads still inverted after fairing (in a group
+      also those inverted in a half-way morph), 0..100000 (0: off; see docs/quadrangulation.md);
     * ``target_quads`` -- wanted output quad count, 1..MAX_QUADS, default 8000;
     * ``target_edge_length`` -- wanted edge length in mesh units, >= 0 (0: use ``target_quads``);
     * ``compute_metrics`` -- bool, default True;

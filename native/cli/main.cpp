@@ -41,6 +41,7 @@ options:
   --edge-length L           wanted quad edge length in mesh units (overrides --quads)
   --smoothing N             sweeps of cross-patch smoothing (default 20)
   --fairing N               sweeps of fairing the quads on the surface (default 10)
+  --untangle N              sweeps of untangling inverted quads on the surface (default 20)
   --merge-tolerance F       joints closer than F x bounding-box diagonal merge (default 0.005)
   --reference NAME          group: model whose poly-pipe structure all use (default: the first)
   --polypipe-only           group: stop after the poly-pipes
@@ -80,6 +81,7 @@ Arguments parse(int argc, char** argv) {
     else if (arg == "--edge-length") a.options.resample.target_edge_length = polypipe::cli::number_of<double>(arg, value());
     else if (arg == "--smoothing") a.options.parameterize.smoothing_iterations = polypipe::cli::number_of<int>(arg, value());
     else if (arg == "--fairing") a.options.fairing.iterations = polypipe::cli::number_of<int>(arg, value());
+    else if (arg == "--untangle") a.options.untangle.iterations = polypipe::cli::number_of<int>(arg, value());
     else if (arg == "--merge-tolerance") a.options.polypipe.merge_tolerance = polypipe::cli::number_of<double>(arg, value());
     else if (arg == "--polypipe-only") a.polypipe_only = true;
     else if (arg == "--no-metrics") a.options.compute_metrics = false;

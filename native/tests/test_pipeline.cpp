@@ -4,6 +4,8 @@
 // in docs/results.md.
 #include <gtest/gtest.h>
 
+#include <Eigen/Geometry>
+
 #include "polypipe/errors.h"
 #include "polypipe/pipeline.h"
 #include "polypipe/topology.h"
@@ -45,16 +47,16 @@ TEST_P(Quadrangulate, ValidQuadMeshOnTheSurface) {
   EXPECT_LT(r.metrics.distance.hausdorff_relative, 0.03);
   EXPECT_LT(r.metrics.distance.rms_relative, 0.002);
 
-  // Quads: few inverted (the target is none), semi-regular (irregular
-  // vertices only where the poly-pipe has them).
-  EXPECT_LT(r.metrics.quads.inverted_quads, 0.015 * q.Q.rows());
+  // Quads: none inverted (untangle.h), semi-regular (irregular vertices only
+  // where the poly-pipe has them).
+  EXPECT_EQ(r.metrics.quads.inverted_quads, 0);
   const TopologyReport pt = analyze_topology(r.polypipe.polypipe.Q,
                                              static_cast<int>(r.polypipe.polypipe.V.rows()));
   EXPECT_LE(r.metrics.quads.irregular_vertices, pt.num_vertices);
 
   // Every stage reports its time (benchmarks/ and issue #5 read them).
   for (const char* stage : {"validate", "skeleton", "surface_index", "polypipe", "projection",
-                            "partition", "parameterize", "resample", "fair", "metrics"}) {
+                            "partition", "parameterize", "resample", "fair", "untangle", "metrics"}) {
     ASSERT_TRUE(r.timings.count(stage)) << stage;
     EXPECT_GE(r.timings.at(stage), 0.0) << stage;
   }
@@ -130,6 +132,21 @@ TEST(QuadrangulateCompatible, HumanoidsShareQuads) {
   }
   // Same quads, different shapes.
   EXPECT_GT((results[0].quads.mesh.V - results[2].quads.mesh.V).norm(), 1e-3);
+  // The morph half way between any two, each brought onto the reference by
+  // its best similarity (as the add-on's morph object does), inverts no quad.
+  const auto onto_reference = [&](const QuadrangulationResult& r) {
+    const Eigen::Matrix4d M = Eigen::umeyama(r.quads.mesh.V.transpose(), results[2].quads.mesh.V.transpose(), true);
+    return RowMatrix3d((r.quads.mesh.V * M.topLeftCorner<3, 3>().transpose()).rowwise() +
+                       M.topRightCorner<3, 1>().transpose());
+  };
+  for (size_t i = 0; i < results.size(); ++i) {
+    EXPECT_EQ(results[i].metrics.quads.inverted_quads, 0) << results[i].polypipe.model;
+    for (size_t j = i + 1; j < results.size(); ++j) {
+      QuadMesh half = results[2].quads.mesh;
+      half.V = 0.5 * (onto_reference(results[i]) + onto_reference(results[j]));
+      EXPECT_EQ(quad_quality(half).inverted_quads, 0) << results[i].polypipe.model << " - " << results[j].polypipe.model;
+    }
+  }
 }
 
 // A stage that gives up on one model of a group says which model: here two

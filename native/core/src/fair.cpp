@@ -6,63 +6,22 @@
 #include <string>
 #include <utility>
 
-#include <CGAL/Simple_cartesian.h>
-#include <CGAL/squared_distance_3.h>
 #include <Eigen/Geometry>
 
 #include "polypipe/errors.h"
-#include "polypipe/metrics.h"
+#include "quad_neighbourhood.h"
 
 namespace polypipe {
 
 namespace {
 
+using detail::distance_to_quads;
+using detail::mean_edge_length;
+using detail::quads_of_vertices;
+using detail::worst_jacobian;
+
 // Quality floor below which fairing may not push a quad that was above it.
 constexpr double kGoodEnough = 0.5;
-
-std::vector<std::vector<int>> quads_of_vertices(const QuadMesh& mesh) {
-  std::vector<std::vector<int>> quads(mesh.V.rows());
-  for (Eigen::Index q = 0; q < mesh.Q.rows(); ++q)
-    for (int k = 0; k < 4; ++k) quads.at(mesh.Q(q, k)).push_back(static_cast<int>(q));
-  return quads;
-}
-
-double worst_jacobian(const QuadMesh& mesh, const std::vector<int>& quads) {
-  double worst = 1.0;
-  for (int q : quads) worst = std::min(worst, quad_min_scaled_jacobian(mesh, q));
-  return worst;
-}
-
-using Kernel = CGAL::Simple_cartesian<double>;
-
-Kernel::Point_3 cgal_point(const Eigen::Vector3d& p) { return {p.x(), p.y(), p.z()}; }
-
-// Distance from p to the quads, each taken as the four triangles of its two
-// diagonal splits (so the answer does not depend on how it is split).
-double distance_to_quads(const QuadMesh& mesh, const std::vector<int>& quads, const Eigen::Vector3d& p) {
-  const Kernel::Point_3 x = cgal_point(p);
-  double best = std::numeric_limits<double>::infinity();
-  for (int q : quads)
-    for (int k = 0; k < 4; ++k) {
-      const Kernel::Triangle_3 t(cgal_point(mesh.V.row(mesh.Q(q, k))), cgal_point(mesh.V.row(mesh.Q(q, (k + 1) % 4))),
-                                 cgal_point(mesh.V.row(mesh.Q(q, (k + 2) % 4))));
-      if (!t.is_degenerate()) best = std::min(best, CGAL::squared_distance(x, t));
-    }
-  return std::sqrt(best);
-}
-
-double mean_edge_length(const QuadMesh& mesh, int v, const std::vector<int>& quads) {
-  double sum = 0;
-  int count = 0;
-  for (int q : quads)
-    for (int k = 0; k < 4; ++k)
-      if (mesh.Q(q, k) == v) {
-        sum += (mesh.V.row(mesh.Q(q, (k + 1) % 4)) - mesh.V.row(v)).norm() +
-               (mesh.V.row(mesh.Q(q, (k + 3) % 4)) - mesh.V.row(v)).norm();
-        count += 2;
-      }
-  return count ? sum / count : 0.0;
-}
 
 // Area-weighted centroid of the vertex's quads (each quad's area from its
 // diagonals, so a dart still counts with its true size).

@@ -221,10 +221,10 @@ struct QuadCorners {
   bool degenerate = false;
 };
 
-QuadCorners quad_corners(const QuadMesh& mesh, Eigen::Index q) {
+QuadCorners quad_corners(const std::array<Eigen::Vector3d, 4>& p) {
   QuadCorners c;
   double longest = 0, shortest = kInf;
-  for (int i = 0; i < 4; ++i) c.p[i] = corner(mesh.V, mesh.Q(q, i));
+  c.p = p;
   for (int i = 0; i < 4; ++i) {
     const double l = (c.p[(i + 1) % 4] - c.p[i]).squaredNorm();
     longest = std::max(longest, l);
@@ -235,6 +235,12 @@ QuadCorners quad_corners(const QuadMesh& mesh, Eigen::Index q) {
   c.degenerate = shortest == 0 || n.norm() <= 1e-12 * longest;
   c.normal = c.degenerate ? Eigen::Vector3d::Zero() : Eigen::Vector3d(n.normalized());
   return c;
+}
+
+QuadCorners quad_corners(const QuadMesh& mesh, Eigen::Index q) {
+  std::array<Eigen::Vector3d, 4> p;
+  for (int i = 0; i < 4; ++i) p[i] = corner(mesh.V, mesh.Q(q, i));
+  return quad_corners(p);
 }
 
 struct CornerMeasure {
@@ -399,7 +405,13 @@ SurfaceDistanceResult surface_distance(const TriMesh& a, const SurfaceQuery& a_s
 }
 
 double quad_min_scaled_jacobian(const QuadMesh& mesh, Eigen::Index q) {
-  const QuadCorners c = quad_corners(mesh, q);
+  std::array<Eigen::Vector3d, 4> p;
+  for (int i = 0; i < 4; ++i) p[i] = corner(mesh.V, mesh.Q(q, i));
+  return quad_min_scaled_jacobian(p);
+}
+
+double quad_min_scaled_jacobian(const std::array<Eigen::Vector3d, 4>& corners) {
+  const QuadCorners c = quad_corners(corners);
   double smallest = 1.0;
   for (int i = 0; i < 4; ++i) smallest = std::min(smallest, corner_measure(c, i).scaled_jacobian);
   return smallest;

@@ -59,23 +59,53 @@ Eigen::VectorXd sampling_widths(const QuadrangulationResult& r) {
                       path_lengths(r.partition));
 }
 
-void sample_and_measure(const ModelInput& model, QuadrangulationResult& r,
-                        const QuadrangulateOptions& options, const Progress& progress) {
+// Poly-pipe corners come first and stay: they carry the layout (and an
+// artist's feature points) across a compatible group.
+std::vector<char> corner_flags(const QuadrangulationResult& r) {
+  std::vector<char> fixed(r.quads.mesh.V.rows(), 0);
+  std::fill_n(fixed.begin(), std::min<Eigen::Index>(r.partition.corner_vertex.size(), fixed.size()), 1);
+  return fixed;
+}
+
+void sample_and_fair(QuadrangulationResult& r, const QuadrangulateOptions& options, const Progress& progress) {
   progress.report("resample", kParameterizeEnd);
   r.quads = timed(r.timings, "resample",
                   [&] { return resample(r.partition, r.parameterization, r.edge_segments); });
+  const std::vector<char> fixed = corner_flags(r);
   r.fairing = timed(r.timings, "fair", [&] {
-    // Poly-pipe corners come first and stay: they carry the layout (and an
-    // artist's feature points) across a compatible group.
-    std::vector<char> fixed(r.quads.mesh.V.rows(), 0);
-    std::fill_n(fixed.begin(), std::min<Eigen::Index>(r.partition.corner_vertex.size(), fixed.size()), 1);
     return fair_quad_mesh(*r.polypipe.surface, r.quads.mesh, fixed, options.fairing);
   });
+  r.untangling = timed(r.timings, "untangle", [&] {
+    return untangle_quad_mesh(*r.polypipe.surface, r.quads.mesh, fixed, options.untangle);
+  });
+}
+
+void measure_and_finish(const ModelInput& model, QuadrangulationResult& r, const QuadrangulateOptions& options,
+                        const Progress& progress) {
   progress.report("metrics", kResampleEnd);
   if (options.compute_metrics)
     r.metrics = timed(r.timings, "metrics", [&] { return measure(model.mesh, r, options.distance); });
   for (const auto& [stage, seconds] : r.polypipe.timings) r.timings[stage] += seconds;
   progress.report("done", 1.0);
+}
+
+// Untangles the group's quads again with their half-way blends; the time is
+// shared out evenly over the models.
+void untangle_group(std::vector<QuadrangulationResult>& results, int reference, const UntangleOptions& options) {
+  std::vector<const SurfaceQuery*> surfaces;
+  std::vector<QuadMesh*> meshes;
+  for (QuadrangulationResult& r : results) {
+    surfaces.push_back(r.polypipe.surface.get());
+    meshes.push_back(&r.quads.mesh);
+  }
+  std::map<std::string, double> timing;
+  const std::vector<UntangleResult> joint = timed(timing, "untangle", [&] {
+    return untangle_compatible(surfaces, meshes, reference, corner_flags(results[reference]), options);
+  });
+  for (size_t i = 0; i < results.size(); ++i) {
+    results[i].group_untangling = joint[i];
+    results[i].timings["untangle"] += timing["untangle"] / results.size();
+  }
 }
 
 }  // namespace
@@ -89,7 +119,10 @@ QuadrangulationResult quadrangulate(const ModelInput& model, const Quadrangulate
   r.edge_segments = timed(r.timings, "resample", [&] {
     return chord_segment_counts(r.partition.quad_edges, sampling_widths(r), options.resample);
   });
-  for_model(model, [&] { sample_and_measure(model, r, options, rest); });
+  for_model(model, [&] {
+    sample_and_fair(r, options, rest);
+    measure_and_finish(model, r, options, rest);
+  });
   return r;
 }
 
@@ -115,8 +148,11 @@ std::vector<QuadrangulationResult> quadrangulate_compatible(const std::vector<Mo
       results[reference].partition.quad_edges, group_chord_widths(widths, reference), options.resample);
   for (size_t i = 0; i < n; ++i) {
     results[i].edge_segments = segments;
-    for_model(models[i], [&] { sample_and_measure(models[i], results[i], options, share(i, kParameterizeEnd, 1.0)); });
+    for_model(models[i], [&] { sample_and_fair(results[i], options, share(i, kParameterizeEnd, 1.0)); });
   }
+  untangle_group(results, reference, options.untangle);
+  for (size_t i = 0; i < n; ++i)
+    for_model(models[i], [&] { measure_and_finish(models[i], results[i], options, share(i, kParameterizeEnd, 1.0)); });
   for (size_t i = 0; i < n; ++i)
     if (results[i].quads.mesh.Q != results[reference].quads.mesh.Q)
       throw Error("internal error: the quad mesh of model '" + models[i].name +

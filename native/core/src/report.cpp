@@ -69,6 +69,15 @@ json quality_json(const QualityReport& q) {
             {"genus", v.genus},
             {"expected_genus", v.expected_genus}}}};
 }
+// "worst" and "poor" count the half-way blends too after a group's untangling.
+json untangle_json(const UntangleResult& u) {
+  return {{"sweeps", u.sweeps},
+          {"moves", u.moves},
+          {"poor_quads_before", u.poor_before},
+          {"poor_quads_after", u.poor_after},
+          {"worst_scaled_jacobian_before", u.worst_before},
+          {"worst_scaled_jacobian_after", u.worst_after}};
+}
 }  // namespace
 
 std::string polypipe_report_json(const PolyPipeResult& result) {
@@ -81,6 +90,8 @@ std::string quadrangulation_report_json(const QuadrangulationResult& r) {
   json j = polypipe_json(r.polypipe);
   j["quad_mesh"] = {{"vertices", r.quads.mesh.V.rows()}, {"quads", r.quads.mesh.Q.rows()}};
   j["metrics"] = quality_json(r.metrics);
+  j["untangling"] = untangle_json(r.untangling);
+  if (r.group_untangling.sweeps > 0) j["group_untangling"] = untangle_json(r.group_untangling);
   j["timings_seconds"] = r.timings;
   return j.dump(2);
 }

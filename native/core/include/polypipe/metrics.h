@@ -14,6 +14,7 @@
 //                                                      an isometry up to one scale)
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <vector>
 
@@ -147,6 +148,8 @@ QuadQualityResult quad_quality(const QuadMesh& mesh);
 // Smallest scaled Jacobian over the four corners of quad q (negative:
 // inverted; 0 for a degenerate quad), as quad_quality counts it.
 double quad_min_scaled_jacobian(const QuadMesh& mesh, Eigen::Index q);
+// Same for a quad given by its four corner positions, in order.
+double quad_min_scaled_jacobian(const std::array<Eigen::Vector3d, 4>& corners);
 
 // -------------------------------------------------------------- validity --
 

@@ -15,6 +15,7 @@
 #include "polypipe/polypipe.h"
 #include "polypipe/progress.h"
 #include "polypipe/resample.h"
+#include "polypipe/untangle.h"
 
 namespace polypipe {
 
@@ -24,6 +25,7 @@ struct QuadrangulateOptions {
   ParameterizeOptions parameterize;
   ResampleOptions resample;
   FairingOptions fairing;
+  UntangleOptions untangle;
   bool compute_metrics = true;
   SurfaceDistanceOptions distance;
 };
@@ -45,6 +47,8 @@ struct QuadrangulationResult {
   Eigen::VectorXi edge_segments;  // #E  segments per poly-pipe edge
   ResampledMesh quads;             // sampled, then faired on the surface
   FairingResult fairing;
+  UntangleResult untangling;        // the model's own quads
+  UntangleResult group_untangling;  // in a group, again with the half-way blends (untangle.h)
   QualityReport metrics;           // filled when compute_metrics
   std::map<std::string, double> timings;  // seconds per stage
 };
@@ -55,7 +59,8 @@ QuadrangulationResult quadrangulate(const ModelInput& model,
 
 // All models share the reference's poly-pipe structure and one set of chord
 // segment counts (from the models' mean edge lengths), so every output has
-// the same quads.
+// the same quads. After each model's own untangling, the group is untangled
+// with the half-way blends of every pair of models (untangle_compatible).
 std::vector<QuadrangulationResult> quadrangulate_compatible(
     const std::vector<ModelInput>& models, int reference,
     const QuadrangulateOptions& options = {}, const Progress& progress = {});

@@ -1,0 +1,69 @@
+// Untangling the inverted quads that sampling and fairing leave, on the input
+// surface. Each vertex of a quad whose scaled Jacobian is below a target moves
+// to where the smallest scaled Jacobian of its quads is largest: the local
+// max-min of optimization-based untangling (Freitag, Plassmann 2000, "Local
+// optimization-based simplicial mesh untangling and improvement"), searched
+// without derivatives by a compass search in the surface's tangent plane
+// (Kolda, Lewis, Torczon 2003, "Optimization by direct search"), every trial
+// point put back onto the closest surface point. The max-min is not smooth
+// and folded quads on a crease have no useful gradient; a compass search
+// needs neither.
+//
+// For a compatible group the same search runs on each model with its half-way
+// blends with the others in the objective (each model brought onto the
+// reference by its best similarity, as the add-on's morph object does), so the
+// linear morph at 0.5 gets no inverted quad either.
+#pragma once
+
+#include <vector>
+
+#include "polypipe/mesh.h"
+#include "polypipe/surface.h"
+
+namespace polypipe {
+
+struct UntangleOptions {
+  int iterations = 20;  // Gauss-Seidel sweeps over the vertices of poor quads (0: off)
+  // Quads with scaled Jacobian below this are worked on: above 0, so an
+  // untangled quad keeps a margin (a blend with another model, or Blender's
+  // single-precision copy, does not flip it back).
+  double target = 0.2;
+  // How far, in units of its mean edge length, a vertex's quads may pass from
+  // where the vertex was before untangling (fidelity: it may not slide off a
+  // finger tip).
+  double sample_drift = 0.5;
+  int directions = 8;    // compass directions in the tangent plane
+  int step_levels = 6;   // trial steps 1/2, 1/4, ... of the vertex's mean edge length
+};
+
+struct UntangleResult {
+  int sweeps = 0;
+  long moves = 0;             // accepted vertex moves
+  int poor_before = 0;        // quads below the target (in the mesh or a blend) before
+  int poor_after = 0;
+  double worst_before = 1.0;  // smallest scaled Jacobian over the mesh and its blends
+  double worst_after = 1.0;
+};
+
+// Moves the vertices of `mesh` (not those with fixed[v] != 0, #V) along
+// `surface` so that the smallest scaled Jacobian of each poor quad rises. A
+// move is kept only if it raises the smallest scaled Jacobian of the vertex's
+// quads and does not invert more of them: the mesh's minimum never decreases
+// and neither does the number of quads that are not inverted. Quads of `blend_with` (meshes
+// of the same quads, in this mesh's frame) count through the half-way blend
+// 0.5 (mesh + other) as well. Connectivity is unchanged; deterministic.
+UntangleResult untangle_quad_mesh(const SurfaceQuery& surface, QuadMesh& mesh, const std::vector<char>& fixed,
+                                  const UntangleOptions& options = {},
+                                  const std::vector<RowMatrix3d>& blend_with = {});
+
+// The group version: `meshes` share their quads (compatible), `surfaces[i]`
+// is model i's input surface. Each model in turn is untangled with its
+// half-way blends with all the others, each shape brought onto
+// meshes[reference] by its least-squares similarity (Umeyama 1991). One
+// result per model.
+std::vector<UntangleResult> untangle_compatible(const std::vector<const SurfaceQuery*>& surfaces,
+                                                std::vector<QuadMesh*>& meshes, int reference,
+                                                const std::vector<char>& fixed,
+                                                const UntangleOptions& options = {});
+
+}  // namespace polypipe

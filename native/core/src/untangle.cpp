@@ -1,0 +1,272 @@
+#include "polypipe/untangle.h"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <string>
+
+#include <Eigen/Geometry>
+
+#include "polypipe/errors.h"
+#include "polypipe/metrics.h"
+#include "quad_neighbourhood.h"
+
+namespace polypipe {
+
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+// Smallest rise of the worst scaled Jacobian that counts as progress (keeps
+// the search finite and its result independent of rounding noise).
+constexpr double kMinGain = 1e-6;
+// Accepted moves per step length before the step is halved anyway.
+constexpr int kMovesPerLevel = 8;
+
+// The worst scaled Jacobian about a vertex, and how many of its quads are inverted.
+struct Score {
+  double worst = 1.0;
+  int inverted = 0;
+};
+
+// A move must not invert more quads, and must raise the worst one.
+bool better(const Score& a, const Score& b) { return a.inverted <= b.inverted && a.worst > b.worst + kMinGain; }
+
+class Untangler {
+ public:
+  Untangler(const SurfaceQuery& surface, QuadMesh& mesh, const std::vector<char>& fixed, const UntangleOptions& o,
+            const std::vector<RowMatrix3d>& blend_with)
+      : surface_(surface), mesh_(mesh), fixed_(fixed), options_(o), blend_with_(blend_with),
+        quads_(detail::quads_of_vertices(mesh)), anchors_(mesh.V) {}
+
+  // Scaled Jacobian of quad q: the worst of the mesh's and its blends'.
+  double quality(int q) const {
+    std::array<Eigen::Vector3d, 4> p, blend;
+    for (int k = 0; k < 4; ++k) p[k] = mesh_.V.row(mesh_.Q(q, k)).transpose();
+    double worst = quad_min_scaled_jacobian(p);
+    for (const RowMatrix3d& other : blend_with_) {
+      for (int k = 0; k < 4; ++k) blend[k] = 0.5 * (p[k] + other.row(mesh_.Q(q, k)).transpose());
+      worst = std::min(worst, quad_min_scaled_jacobian(blend));
+    }
+    return worst;
+  }
+
+  // Accepted moves in one Gauss-Seidel sweep: each vertex of a poor quad on
+  // its own, then each quad still poor as a whole (a quad folded over a
+  // crease narrower than itself is stuck for every single-vertex move, its
+  // neighbours having room: shifting all its corners together frees it).
+  long sweep() {
+    long moves = 0;
+    for (Eigen::Index v = 0; v < mesh_.V.rows(); ++v)
+      if (!fixed_[v] && !quads_[v].empty()) moves += improve({static_cast<int>(v)});
+    for (Eigen::Index q = 0; q < mesh_.Q.rows(); ++q) {
+      if (quality(static_cast<int>(q)) >= options_.target) continue;
+      std::vector<int> free;
+      for (int k = 0; k < 4; ++k)
+        if (!fixed_[mesh_.Q(q, k)]) free.push_back(mesh_.Q(q, k));
+      if (free.size() > 1) moves += improve(free);
+      for (int k = 0; k < 4; ++k) {
+        const int a = mesh_.Q(q, k), b = mesh_.Q(q, (k + 1) % 4);
+        if (!fixed_[a] && !fixed_[b]) moves += improve({a, b});
+      }
+    }
+    return moves;
+  }
+
+ private:
+  // The quads that use any of `vertices`, each once.
+  std::vector<int> quads_of(const std::vector<int>& vertices) const {
+    std::vector<int> quads;
+    for (int v : vertices) quads.insert(quads.end(), quads_[v].begin(), quads_[v].end());
+    std::sort(quads.begin(), quads.end());
+    quads.erase(std::unique(quads.begin(), quads.end()), quads.end());
+    return quads;
+  }
+
+  Score score(const std::vector<int>& quads) const {
+    Score s;
+    for (int q : quads) {
+      const double j = quality(q);
+      s.worst = std::min(s.worst, j);
+      s.inverted += j < 0;
+    }
+    return s;
+  }
+
+  // Whether each of `vertices` has its quads within reach of its anchor.
+  bool near_anchors(const std::vector<int>& vertices) const {
+    for (int v : vertices)
+      if (detail::distance_to_quads(mesh_, quads_[v], anchors_.row(v)) >
+          options_.sample_drift * detail::mean_edge_length(mesh_, v, quads_[v]))
+        return false;
+    return true;
+  }
+
+  // Mean of v's edge neighbours: where smoothing would put it. Over a fold
+  // narrower than a quad it lies inside the surface, and its closest surface
+  // point brings a vertex that slipped to the far side of a thin part back.
+  Eigen::Vector3d neighbour_mean(int v) const {
+    Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+    int count = 0;
+    for (int q : quads_[v])
+      for (int k = 0; k < 4; ++k)
+        if (mesh_.Q(q, k) == v) {
+          sum += mesh_.V.row(mesh_.Q(q, (k + 1) % 4)).transpose() + mesh_.V.row(mesh_.Q(q, (k + 3) % 4)).transpose();
+          count += 2;
+        }
+    return sum / count;
+  }
+
+  // Where v would make its worst quad a parallelogram with the other three
+  // corners: the shape a folded quad is to be opened towards.
+  Eigen::Vector3d parallelogram_corner(int v) const {
+    int worst = quads_[v][0];
+    for (int q : quads_[v])
+      if (quality(q) < quality(worst)) worst = q;
+    int k = 0;
+    while (mesh_.Q(worst, k) != v) ++k;
+    const auto at = [&](int i) { return Eigen::Vector3d(mesh_.V.row(mesh_.Q(worst, (k + i) % 4)).transpose()); };
+    return at(1) + at(3) - at(2);
+  }
+
+  // Search while the vertices' quads are poor: trial moves are `directions`
+  // steps of all of `vertices` together in their mean tangent plane (a
+  // compass search) and the step towards each vertex's neighbour mean, each
+  // point then put onto the surface; the best is kept if it is better, else
+  // the step is halved.
+  long improve(const std::vector<int>& vertices) {
+    const std::vector<int> quads = quads_of(vertices);
+    Score current = score(quads);
+    if (current.worst >= options_.target) return 0;
+    double edge = 0;
+    for (int v : vertices) edge += detail::mean_edge_length(mesh_, v, quads_[v]) / vertices.size();
+    std::vector<Eigen::Vector3d> x(vertices.size()), trial(vertices.size()), best_positions;
+    const auto place = [&](const std::vector<Eigen::Vector3d>& p) {
+      for (size_t i = 0; i < vertices.size(); ++i) mesh_.V.row(vertices[i]) = p[i].transpose();
+    };
+    Score best;
+    const auto try_positions = [&] {
+      place(trial);
+      const Score s = score(quads);
+      if (better(s, best) && near_anchors(vertices)) {
+        best = s;
+        best_positions = trial;
+      }
+    };
+    long moves = 0;
+    double step = 0.5 * edge, fraction = 1.0;
+    for (int level = 0; level < options_.step_levels && current.worst < options_.target;
+         ++level, step *= 0.5, fraction *= 0.5) {
+      for (int tries = 0; tries < kMovesPerLevel && current.worst < options_.target; ++tries) {
+        Eigen::Vector3d n = Eigen::Vector3d::Zero();
+        for (size_t i = 0; i < vertices.size(); ++i) {
+          x[i] = mesh_.V.row(vertices[i]).transpose();
+          n += surface_.face_normal(surface_.closest_point(x[i]).face);
+        }
+        if (n.norm() == 0) return moves;
+        n.normalize();
+        const Eigen::Vector3d e1 = n.unitOrthogonal(), e2 = n.cross(e1);
+        best = current;
+        best_positions = x;
+        for (int k = 0; k < options_.directions; ++k) {
+          const double a = 2 * kPi * k / options_.directions;
+          const Eigen::Vector3d d = step * (std::cos(a) * e1 + std::sin(a) * e2);
+          for (size_t i = 0; i < x.size(); ++i) trial[i] = surface_.closest_point(x[i] + d).position;
+          try_positions();
+        }
+        place(x);
+        for (size_t i = 0; i < x.size(); ++i)
+          trial[i] = surface_.closest_point(x[i] + fraction * (neighbour_mean(vertices[i]) - x[i])).position;
+        try_positions();
+        place(x);
+        for (size_t i = 0; i < x.size(); ++i)
+          trial[i] = surface_.closest_point(x[i] + fraction * (parallelogram_corner(vertices[i]) - x[i])).position;
+        try_positions();
+        place(best_positions);
+        if (best_positions == x) break;
+        current = best;
+        ++moves;
+      }
+    }
+    return moves;
+  }
+
+  const SurfaceQuery& surface_;
+  QuadMesh& mesh_;
+  const std::vector<char>& fixed_;
+  const UntangleOptions& options_;
+  const std::vector<RowMatrix3d>& blend_with_;
+  const std::vector<std::vector<int>> quads_;
+  const RowMatrix3d anchors_;  // #V  positions before untangling
+};
+
+// Quads below the target and the worst quality over all quads.
+void tally(const Untangler& u, const QuadMesh& mesh, double target, int& poor, double& worst) {
+  poor = 0;
+  worst = 1.0;
+  for (Eigen::Index q = 0; q < mesh.Q.rows(); ++q) {
+    const double j = u.quality(static_cast<int>(q));
+    poor += j < target;
+    worst = std::min(worst, j);
+  }
+}
+
+void check_options(const UntangleOptions& o) {
+  if (o.iterations < 0 || o.directions < 3 || o.step_levels < 1 || !(o.sample_drift >= 0) || !(o.target <= 1))
+    throw Error("untangling: iterations >= 0, directions >= 3, step_levels >= 1, sample_drift >= 0 and "
+                "target <= 1 are needed");
+}
+
+// Points of `mesh` under the 4x4 similarity M.
+RowMatrix3d transformed(const Eigen::Matrix4d& M, const RowMatrix3d& V) {
+  return ((V * M.topLeftCorner<3, 3>().transpose()).rowwise() + M.topRightCorner<3, 1>().transpose()).eval();
+}
+
+}  // namespace
+
+UntangleResult untangle_quad_mesh(const SurfaceQuery& surface, QuadMesh& mesh, const std::vector<char>& fixed,
+                                  const UntangleOptions& options, const std::vector<RowMatrix3d>& blend_with) {
+  if (static_cast<Eigen::Index>(fixed.size()) != mesh.V.rows())
+    throw Error("untangling: " + std::to_string(fixed.size()) + " fixed flags for " +
+                std::to_string(mesh.V.rows()) + " vertices");
+  for (const RowMatrix3d& other : blend_with)
+    if (other.rows() != mesh.V.rows())
+      throw Error("untangling: a blended mesh has " + std::to_string(other.rows()) + " vertices, not " +
+                  std::to_string(mesh.V.rows()));
+  check_options(options);
+  Untangler untangler(surface, mesh, fixed, options, blend_with);
+  UntangleResult r;
+  tally(untangler, mesh, options.target, r.poor_before, r.worst_before);
+  while (r.sweeps < options.iterations) {
+    ++r.sweeps;
+    const long moves = untangler.sweep();
+    r.moves += moves;
+    if (moves == 0) break;
+  }
+  tally(untangler, mesh, options.target, r.poor_after, r.worst_after);
+  return r;
+}
+
+std::vector<UntangleResult> untangle_compatible(const std::vector<const SurfaceQuery*>& surfaces,
+                                                std::vector<QuadMesh*>& meshes, int reference,
+                                                const std::vector<char>& fixed, const UntangleOptions& options) {
+  const size_t n = meshes.size();
+  if (surfaces.size() != n || reference < 0 || static_cast<size_t>(reference) >= n)
+    throw Error("untangling: " + std::to_string(surfaces.size()) + " surfaces for " + std::to_string(n) +
+                " meshes, reference " + std::to_string(reference));
+  for (const QuadMesh* m : meshes)
+    if (m->Q != meshes[reference]->Q) throw Error("untangling: the group's meshes do not share their quads");
+  std::vector<UntangleResult> results(n);
+  for (size_t i = 0; i < n; ++i) {
+    // Alignments again for each model: the moves before change them a little.
+    std::vector<Eigen::Matrix4d> onto_reference(n);
+    for (size_t k = 0; k < n; ++k)
+      onto_reference[k] = Eigen::umeyama(meshes[k]->V.transpose(), meshes[reference]->V.transpose(), true);
+    std::vector<RowMatrix3d> blend_with;
+    for (size_t j = 0; j < n; ++j)
+      if (j != i) blend_with.push_back(transformed(onto_reference[i].inverse() * onto_reference[j], meshes[j]->V));
+    results[i] = untangle_quad_mesh(*surfaces[i], *meshes[i], fixed, options, blend_with);
+  }
+  return results;
+}
+
+}  // namespace polypipe

@@ -1,0 +1,158 @@
+#include <gtest/gtest.h>
+
+#include <vector>
+
+#include "polypipe/errors.h"
+#include "polypipe/metrics.h"
+#include "polypipe/pipeline.h"
+#include "polypipe/surface.h"
+#include "polypipe/untangle.h"
+#include "test_data.h"
+
+namespace polypipe {
+namespace {
+
+// An n by n grid of unit quads in the plane z = 0 with its boundary fixed,
+// over a plane of two triangles.
+struct PlanarGrid {
+  QuadMesh quads;
+  TriMesh plane;
+  std::vector<char> fixed;
+  int n = 0;
+  int id(int i, int j) const { return j * (n + 1) + i; }
+};
+
+PlanarGrid planar_grid(int n) {
+  PlanarGrid g;
+  g.n = n;
+  g.quads.V.resize((n + 1) * (n + 1), 3);
+  g.fixed.assign((n + 1) * (n + 1), 0);
+  for (int j = 0; j <= n; ++j)
+    for (int i = 0; i <= n; ++i) {
+      g.quads.V.row(g.id(i, j)) << i, j, 0;
+      g.fixed[g.id(i, j)] = i == 0 || j == 0 || i == n || j == n;
+    }
+  g.quads.Q.resize(n * n, 4);
+  for (int j = 0; j < n; ++j)
+    for (int i = 0; i < n; ++i) g.quads.Q.row(j * n + i) << g.id(i, j), g.id(i + 1, j), g.id(i + 1, j + 1), g.id(i, j + 1);
+  g.plane.V.resize(4, 3);
+  g.plane.V << -1, -1, 0, n + 1, -1, 0, n + 1, n + 1, 0, -1, n + 1, 0;
+  g.plane.F.resize(2, 3);
+  g.plane.F << 0, 1, 2, 0, 2, 3;
+  return g;
+}
+
+TEST(Untangle, FoldedGridInThePlane) {
+  PlanarGrid g = planar_grid(6);
+  // Two neighbours pushed past each other's diagonal neighbours: darts and folds.
+  g.quads.V.row(g.id(2, 2)) << 3.4, 3.3, 0;
+  g.quads.V.row(g.id(3, 2)) << 2.2, 2.9, 0;
+  const QuadQualityResult before = quad_quality(g.quads);
+  ASSERT_GT(before.inverted_quads, 2);
+  const QuadMesh start = g.quads;
+  const SurfaceQuery plane(g.plane);
+  UntangleOptions o;
+  o.sample_drift = 10;  // about untangling here, not about staying near the samples
+  const UntangleResult r = untangle_quad_mesh(plane, g.quads, g.fixed, o);
+  const QuadQualityResult after = quad_quality(g.quads);
+  EXPECT_GT(r.moves, 0);
+  EXPECT_EQ(after.inverted_quads, 0);
+  EXPECT_GE(after.min_scaled_jacobian, o.target);
+  EXPECT_EQ(r.poor_after, 0);
+  EXPECT_LT(r.worst_before, 0);
+  EXPECT_NEAR(r.worst_after, after.min_scaled_jacobian, 1e-12);
+  EXPECT_EQ(g.quads.Q, start.Q);
+  for (Eigen::Index v = 0; v < g.quads.V.rows(); ++v) {
+    EXPECT_NEAR(g.quads.V(v, 2), 0.0, 1e-12) << "vertex " << v << " left the plane";
+    if (g.fixed[v]) EXPECT_EQ(g.quads.V.row(v), start.V.row(v)) << "fixed vertex " << v << " moved";
+  }
+  // Deterministic: the same input gives the same vertices.
+  QuadMesh again = start;
+  untangle_quad_mesh(plane, again, g.fixed, o);
+  EXPECT_EQ(again.V, g.quads.V);
+}
+
+TEST(Untangle, LeavesGoodQuadsAlone) {
+  PlanarGrid g = planar_grid(5);
+  g.quads.V.row(g.id(2, 2)) << 2.2, 1.9, 0;  // a little off, still well above the target
+  const QuadMesh start = g.quads;
+  const SurfaceQuery plane(g.plane);
+  const UntangleResult r = untangle_quad_mesh(plane, g.quads, g.fixed);
+  EXPECT_EQ(r.moves, 0);
+  EXPECT_EQ(g.quads.V, start.V);
+}
+
+// The half-way blend with another mesh of the same quads counts too: here
+// the other one's vertex sits far past its diagonal neighbour, so the blend
+// folds while this mesh alone is a perfect grid.
+TEST(Untangle, HalfWayBlendIsUntangledAsWell) {
+  PlanarGrid g = planar_grid(6);
+  RowMatrix3d other = g.quads.V;
+  other.row(g.id(3, 3)) << 4.6, 4.5, 0;
+  const SurfaceQuery plane(g.plane);
+  const auto blend_inverted = [&] {
+    QuadMesh half = g.quads;
+    half.V = 0.5 * (g.quads.V + other);
+    return quad_quality(half).inverted_quads;
+  };
+  ASSERT_GT(blend_inverted(), 0);
+  ASSERT_EQ(quad_quality(g.quads).inverted_quads, 0);
+  UntangleOptions o;
+  o.sample_drift = 10;
+  const UntangleResult r = untangle_quad_mesh(plane, g.quads, g.fixed, o, {other});
+  EXPECT_LT(r.worst_before, 0);
+  EXPECT_GT(r.worst_after, 0);
+  EXPECT_EQ(blend_inverted(), 0);
+  EXPECT_EQ(quad_quality(g.quads).inverted_quads, 0);
+  // Without the blend in the objective nothing would move.
+  QuadMesh alone = planar_grid(6).quads;
+  EXPECT_EQ(untangle_quad_mesh(plane, alone, g.fixed, o).moves, 0);
+}
+
+TEST(Untangle, RejectsBadArguments) {
+  PlanarGrid g = planar_grid(2);
+  const SurfaceQuery plane(g.plane);
+  EXPECT_THROW(untangle_quad_mesh(plane, g.quads, std::vector<char>(3, 0)), Error);
+  EXPECT_THROW(untangle_quad_mesh(plane, g.quads, g.fixed, {}, {RowMatrix3d::Zero(2, 3)}), Error);
+  UntangleOptions o;
+  o.directions = 2;
+  EXPECT_THROW(untangle_quad_mesh(plane, g.quads, g.fixed, o), Error);
+}
+
+// CGAL's man at 8000 quads, where fairing leaves about fifty inverted quads
+// (fingers of the open hand, armpit, toes): untangling removes all of them,
+// never lowers the minimum scaled Jacobian, keeps the poly-pipe corners and
+// costs no fidelity beyond sampling noise.
+TEST(Untangle, ManAt8000QuadsHasNoInvertedQuads) {
+  const ModelInput model = testing::fixture_model("man", "man.json");
+  QuadrangulateOptions options;
+  options.distance.samples = 100000;
+  options.untangle.iterations = 0;
+  QuadrangulationResult r = quadrangulate(model, options);
+  const QualityReport before = r.metrics;
+  ASSERT_GT(before.quads.inverted_quads, 10);  // else this test no longer tests anything
+  const QuadMesh faired = r.quads.mesh;
+
+  const Eigen::Index corners = r.partition.corner_vertex.size();
+  std::vector<char> fixed(faired.V.rows(), 0);
+  std::fill_n(fixed.begin(), corners, 1);
+  const UntangleResult u = untangle_quad_mesh(*r.polypipe.surface, r.quads.mesh, fixed);
+  const QualityReport after = measure(model.mesh, r, options.distance);
+
+  EXPECT_EQ(after.quads.inverted_quads, 0);
+  EXPECT_TRUE(after.validity.valid());
+  EXPECT_GE(after.quads.min_scaled_jacobian, before.quads.min_scaled_jacobian);
+  EXPECT_GE(u.worst_after, u.worst_before);
+  EXPECT_LE(after.distance.hausdorff_relative, 1.02 * before.distance.hausdorff_relative);
+  EXPECT_LE(after.distance.rms_relative, 1.02 * before.distance.rms_relative);
+  EXPECT_EQ(r.quads.mesh.Q, faired.Q);
+  EXPECT_EQ(r.quads.mesh.V.topRows(corners), faired.V.topRows(corners));
+  // Moved vertices are on the input surface (the samples themselves sit on the partition's refined copy).
+  const double diagonal = bounding_box_diagonal(model.mesh.V);
+  for (Eigen::Index v = 0; v < faired.V.rows(); ++v)
+    if (faired.V.row(v) != r.quads.mesh.V.row(v))
+      EXPECT_LT(r.polypipe.surface->closest_point(r.quads.mesh.V.row(v).transpose()).distance, 1e-9 * diagonal) << v;
+}
+
+}  // namespace
+}  // namespace polypipe
