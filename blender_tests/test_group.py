@@ -1,6 +1,6 @@
 """Quadrangulate Group on real CGAL models of one kind (the humanoid group man/armadillo/homer; see
 helpers.GROUP_FOLDERS for why not yet the five quadrupeds): identical face arrays, one shape key per
-model on the morph object, each key at 1 reproducing its model's quad mesh, the morph at 0.5 adding no
+model on the morph object, each key at 1 reproducing its model's quad mesh, the morph at 0.5 with no
 inverted quad, the keyframed sequence, skin weights transferred from the reference (Blender's automatic
 weights) deforming the morph object with the reference armature, sources byte-identical, settings saved
 with the .blend; errors name the model and bone."""
@@ -19,10 +19,6 @@ import helpers
 FAST = {"target_quads": 2000, "smoothing_iterations": 5, "distance_samples": 20000}
 FRAMES = (1, 41)
 POSED_BONE_ANGLE = 0.6   # radians
-# Fraction of quads the half-way morph may newly invert (see the test). Fairing (docs/quadrangulation.md)
-# took the inputs from 15 + 28 to 3 + 5 inverted quads of 2000, but moves each model's vertices on its own
-# at hands and feet, where the two meshes correspond least: 15 new in the blend, up from 7.
-NEW_INVERTED_MAX = 0.01
 
 
 def _faces(me):
@@ -186,23 +182,25 @@ class TestGroupRun(unittest.TestCase):
             type(self).morph = self.group.morph_object(bpy.context, self.quads, self.reference, armature=arm)
             self.group.animate_morph(self.morph, *FRAMES)
 
-    def test_half_way_morph_adds_few_inverted_quads(self):
+    def test_half_way_morph_has_no_inverted_quads(self):
         """The morph at 0.5 (aligned shapes, as the sequence shows it) between the reference and another
-        model.  Not yet zero: a linear blend folds a few quads where the two quad meshes differ most --
-        at hands and feet, where the skeletons have no finger bones (issue #3's open fidelity problem),
-        and near hinges in concave regions.  Bound: at most NEW_INVERTED_MAX of the quads inverted that
-        neither model has inverted; the count and the bones they lie near are printed."""
+        model has no inverted quad (issue #4), nor has either model: the core untangles each model's quads
+        and then each model again with its half-way blends with the others (docs/quadrangulation.md,
+        *Untangling*).  The counts and the bones any inverted quads lie near are printed."""
         other = 0 if self.reference != 0 else 1
         blocks = self.morph.data.shape_keys.key_blocks
         A = self.bridge.mesh_vertices(blocks[0])          # the reference (basis)
         B = self.bridge.mesh_vertices(blocks[self.names[other]])
         Q = _faces(self.quads[0].data)[1].reshape(-1, 4)
         sj = [self.engine.quad_quality(V, Q)["per_quad_scaled_jacobian"] for V in (A, B, 0.5 * (A + B))]
-        new = np.flatnonzero((sj[2] < 0) & (sj[0] >= 0) & (sj[1] >= 0))
-        print("test_group: inverted quads %s %d, %s %d, half-way morph %d: %d new of %d, near bones %s"
-              % (self.names[self.reference], int((sj[0] < 0).sum()), self.names[other], int((sj[1] < 0).sum()),
-                 int((sj[2] < 0).sum()), len(new), len(Q), self._nearest_bones(A[Q[new]].mean(axis=1))))
-        self.assertLessEqual(len(new), NEW_INVERTED_MAX * len(Q))
+        bad = np.flatnonzero(sj[2] < 0)
+        print("test_group: inverted quads %s %d, %s %d, half-way morph %d of %d (min scaled Jacobian %.3f), "
+              "near bones %s" % (self.names[self.reference], int((sj[0] < 0).sum()), self.names[other],
+                                 int((sj[1] < 0).sum()), len(bad), len(Q), float(sj[2].min()),
+                                 self._nearest_bones(A[Q[bad]].mean(axis=1))))
+        self.assertEqual(int((sj[0] < 0).sum()), 0)
+        self.assertEqual(int((sj[1] < 0).sum()), 0)
+        self.assertEqual(len(bad), 0)
 
     def _nearest_bones(self, points):
         """For points in the reference's frame: the name of the nearest bone of its armature."""

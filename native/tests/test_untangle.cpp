@@ -44,9 +44,10 @@ PlanarGrid planar_grid(int n) {
 
 TEST(Untangle, FoldedGridInThePlane) {
   PlanarGrid g = planar_grid(6);
-  // Two neighbours pushed past each other's diagonal neighbours: darts and folds.
+  // Three vertices pushed past their diagonal neighbours: darts and folds.
   g.quads.V.row(g.id(2, 2)) << 3.4, 3.3, 0;
-  g.quads.V.row(g.id(3, 2)) << 2.2, 2.9, 0;
+  g.quads.V.row(g.id(3, 2)) << 3.2, 2.1, 0;
+  g.quads.V.row(g.id(3, 4)) << 3.5, 3.4, 0;
   const QuadQualityResult before = quad_quality(g.quads);
   ASSERT_GT(before.inverted_quads, 2);
   const QuadMesh start = g.quads;

@@ -18,18 +18,25 @@ namespace {
 constexpr double kPi = 3.14159265358979323846;
 // Smallest rise of the worst scaled Jacobian that counts as progress (keeps
 // the search finite and its result independent of rounding noise).
-constexpr double kMinGain = 1e-6;
+constexpr double kMinGain = 1e-3;
 // Accepted moves per step length before the step is halved anyway.
 constexpr int kMovesPerLevel = 8;
 
-// The worst scaled Jacobian about a vertex, and how many of its quads are inverted.
+// The worst scaled Jacobian about the moved vertices, how many of their
+// quads are inverted, and by how much in all they fall short of the target.
 struct Score {
   double worst = 1.0;
   int inverted = 0;
+  double shortfall = 0.0;
 };
 
-// A move must not invert more quads, and must raise the worst one.
-bool better(const Score& a, const Score& b) { return a.inverted <= b.inverted && a.worst > b.worst + kMinGain; }
+// A move must not invert more quads nor lower the worst one, and must raise
+// the worst one or, failing that, the others below the target: two poor
+// quads side by side tie on the worst, and neither would move first.
+bool better(const Score& a, const Score& b) {
+  return a.inverted <= b.inverted && a.worst >= b.worst &&
+         (a.worst > b.worst + kMinGain || a.shortfall < b.shortfall - kMinGain);
+}
 
 class Untangler {
  public:
@@ -88,6 +95,7 @@ class Untangler {
       const double j = quality(q);
       s.worst = std::min(s.worst, j);
       s.inverted += j < 0;
+      s.shortfall += std::max(0.0, options_.target - j);
     }
     return s;
   }
@@ -99,6 +107,22 @@ class Untangler {
           options_.sample_drift * detail::mean_edge_length(mesh_, v, quads_[v]))
         return false;
     return true;
+  }
+
+  // How far `quads` pass from the surface: the largest distance of a quad's
+  // centre or edge midpoint to its closest surface point.
+  double deviation(const std::vector<int>& quads) const {
+    double worst = 0;
+    for (int q : quads) {
+      Eigen::Vector3d centre = Eigen::Vector3d::Zero();
+      for (int k = 0; k < 4; ++k) {
+        const Eigen::Vector3d a = mesh_.V.row(mesh_.Q(q, k)), b = mesh_.V.row(mesh_.Q(q, (k + 1) % 4));
+        centre += a / 4;
+        worst = std::max(worst, surface_.closest_point(0.5 * (a + b)).distance);
+      }
+      worst = std::max(worst, surface_.closest_point(centre).distance);
+    }
+    return worst;
   }
 
   // Mean of v's edge neighbours: where smoothing would put it. Over a fold
@@ -143,11 +167,14 @@ class Untangler {
     const auto place = [&](const std::vector<Eigen::Vector3d>& p) {
       for (size_t i = 0; i < vertices.size(); ++i) mesh_.V.row(vertices[i]) = p[i].transpose();
     };
+    // Fidelity: the quads may not pass further from the surface than they
+    // did, or than a small fraction of an edge.
+    const double allowed = std::max(deviation(quads), options_.surface_gap * edge);
     Score best;
     const auto try_positions = [&] {
       place(trial);
       const Score s = score(quads);
-      if (better(s, best) && near_anchors(vertices)) {
+      if (better(s, best) && near_anchors(vertices) && deviation(quads) <= allowed) {
         best = s;
         best_positions = trial;
       }
@@ -211,9 +238,10 @@ void tally(const Untangler& u, const QuadMesh& mesh, double target, int& poor, d
 }
 
 void check_options(const UntangleOptions& o) {
-  if (o.iterations < 0 || o.directions < 3 || o.step_levels < 1 || !(o.sample_drift >= 0) || !(o.target <= 1))
-    throw Error("untangling: iterations >= 0, directions >= 3, step_levels >= 1, sample_drift >= 0 and "
-                "target <= 1 are needed");
+  if (o.iterations < 0 || o.directions < 3 || o.step_levels < 1 || !(o.sample_drift >= 0) ||
+      !(o.surface_gap >= 0) || !(o.target <= 1))
+    throw Error("untangling: iterations >= 0, directions >= 3, step_levels >= 1, sample_drift >= 0, "
+                "surface_gap >= 0 and target <= 1 are needed");
 }
 
 // Points of `mesh` under the 4x4 similarity M.

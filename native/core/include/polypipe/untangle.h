@@ -1,13 +1,17 @@
 // Untangling the inverted quads that sampling and fairing leave, on the input
-// surface. Each vertex of a quad whose scaled Jacobian is below a target moves
-// to where the smallest scaled Jacobian of its quads is largest: the local
+// surface. The vertices of a quad whose scaled Jacobian is below a target move
+// to where the smallest scaled Jacobian of their quads is largest: the local
 // max-min of optimization-based untangling (Freitag, Plassmann 2000, "Local
 // optimization-based simplicial mesh untangling and improvement"), searched
-// without derivatives by a compass search in the surface's tangent plane
-// (Kolda, Lewis, Torczon 2003, "Optimization by direct search"), every trial
-// point put back onto the closest surface point. The max-min is not smooth
-// and folded quads on a crease have no useful gradient; a compass search
-// needs neither.
+// without derivatives (the max-min is not smooth, and a quad folded over a
+// crease has no useful gradient) by a compass search in the surface's tangent
+// plane (Kolda, Lewis, Torczon 2003, "Optimization by direct search"), plus
+// two geometric trial points: the mean of the vertex's neighbours and the
+// corner that makes its worst quad a parallelogram. Every trial point is put
+// back onto the closest surface point. A vertex is moved alone, then, for
+// quads still poor, with the other free corners of the quad and with each
+// edge's other end: a quad wrapped over a finger narrower than itself has no
+// single-vertex move that helps, while its neighbours have room.
 //
 // For a compatible group the same search runs on each model with its half-way
 // blends with the others in the objective (each model brought onto the
@@ -32,6 +36,10 @@ struct UntangleOptions {
   // where the vertex was before untangling (fidelity: it may not slide off a
   // finger tip).
   double sample_drift = 0.5;
+  // Nor may its quads pass further from the surface (at their centres and
+  // edge midpoints) than before the move or than this many mean edge
+  // lengths: a quad opened across a crease must not bridge it.
+  double surface_gap = 0.05;
   int directions = 8;    // compass directions in the tangent plane
   int step_levels = 6;   // trial steps 1/2, 1/4, ... of the vertex's mean edge length
 };
