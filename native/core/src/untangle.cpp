@@ -15,7 +15,6 @@ namespace polypipe {
 
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 // Smallest rise of the worst scaled Jacobian that counts as progress (keeps
 // the search finite and its result independent of rounding noise).
 constexpr double kMinGain = 1e-3;
@@ -195,7 +194,7 @@ class Untangler {
         best = current;
         best_positions = x;
         for (int k = 0; k < options_.directions; ++k) {
-          const double a = 2 * kPi * k / options_.directions;
+          const double a = 2 * EIGEN_PI * k / options_.directions;
           const Eigen::Vector3d d = step * (std::cos(a) * e1 + std::sin(a) * e2);
           for (size_t i = 0; i < x.size(); ++i) trial[i] = surface_.closest_point(x[i] + d).position;
           try_positions();
