@@ -263,13 +263,19 @@ UntangleResult untangle_quad_mesh(const SurfaceQuery& surface, QuadMesh& mesh, c
   Untangler untangler(surface, mesh, fixed, options, blend_with);
   UntangleResult r;
   tally(untangler, mesh, options.target, r.poor_before, r.worst_before);
+  r.poor_after = r.poor_before;
+  r.worst_after = r.worst_before;
+  // Until a sweep neither lifts a quad above the target nor raises the worst:
+  // where the target cannot be reached (darts at a corner on a crease) the
+  // moves only shave the shortfall.
   while (r.sweeps < options.iterations) {
     ++r.sweeps;
-    const long moves = untangler.sweep();
-    r.moves += moves;
-    if (moves == 0) break;
+    r.moves += untangler.sweep();
+    const int poor_before = r.poor_after;
+    const double worst_before = r.worst_after;
+    tally(untangler, mesh, options.target, r.poor_after, r.worst_after);
+    if (r.poor_after >= poor_before && r.worst_after <= worst_before + kMinGain) break;
   }
-  tally(untangler, mesh, options.target, r.poor_after, r.worst_after);
   return r;
 }
 
