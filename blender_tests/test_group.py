@@ -1,7 +1,7 @@
 """Quadrangulate Group on real CGAL models of one kind (the humanoid group man/armadillo/homer; see
 helpers.GROUP_FOLDERS for why not yet the five quadrupeds): identical face arrays, one shape key per
 model on the morph object, each key at 1 reproducing its model's quad mesh, the morph at 0.5 with
-almost no inverted quad, the keyframed sequence, skin weights transferred from the reference (Blender's automatic
+no inverted quad, the keyframed sequence, skin weights transferred from the reference (Blender's automatic
 weights) deforming the morph object with the reference armature, sources byte-identical, settings saved
 with the .blend; errors name the model and bone."""
 
@@ -19,8 +19,6 @@ import helpers
 FAST = {"target_quads": 2000, "smoothing_iterations": 5, "distance_samples": 20000}
 FRAMES = (1, 41)
 POSED_BONE_ANGLE = 0.6   # radians
-# Fraction of quads that may be inverted in each model and in the half-way morph (see the test).
-INVERTED_MAX = 0.001
 
 
 def _faces(me):
@@ -184,13 +182,12 @@ class TestGroupRun(unittest.TestCase):
             type(self).morph = self.group.morph_object(bpy.context, self.quads, self.reference, armature=arm)
             self.group.animate_morph(self.morph, *FRAMES)
 
-    def test_half_way_morph_has_almost_no_inverted_quads(self):
+    def test_half_way_morph_has_no_inverted_quads(self):
         """The morph at 0.5 (aligned shapes, as the sequence shows it) between the reference and another
-        model, and both models: the core untangles each model's quads and then each model again with its
-        half-way blends with the others (docs/quadrangulation.md, *Untangling*).  Not yet zero (issue #4
-        asks for none): at this density one sliver stays folded on armadillo's foot, in the model and the
-        blend (was 11 newly inverted in the blend before untangling).  Bound: INVERTED_MAX of the quads,
-        in each model and in the blend; the counts and the bones they lie near are printed."""
+        model has no inverted quad (issue #4), nor has either model: the core untangles each model's quads
+        and then each model again with its half-way blends with the others (docs/quadrangulation.md,
+        *Untangling*; before it, 11 quads of 2008 were newly inverted in the blend).  The counts and the
+        bones any inverted quads lie near are printed."""
         other = 0 if self.reference != 0 else 1
         blocks = self.morph.data.shape_keys.key_blocks
         A = self.bridge.mesh_vertices(blocks[0])          # the reference (basis)
@@ -203,7 +200,7 @@ class TestGroupRun(unittest.TestCase):
                                  int((sj[1] < 0).sum()), len(bad), len(Q), float(sj[2].min()),
                                  self._nearest_bones(A[Q[bad]].mean(axis=1))))
         for values in sj:
-            self.assertLessEqual(int((values < 0).sum()), INVERTED_MAX * len(Q))
+            self.assertEqual(int((values < 0).sum()), 0)
 
     def _nearest_bones(self, points):
         """For points in the reference's frame: the name of the nearest bone of its armature."""

@@ -34,8 +34,9 @@ struct UntangleOptions {
   double target = 0.2;
   // How far, in units of its mean edge length, a vertex's quads may pass from
   // where the vertex was before untangling (fidelity: it may not slide off a
-  // finger tip).
-  double sample_drift = 0.5;
+  // finger or claw tip; with half an edge the humanoid group's armadillo at
+  // 2000 quads went from 3.6 % to 4.9 % Hausdorff).
+  double sample_drift = 0.1;
   // Nor may its quads pass further from the surface (at their centres and
   // edge midpoints) than before the move or than this many mean edge
   // lengths: a quad opened across a crease must not bridge it.
