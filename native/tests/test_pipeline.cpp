@@ -105,7 +105,8 @@ INSTANTIATE_TEST_SUITE_P(
         // 0.064 % at 8000 quads, 1.6 % and 0.095 % at 5000.
         ThinPartsCase{"camel", 6000, 0.02, 0.0012},
         // Claws and ear flaps 0.4 % thick: without their bones the hands and
-        // ear tips were 1.57 % away; 0.94 % and 0.093 % measured.
+        // ear tips were 1.57 % away; 1.03 % and 0.092 % measured (0.96 % before
+        // the untangling slides claw-tip vertices).
         ThinPartsCase{"armadillo", 8000, 0.011, 0.001}),
     [](const ::testing::TestParamInfo<ThinPartsCase>& info) { return std::string(info.param.model); });
 
