@@ -8,41 +8,14 @@
 #include "polypipe/metrics.h"
 #include "polypipe/pipeline.h"
 #include "polypipe/surface.h"
+#include "planar_grid.h"
 #include "test_data.h"
 
 namespace polypipe {
 namespace {
 
-// An n by n grid of unit quads in the plane z = 0, over a plane of two triangles.
-struct PlanarGrid {
-  QuadMesh quads;
-  TriMesh plane;
-  int n = 0;
-  int id(int i, int j) const { return j * (n + 1) + i; }
-};
-
-PlanarGrid planar_grid(int n) {
-  PlanarGrid g;
-  g.n = n;
-  g.quads.V.resize((n + 1) * (n + 1), 3);
-  for (int j = 0; j <= n; ++j)
-    for (int i = 0; i <= n; ++i) g.quads.V.row(g.id(i, j)) << i, j, 0;
-  g.quads.Q.resize(n * n, 4);
-  for (int j = 0; j < n; ++j)
-    for (int i = 0; i < n; ++i) g.quads.Q.row(j * n + i) << g.id(i, j), g.id(i + 1, j), g.id(i + 1, j + 1), g.id(i, j + 1);
-  g.plane.V.resize(4, 3);
-  g.plane.V << -1, -1, 0, n + 1, -1, 0, n + 1, n + 1, 0, -1, n + 1, 0;
-  g.plane.F.resize(2, 3);
-  g.plane.F << 0, 1, 2, 0, 2, 3;
-  return g;
-}
-
-std::vector<char> boundary_fixed(const PlanarGrid& g) {
-  std::vector<char> fixed(g.quads.V.rows(), 0);
-  for (int j = 0; j <= g.n; ++j)
-    for (int i = 0; i <= g.n; ++i) fixed[g.id(i, j)] = i == 0 || j == 0 || i == g.n || j == g.n;
-  return fixed;
-}
+using testing::planar_grid;
+using testing::PlanarGrid;
 
 TEST(Fair, UntanglesADartInThePlaneAndKeepsTheRest) {
   PlanarGrid g = planar_grid(6);
@@ -50,7 +23,7 @@ TEST(Fair, UntanglesADartInThePlaneAndKeepsTheRest) {
   g.quads.V.row(g.id(2, 2)) << 3.3, 3.2, 0;
   ASSERT_GT(quad_quality(g.quads).inverted_quads, 0);
   const QuadMesh before = g.quads;
-  const std::vector<char> fixed = boundary_fixed(g);
+  const std::vector<char>& fixed = g.fixed;
   const SurfaceQuery plane(g.plane);
   FairingOptions o;
   o.sample_drift = 10;  // this test is about untangling, not about keeping the samples
