@@ -174,8 +174,7 @@ QualityReport measure_quad_mesh(const TriMesh& input, const QuadMesh& quads, int
 
 QualityReport measure(const TriMesh& input, const QuadrangulationResult& r,
                       const SurfaceDistanceOptions& distance) {
-  QualityReport q = measure_quad_mesh(input, r.quads.mesh, r.polypipe.genus, distance,
-                                      r.polypipe.surface ? r.polypipe.surface.get() : nullptr);
+  QualityReport q = measure_quad_mesh(input, r.quads.mesh, r.polypipe.genus, distance, r.polypipe.surface.get());
   const SurfacePartition& p = r.partition;
   const HomeTriangles& home = r.home;
   const Eigen::Index count = static_cast<Eigen::Index>(home.size());

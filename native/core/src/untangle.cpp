@@ -143,8 +143,11 @@ class Untangler {
   // corners: the shape a folded quad is to be opened towards.
   Eigen::Vector3d parallelogram_corner(int v) const {
     int worst = quads_[v][0];
-    for (int q : quads_[v])
-      if (quality(q) < quality(worst)) worst = q;
+    double lowest = quality(worst);
+    for (int q : quads_[v]) {
+      const double j = quality(q);
+      if (j < lowest) worst = q, lowest = j;
+    }
     int k = 0;
     while (mesh_.Q(worst, k) != v) ++k;
     const auto at = [&](int i) { return Eigen::Vector3d(mesh_.V.row(mesh_.Q(worst, (k + i) % 4)).transpose()); };
