@@ -29,6 +29,13 @@ find_package(OpenMesh REQUIRED)
 find_package(CGAL REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(TBB REQUIRED)
+# SuiteSparse's KLU (Debian: libsuitesparse-dev, which ships no CMake package
+# before SuiteSparse 7): the sparse LU of the per-patch maps.
+find_path(KLU_INCLUDE_DIR klu.h PATH_SUFFIXES suitesparse REQUIRED)
+find_library(KLU_LIBRARY klu REQUIRED)
+add_library(SuiteSparse::KLU INTERFACE IMPORTED)
+target_include_directories(SuiteSparse::KLU INTERFACE ${KLU_INCLUDE_DIR})
+target_link_libraries(SuiteSparse::KLU INTERFACE ${KLU_LIBRARY})
 
 add_subdirectory(native/core)
 if(POLYPIPE_BUILD_CLI)

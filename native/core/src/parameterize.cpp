@@ -10,7 +10,7 @@
 #include <vector>
 
 #include <Eigen/SparseCore>
-#include <Eigen/SparseLU>
+#include <klu.h>
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
@@ -178,8 +178,13 @@ std::vector<Eigen::Triplet<double>> mean_value_weights(const SurfacePartition& p
 
 // uv of every local vertex: boundary fixed, each interior vertex the
 // weighted mean of its neighbours (one sparse solve, two right-hand sides).
-// The matrix has the same pattern for every divisor, so its fill-reducing
-// ordering and symbolic analysis are made once, by the first solve.
+// The matrix has the same pattern for every divisor: its column-compressed
+// structure, where each weight lands in it, the fill-reducing ordering (AMD)
+// and the pivot sequence are made once, by the first solve; the later ones
+// only refill the values and refactorize with KLU (SuiteSparse) along the
+// same pivots. The matrices are diagonally dominant by rows (the weights are
+// positive, each diagonal their sum), so the first pivots stay good; a
+// refactorization whose pivots come out poor is done again in full.
 class WeightedMapSolver {
  public:
   WeightedMapSolver(int q, const PatchDisk& disk, const std::vector<Eigen::Triplet<double>>& weights)
@@ -192,54 +197,111 @@ class WeightedMapSolver {
     }
     for (int v = 0; v < n; ++v)
       if (unknown_[v] != kFixed) unknown_[v] = num_unknowns_++;
+    make_pattern();
+    klu_defaults(&common_);
   }
+  ~WeightedMapSolver() {
+    if (numeric_) klu_free_numeric(&numeric_, &common_);
+    if (symbolic_) klu_free_symbolic(&symbolic_, &common_);
+  }
+  WeightedMapSolver(const WeightedMapSolver&) = delete;
+  WeightedMapSolver& operator=(const WeightedMapSolver&) = delete;
 
   //   divisor  #n  per-vertex factor dividing the weights of edges towards it (1: plain mean value)
   //   result   #n by 2
   RowMatrix2d solve(const Eigen::VectorXd& divisor) {
     RowMatrix2d uv = fixed_uv_;
     if (num_unknowns_ == 0) return uv;
-    std::vector<Eigen::Triplet<double>> entries;
-    entries.reserve(weights_.size() + num_unknowns_);
-    Eigen::MatrixXd rhs = Eigen::MatrixXd::Zero(num_unknowns_, 2);
-    std::vector<double> diagonal(num_unknowns_, 0.0);
-    for (const auto& t : weights_) {
+    std::fill(values_.begin(), values_.end(), 0.0);
+    rhs_.setZero(num_unknowns_, 2);
+    diagonal_.assign(num_unknowns_, 0.0);
+    for (size_t k = 0; k < weights_.size(); ++k) {
+      const auto& t = weights_[k];
       const int row = unknown_[t.row()];
       if (row < 0) continue;
       const double w = t.value() / divisor[t.col()];
-      diagonal[row] += w;
-      if (unknown_[t.col()] >= 0)
-        entries.emplace_back(row, unknown_[t.col()], -w);
+      diagonal_[row] += w;
+      if (slot_[k] >= 0)
+        values_[slot_[k]] -= w;
       else
-        rhs.row(row) += w * uv.row(t.col());
+        rhs_.row(row) += w * uv.row(t.col());
     }
     for (int r = 0; r < num_unknowns_; ++r) {
-      if (!(diagonal[r] > 0)) throw Error(patch_name(q_) + " has a vertex with no usable neighbours");
-      entries.emplace_back(r, r, diagonal[r]);
+      if (!(diagonal_[r] > 0)) throw Error(patch_name(q_) + " has a vertex with no usable neighbours");
+      values_[diagonal_slot_[r]] += diagonal_[r];
     }
-    Eigen::SparseMatrix<double> A(num_unknowns_, num_unknowns_);
-    A.setFromTriplets(entries.begin(), entries.end());
-    if (!analyzed_) lu_.analyzePattern(A);
-    analyzed_ = true;
-    lu_.factorize(A);
-    if (lu_.info() != Eigen::Success) throw Error(patch_name(q_) + ": mean-value system is singular");
-    const Eigen::MatrixXd x = lu_.solve(rhs);
-    if (lu_.info() != Eigen::Success || !x.allFinite())
+    factorize();
+    if (!klu_solve(symbolic_, numeric_, num_unknowns_, 2, rhs_.data(), &common_) || !rhs_.allFinite())
       throw Error(patch_name(q_) + ": mean-value system could not be solved");
     for (Eigen::Index v = 0; v < uv.rows(); ++v)
-      if (unknown_[v] >= 0) uv.row(v) = x.row(unknown_[v]);
+      if (unknown_[v] >= 0) uv.row(v) = rhs_.row(unknown_[v]);
     return uv;
   }
 
  private:
   static constexpr int kFixed = -1;
+
+  // The matrix's column-compressed pattern (sorted rows, every diagonal
+  // entry present) and, per weight, the entry it goes into (-1: the weight
+  // points at a boundary vertex and goes to the right-hand side).
+  void make_pattern() {
+    std::vector<std::vector<int>> rows_of(num_unknowns_);
+    for (int r = 0; r < num_unknowns_; ++r) rows_of[r].push_back(r);
+    for (const auto& t : weights_) {
+      const int row = unknown_[t.row()], col = unknown_[t.col()];
+      if (row >= 0 && col >= 0) rows_of[col].push_back(row);
+    }
+    column_start_.assign(1, 0);
+    for (auto& rows : rows_of) {
+      std::sort(rows.begin(), rows.end());
+      rows.erase(std::unique(rows.begin(), rows.end()), rows.end());
+      row_index_.insert(row_index_.end(), rows.begin(), rows.end());
+      column_start_.push_back(static_cast<int>(row_index_.size()));
+    }
+    values_.assign(row_index_.size(), 0.0);
+    const auto entry = [&](int row, int col) {
+      const auto first = row_index_.begin() + column_start_[col], last = row_index_.begin() + column_start_[col + 1];
+      return static_cast<int>(std::lower_bound(first, last, row) - row_index_.begin());
+    };
+    slot_.assign(weights_.size(), -1);
+    for (size_t k = 0; k < weights_.size(); ++k) {
+      const int row = unknown_[weights_[k].row()], col = unknown_[weights_[k].col()];
+      if (row >= 0 && col >= 0) slot_[k] = entry(row, col);
+    }
+    diagonal_slot_.resize(num_unknowns_);
+    for (int r = 0; r < num_unknowns_; ++r) diagonal_slot_[r] = entry(r, r);
+  }
+
+  void factorize() {
+    if (!symbolic_) {
+      symbolic_ = klu_analyze(num_unknowns_, column_start_.data(), row_index_.data(), &common_);
+      if (!symbolic_) throw Error(patch_name(q_) + ": mean-value system could not be analyzed");
+    }
+    if (numeric_) {
+      // Along the first factorization's pivots; again in full if a pivot
+      // has become small next to the others.
+      if (klu_refactor(column_start_.data(), row_index_.data(), values_.data(), symbolic_, numeric_, &common_) &&
+          klu_rcond(symbolic_, numeric_, &common_) && common_.rcond > kMinPivotRatio)
+        return;
+      klu_free_numeric(&numeric_, &common_);
+    }
+    numeric_ = klu_factor(column_start_.data(), row_index_.data(), values_.data(), symbolic_, &common_);
+    if (!numeric_) throw Error(patch_name(q_) + ": mean-value system is singular");
+  }
+
+  // Smallest ratio of smallest to largest pivot a refactorization may have.
+  static constexpr double kMinPivotRatio = 1e-10;
   int q_;
   const std::vector<Eigen::Triplet<double>>& weights_;
   std::vector<int> unknown_;  // #n  row of each interior vertex, kFixed on the boundary
   int num_unknowns_ = 0;
   RowMatrix2d fixed_uv_;      // #n by 2  boundary places, zero inside
-  Eigen::SparseLU<Eigen::SparseMatrix<double>> lu_;
-  bool analyzed_ = false;
+  std::vector<int> column_start_, row_index_, slot_, diagonal_slot_;
+  std::vector<double> values_, diagonal_;
+  Eigen::MatrixXd rhs_;       // #unknowns by 2, column-major as KLU wants it; the solution after a solve
+  klu_common common_{};
+  klu_symbolic* symbolic_ = nullptr;
+  klu_numeric* numeric_ = nullptr;
 };
 
 // L2 stretch of each triangle of the patch and of the patch as a whole.
