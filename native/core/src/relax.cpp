@@ -340,6 +340,41 @@ struct CornerView {
   double centroid_angle = 0;
 };
 
+// Polar images (corner_point, then polar) already computed while one vertex
+// is relaxed: its neighbours stay put meanwhile, and the vertex's own are
+// forgotten whenever it is placed anew, so every image read here is the one
+// polar() would compute now. Full: later images are just not kept.
+class PolarMemo {
+ public:
+  struct Image {
+    CornerPoint point;
+    Vec2 polar = Vec2::Zero();
+  };
+  void clear() { size_ = 0; }
+  void forget(int w) {
+    int kept = 0;
+    for (int i = 0; i < size_; ++i)
+      if (entries_[i].w != w) entries_[kept++] = entries_[i];
+    size_ = kept;
+  }
+  const Image* find(int c, int w) const {
+    for (int i = 0; i < size_; ++i)
+      if (entries_[i].w == w && entries_[i].c == c) return &entries_[i].image;
+    return nullptr;
+  }
+  void add(int c, int w, const Image& image) {
+    if (size_ < static_cast<int>(entries_.size())) entries_[size_++] = {w, c, image};
+  }
+
+ private:
+  struct Entry {
+    int w = -1, c = -1;
+    Image image;
+  };
+  std::array<Entry, 48> entries_;
+  int size_ = 0;
+};
+
 // One vertex's 1-ring while it is relaxed: the vertex and its neighbours
 // and their positions in the ring's local chart.
 struct Ring {
@@ -348,6 +383,7 @@ struct Ring {
   std::vector<Vec2> uv;        // per entry of ids, in chart
   RingFaces faces;
   std::vector<double> energy;  // per face: its energy at the last evaluation
+  PolarMemo memo;
 };
 
 class Relaxer {
@@ -379,20 +415,22 @@ class Relaxer {
   std::optional<Vec2> star_position(int q, int w) const;
   std::optional<CornerPoint> corner_point(int c, int w) const;
   Vec2 polar(int c, const CornerPoint& point) const;
+  std::optional<PolarMemo::Image> polar_image(int c, int w, PolarMemo* memo) const;
   std::optional<Placement> unpolar(int c, const Vec2& w) const;
-  std::optional<Vec2> chart_position(const Chart& chart, int w) const;
+  std::optional<Vec2> chart_position(const Chart& chart, int w, PolarMemo* memo = nullptr) const;
   std::optional<Placement> placement_at(const Chart& chart, const Vec2& p) const;
 
   std::optional<Triangle2> unfold(const std::array<int, 3>& tri, int q) const;
   std::optional<Triangle2> corner_unfold(const std::array<int, 3>& tri, int c, int q) const;
-  std::optional<CornerView> corner_view(const std::array<int, 3>& tri, int c) const;
+  std::optional<CornerView> corner_view(const std::array<int, 3>& tri, int c, PolarMemo* memo = nullptr) const;
   Triangle2 unfold_about(int c, int iq, const CornerView& view) const;
   bool included(const std::array<int, 3>& tri, int q, const Triangle2& uv) const;
-  std::optional<Triangle2> representative_uv(const std::array<int, 3>& tri, const Chart& chart) const;
+  std::optional<Triangle2> representative_uv(const std::array<int, 3>& tri, const Chart& chart,
+                                             PolarMemo* memo = nullptr) const;
   Chart triangle_chart(const std::array<int, 3>& tri) const;
   template <class Ids>
   int shared_square(const Ids& ids) const;
-  double triangle_energy(int t) const;
+  double triangle_energy(int t, PolarMemo* memo = nullptr) const;
   double ring_energy(Ring& ring, bool reuse);
   std::array<Eigen::Vector3d, 3> corners_3d(int t, int first) const;
 
@@ -675,11 +713,22 @@ std::optional<Placement> Relaxer::unpolar(int c, const Vec2& w) const {
   return Placement{fan[i].quad, clamp_to_square(z)};
 }
 
-std::optional<Vec2> Relaxer::chart_position(const Chart& chart, int w) const {
-  if (chart.kind == Chart::Kind::kStar) return star_position(chart.quad, w);
-  const auto point = corner_point(chart.corner, w);
+// corner_point and polar of w about c, from the memo when it has them.
+std::optional<PolarMemo::Image> Relaxer::polar_image(int c, int w, PolarMemo* memo) const {
+  if (memo)
+    if (const PolarMemo::Image* known = memo->find(c, w)) return *known;
+  const auto point = corner_point(c, w);
   if (!point) return std::nullopt;
-  return polar(chart.corner, *point);
+  const PolarMemo::Image image{*point, polar(c, *point)};
+  if (memo) memo->add(c, w, image);
+  return image;
+}
+
+std::optional<Vec2> Relaxer::chart_position(const Chart& chart, int w, PolarMemo* memo) const {
+  if (chart.kind == Chart::Kind::kStar) return star_position(chart.quad, w);
+  const auto image = polar_image(chart.corner, w, memo);
+  if (!image) return std::nullopt;
+  return image->polar;
 }
 
 // Where a chart point lives: the square it falls in (re-homing the vertex
@@ -724,14 +773,14 @@ std::optional<Triangle2> Relaxer::corner_unfold(const std::array<int, 3>& tri, i
   return unfold_about(c, sector_of(layout_, c, q), *view);
 }
 
-std::optional<CornerView> Relaxer::corner_view(const std::array<int, 3>& tri, int c) const {
+std::optional<CornerView> Relaxer::corner_view(const std::array<int, 3>& tri, int c, PolarMemo* memo) const {
   CornerView view;
   Vec2 centroid = Vec2::Zero();
   for (int k = 0; k < 3; ++k) {
-    const auto point = corner_point(c, tri[k]);
-    if (!point) return std::nullopt;
-    view.points[k] = *point;
-    centroid += polar(c, *point);
+    const auto image = polar_image(c, tri[k], memo);
+    if (!image) return std::nullopt;
+    view.points[k] = image->point;
+    centroid += image->polar;
   }
   view.centroid_angle = std::atan2(centroid.y(), centroid.x());
   return view;
@@ -768,19 +817,20 @@ bool Relaxer::included(const std::array<int, 3>& tri, int q, const Triangle2& uv
 // fit in one rigid chart, that chart (every output chart shows a rigid copy);
 // round an irregular corner, the wedge holding its polar centroid (where the
 // output's home chart shows it).
-std::optional<Triangle2> Relaxer::representative_uv(const std::array<int, 3>& tri, const Chart& chart) const {
+std::optional<Triangle2> Relaxer::representative_uv(const std::array<int, 3>& tri, const Chart& chart,
+                                                    PolarMemo* memo) const {
   if (chart.kind == Chart::Kind::kNone) return std::nullopt;
   if (chart.kind == Chart::Kind::kStar || layout_.valence[chart.corner] == 4) {
     Triangle2 uv;
     for (int c = 0; c < 3; ++c) {
-      const auto p = chart_position(chart, tri[c]);
+      const auto p = chart_position(chart, tri[c], memo);
       if (!p) return std::nullopt;
       uv[c] = *p;
     }
     return uv;
   }
   const int m = static_cast<int>(layout_.sectors[chart.corner].size());
-  const auto view = corner_view(tri, chart.corner);
+  const auto view = corner_view(tri, chart.corner, memo);
   if (!view) return std::nullopt;
   double angle = view->centroid_angle;
   if (angle < 0) angle += 2 * kPi;
@@ -799,11 +849,11 @@ Chart Relaxer::triangle_chart(const std::array<int, 3>& tri) const {
 // chart shows a rigid copy of that representative (round an irregular
 // corner too: each is laid out about the wedge of its centroid), so this
 // one test keeps the triangle unflipped everywhere.
-double Relaxer::triangle_energy(int t) const {
+double Relaxer::triangle_energy(int t, PolarMemo* memo) const {
   const std::array<int, 3> tri = triangle(t);
   const int q = shared_square(tri);
   const auto uv = q >= 0 ? Triangle2{place_[tri[0]].uv, place_[tri[1]].uv, place_[tri[2]].uv}
-                         : representative_uv(tri, triangle_chart(tri));
+                         : representative_uv(tri, triangle_chart(tri), memo);
   if (!uv || !(signed_area(*uv) > kMinArea)) return std::numeric_limits<double>::infinity();
   return stretch_energy(*uv, corners_3d(t, tri[0]), area_3d_[t] * energy_weight_[t]);
 }
@@ -830,7 +880,7 @@ double Relaxer::ring_energy(Ring& ring, bool reuse) {
     const RingFace& face = ring.faces[i];
     if (!(signed_area(local_triangle(ring, face)) > kMinArea)) return std::numeric_limits<double>::infinity();
     double& known = face_energy_[face.t];
-    ring.energy[i] = reuse && !std::isnan(known) ? known : triangle_energy(face.t);
+    ring.energy[i] = reuse && !std::isnan(known) ? known : triangle_energy(face.t, &ring.memo);
     if (reuse) known = ring.energy[i];
     sum += ring.energy[i];
   }
@@ -897,6 +947,7 @@ double Relaxer::try_step(Ring& ring, const Vec2& step, double energy_before, con
     const auto placement = placement_at(ring.chart, start + scale * step);
     if (!placement) continue;
     place_[v] = *placement;
+    ring.memo.forget(v);
     ring.uv[0] = start + scale * step;
     if (ring_energy(ring, false) < energy_before) {
       for (size_t i = 0; i < ring.faces.size(); ++i) face_energy_[ring.faces[i].t] = ring.energy[i];
@@ -906,6 +957,7 @@ double Relaxer::try_step(Ring& ring, const Vec2& step, double energy_before, con
     }
   }
   place_[v] = old;
+  ring.memo.forget(v);
   ring.uv[0] = start;
   return 0.0;
 }
@@ -927,6 +979,7 @@ double Relaxer::relax_vertex(int v, Ring& ring, const RelaxOptions& options, Rel
 // v's ring in its local chart; false where no chart holds it all.
 bool Relaxer::build_ring(int v, Ring& ring) const {
   ring.ids.assign(1, v);
+  ring.memo.clear();  // the neighbours may have moved since the memo was filled
   for (const auto& [w, weight] : neighbours_[v]) ring.ids.push_back(w);
   const int q = shared_square(ring.ids);
   ring.chart = q >= 0 ? Chart{Chart::Kind::kStar, q, -1}
@@ -934,8 +987,8 @@ bool Relaxer::build_ring(int v, Ring& ring) const {
   if (ring.chart.kind == Chart::Kind::kNone) return false;
   ring.uv.resize(ring.ids.size());
   for (size_t i = 0; i < ring.ids.size(); ++i) {
-    const auto p =
-        q >= 0 ? std::optional<Vec2>(place_[ring.ids[i]].uv) : chart_position(ring.chart, ring.ids[i]);
+    const auto p = q >= 0 ? std::optional<Vec2>(place_[ring.ids[i]].uv)
+                          : chart_position(ring.chart, ring.ids[i], &ring.memo);
     if (!p) return false;
     ring.uv[i] = *p;
   }
