@@ -999,6 +999,8 @@ bool Relaxer::build_ring(int v, Ring& ring) const {
 
 void Relaxer::make_ring_faces() {
   const auto& F = partition_.mesh.F;
+  ring_faces_.reserve(3 * static_cast<size_t>(F.rows()));
+  ring_face_start_.reserve(vertex_faces_.size() + 1);
   ring_face_start_.assign(1, 0);
   for (size_t v = 0; v < vertex_faces_.size(); ++v) {
     for (int t : vertex_faces_[v]) {
