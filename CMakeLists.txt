@@ -36,6 +36,12 @@ find_library(KLU_LIBRARY klu REQUIRED)
 add_library(SuiteSparse::KLU INTERFACE IMPORTED)
 target_include_directories(SuiteSparse::KLU INTERFACE ${KLU_INCLUDE_DIR})
 target_link_libraries(SuiteSparse::KLU INTERFACE ${KLU_LIBRARY})
+# METIS (libmetis-dev): nested-dissection ordering for KLU on large patches.
+find_path(METIS_INCLUDE_DIR metis.h REQUIRED)
+find_library(METIS_LIBRARY metis REQUIRED)
+add_library(METIS::METIS INTERFACE IMPORTED)
+target_include_directories(METIS::METIS INTERFACE ${METIS_INCLUDE_DIR})
+target_link_libraries(METIS::METIS INTERFACE ${METIS_LIBRARY})
 
 add_subdirectory(native/core)
 if(POLYPIPE_BUILD_CLI)

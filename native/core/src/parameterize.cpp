@@ -4,6 +4,7 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <mutex>
 #include <numeric>
 #include <string>
 #include <unordered_set>
@@ -11,6 +12,7 @@
 
 #include <Eigen/SparseCore>
 #include <klu.h>
+#include <metis.h>
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
@@ -39,6 +41,30 @@ struct PatchDisk {
   std::vector<Eigen::Vector2d> boundary_uv;
   std::vector<unsigned> side_of;
 };
+
+// KLU's user ordering: METIS's nested dissection of the pattern (which is
+// structurally symmetric: every inner edge has a weight each way). METIS
+// draws from one random state for the whole process, seeded anew by each
+// call, so calls are made one at a time: the ordering, and so the map, is
+// then the same whichever thread orders which patch first.
+int nested_dissection(int n, int* Ap, int* Ai, int* Perm, klu_common* /*common*/) {
+  std::vector<idx_t> xadj(n + 1, 0), adjncy;
+  adjncy.reserve(Ap[n]);
+  for (int j = 0; j < n; ++j) {
+    for (int k = Ap[j]; k < Ap[j + 1]; ++k)
+      if (Ai[k] != j) adjncy.push_back(Ai[k]);
+    xadj[j + 1] = static_cast<idx_t>(adjncy.size());
+  }
+  idx_t nv = n, options[METIS_NOPTIONS];
+  METIS_SetDefaultOptions(options);
+  std::vector<idx_t> perm(n), iperm(n);
+  static std::mutex metis_mutex;
+  const std::lock_guard<std::mutex> lock(metis_mutex);
+  if (METIS_NodeND(&nv, xadj.data(), adjncy.data(), nullptr, options, perm.data(), iperm.data()) != METIS_OK)
+    return 0;
+  std::copy(perm.begin(), perm.end(), Perm);  // perm[k]: the k-th pivot's column
+  return 1;
+}
 
 std::string patch_name(int q) { return "patch of poly-pipe quad " + std::to_string(q); }
 
@@ -199,6 +225,10 @@ class WeightedMapSolver {
       if (unknown_[v] != kFixed) unknown_[v] = num_unknowns_++;
     make_pattern();
     klu_defaults(&common_);
+    if (num_unknowns_ >= kNestedDissectionFrom) {
+      common_.ordering = 3;  // user: nested_dissection
+      common_.user_order = nested_dissection;
+    }
   }
   ~WeightedMapSolver() {
     if (numeric_) klu_free_numeric(&numeric_, &common_);
@@ -287,8 +317,14 @@ class WeightedMapSolver {
     }
     numeric_ = klu_factor(column_start_.data(), row_index_.data(), values_.data(), symbolic_, &common_);
     if (!numeric_) throw Error(patch_name(q_) + ": mean-value system is singular");
+
   }
 
+  // Unknowns from which METIS's nested dissection orders the matrix, not
+  // KLU's AMD: on bunny00's patches (10k and 100k triangles) it needs 15 to
+  // 30 % fewer flops above 2,000 unknowns and 35 % fewer at 50,000 (1M
+  // triangles), but up to 40 % more below 1,300.
+  static constexpr int kNestedDissectionFrom = 2000;
   // Smallest ratio of smallest to largest pivot a refactorization may have.
   static constexpr double kMinPivotRatio = 1e-10;
   int q_;
