@@ -44,9 +44,10 @@ struct PatchDisk {
 
 // KLU's user ordering: METIS's nested dissection of the pattern (which is
 // structurally symmetric: every inner edge has a weight each way). METIS
-// draws from one random state for the whole process, seeded anew by each
-// call, so calls are made one at a time: the ordering, and so the map, is
-// then the same whichever thread orders which patch first.
+// draws from one random state for the whole process (Debian's build: libc's
+// rand(), seeded anew by each call), so calls are made one at a time: the
+// ordering, and so the map, is then the same whichever thread orders which
+// patch first.
 int nested_dissection(int n, int* Ap, int* Ai, int* Perm, klu_common* /*common*/) {
   std::vector<idx_t> xadj(n + 1, 0), adjncy;
   adjncy.reserve(Ap[n]);
