@@ -322,10 +322,13 @@ class WeightedMapSolver {
   }
 
   // Unknowns from which METIS's nested dissection orders the matrix, not
-  // KLU's AMD: on bunny00's patches (10k and 100k triangles) it needs 15 to
-  // 30 % fewer flops above 2,000 unknowns and 35 % fewer at 50,000 (1M
-  // triangles), but up to 40 % more below 1,300.
-  static constexpr int kNestedDissectionFrom = 2000;
+  // KLU's AMD. By KLU's flop count it pays from about 2,000 unknowns (15 to
+  // 30 % fewer on bunny00's patches of 2,000 to 4,400, 30 to 36 % at 31,000
+  // to 49,000 on the 1M-triangle mesh; up to 40 % more below 1,300), but
+  // klu_refactor's instructions on bunny00 (patches up to 2,600) went up 14 %
+  // with it, and the ordering costs too; on the 1M mesh the per-patch maps
+  // took 8 % less CPU.
+  static constexpr int kNestedDissectionFrom = 5000;
   // Smallest ratio of smallest to largest pivot a refactorization may have.
   static constexpr double kMinPivotRatio = 1e-10;
   int q_;
