@@ -206,12 +206,13 @@ std::vector<Eigen::Triplet<double>> mean_value_weights(const SurfacePartition& p
 // uv of every local vertex: boundary fixed, each interior vertex the
 // weighted mean of its neighbours (one sparse solve, two right-hand sides).
 // The matrix has the same pattern for every divisor: its column-compressed
-// structure, where each weight lands in it, the fill-reducing ordering (AMD)
-// and the pivot sequence are made once, by the first solve; the later ones
-// only refill the values and refactorize with KLU (SuiteSparse) along the
-// same pivots. The matrices are diagonally dominant by rows (the weights are
-// positive, each diagonal their sum), so the first pivots stay good; a
-// refactorization whose pivots come out poor is done again in full.
+// structure, where each weight lands in it, the fill-reducing ordering (AMD,
+// or nested dissection for large patches) and the pivot sequence are made
+// once, by the first solve; the later ones only refill the values and
+// refactorize with KLU (SuiteSparse) along the same pivots. The matrices are
+// diagonally dominant by rows (the weights are positive, each diagonal their
+// sum), so the first pivots stay good; a refactorization whose pivots come
+// out poor is done again in full.
 class WeightedMapSolver {
  public:
   WeightedMapSolver(int q, const PatchDisk& disk, const std::vector<Eigen::Triplet<double>>& weights)
@@ -229,6 +230,7 @@ class WeightedMapSolver {
     if (num_unknowns_ >= kNestedDissectionFrom) {
       common_.ordering = 3;  // user: nested_dissection
       common_.user_order = nested_dissection;
+      common_.btf = 0;  // so it is handed this matrix's own (symmetric) pattern, not a permuted block
     }
   }
   ~WeightedMapSolver() {
