@@ -199,10 +199,10 @@ def main():
         raise rv.RenderError(str(exc)) from None
     _morph, rows = render_group.find_group()
     add_row(1)
-    size = rv.world_points([rows[0][0]]).ptp(axis=0).max()
     for (m, _a, _p, q), f, b in zip(rows, features, before):
-        print(PREFIX + "%s: nearest quad vertex to the feature %.2f%% of the model's size away before, "
-              "%.4f%% after" % (m.name, 100 * b / size, 100 * nearest_distance(q, f) / size))
+        size = render_group.diagonal(m)
+        print(PREFIX + "%s: nearest quad vertex to the feature %.2f%% of the model's bounding-box diagonal "
+              "away before, %.4f%% after" % (m.name, 100 * b / size, 100 * nearest_distance(q, f) / size))
 
     render_group.only(shown)
     cam = bpy.data.objects.new("render camera", bpy.data.cameras.new("render camera"))

@@ -89,8 +89,14 @@ def shoot(scene, cam, shown, view, size, path):
     return path
 
 
+def diagonal(obj):
+    """The bounding-box diagonal of ``obj`` in world space: the size distances are measured against
+    (docs/metrics.md)."""
+    return float(np.linalg.norm(rv.world_points([obj]).ptp(axis=0)))
+
+
 def model_size(rows):
-    return max(float(np.linalg.norm(rv.world_points([m]).ptp(axis=0))) for m, _a, _p, _q in rows)
+    return max(diagonal(m) for m, _a, _p, _q in rows)
 
 
 def pose(arm, spec, axis):
