@@ -101,9 +101,11 @@ INSTANTIATE_TEST_SUITE_P(
     ::testing::Values(
         // Thin legs whose bones start inside the body, a tail, foot pads 1 %
         // thick; its quads used to fold at the tops of the legs (Hausdorff
-        // 6.5 %, RMS 0.76 %, 832 inverted quads at 8000 quads). Now 1.2 % and
-        // 0.064 % at 8000 quads, 1.6 % and 0.095 % at 5000.
-        ThinPartsCase{"camel", 6000, 0.02, 0.0012},
+        // 6.5 %, RMS 0.76 %, 832 inverted quads at 8000 quads). With bones in
+        // the ears and the outer toes (docs/fixtures.md) 0.970 % and 0.066 %
+        // at 8000 quads (1.22 % and 0.064 % without them), 0.79 % at 10000;
+        // 1.33 % at 5000, where the heels and the snout tip are the misses.
+        ThinPartsCase{"camel", 8000, 0.01, 0.001},
         // Claws and ear flaps 0.4 % thick: without their bones the hands and
         // ear tips were 1.57 % away; 1.03 % and 0.092 % measured (0.96 % before
         // the untangling slides claw-tip vertices).
