@@ -2,9 +2,10 @@
 """Runs the command-line pipeline on the CGAL models with skeleton fixtures and writes the per-model
 figures of ../shared/metrics.md as a Markdown table.
 
-    python3 scripts/results_table.py [--quads 8000] [--out docs/results.md] [--work out/results] [model ...]
+    python3 scripts/results_table.py [--quads 8000] [--out docs/results.md] [--work out/results]
+                                     [--build build] [model ...]
 
-Needs the build (scripts/setup.sh). Models default to those listed in MODELS whose mesh and fixture exist.
+Needs the build (scripts/setup.sh; --build names another build folder). Models default to those listed in MODELS whose mesh and fixture exist.
 """
 import argparse
 import json
@@ -18,14 +19,14 @@ CLI = os.path.join(ROOT, "build", "native", "cli", "polypipe")
 MODELS = ["man", "armadillo", "bunny00", "eight", "elephant", "refined_elephant", "camel", "cow", "elk"]
 
 
-def run_model(model, quads, work):
+def run_model(model, quads, work, cli=CLI):
     mesh = os.path.join(ROOT, "data", "meshes", model + ".off")
     skeleton = os.path.join(ROOT, "data", "skeletons", model + ".json")
     if not (os.path.exists(mesh) and os.path.exists(skeleton)):
         return None, "no mesh or fixture"
     out = os.path.join(work, model)
     start = time.time()
-    proc = subprocess.run([CLI, "quad", "--mesh", mesh, "--skeleton", skeleton, "--quads", str(quads),
+    proc = subprocess.run([cli, "quad", "--mesh", mesh, "--skeleton", skeleton, "--quads", str(quads),
                            "--out", out], capture_output=True, text=True)
     wall = time.time() - start
     if proc.returncode != 0:
@@ -73,6 +74,7 @@ def main():
     ap.add_argument("--quads", type=int, default=8000)
     ap.add_argument("--out", default=os.path.join(ROOT, "docs", "results.md"))
     ap.add_argument("--work", default=os.path.join(ROOT, "out", "results"))
+    ap.add_argument("--build", help="build folder holding native/cli/polypipe (default: build)")
     ap.add_argument("models", nargs="*")
     args = ap.parse_args()
     lines = ["# Results on the CGAL data set", "",
@@ -85,8 +87,9 @@ def main():
              "| time (s) |",
              "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     failures = []
+    cli = os.path.join(args.build, "native", "cli", "polypipe") if args.build else CLI
     for model in args.models or MODELS:
-        report, error = run_model(model, args.quads, args.work)
+        report, error = run_model(model, args.quads, args.work, cli)
         if report:
             lines.append(row(model, report))
             print(lines[-1])
