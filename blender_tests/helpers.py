@@ -141,9 +141,8 @@ def skeleton_fixtures():
     return out
 
 
-# First one with enough models wins. The humanoids come first: the five quadrupeds run (reference
-# triceratops, identical faces) but miss the fidelity bounds where their tails have no bones (bull
-# 16.7 %, cow 3.9 %, camel 2.1 % Hausdorff at 8000 quads; docs/fixtures.md, "Quadruped group").
+# First one with enough models wins. The humanoids come first (test_group.py); the quadrupeds (six of
+# them, without the bull) have their own test, test_group_quadruped.py (docs/fixtures.md, "Quadruped group").
 GROUP_FOLDERS = ("humanoid", "quadruped")
 
 

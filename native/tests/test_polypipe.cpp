@@ -119,7 +119,7 @@ TEST_P(CompatibleGroup, SharesFaceArrays) {
   for (size_t i = 1; i < other.size(); ++i) EXPECT_TRUE(other[i].polypipe.Q == other[0].polypipe.Q);
 }
 
-// humanoid: man, armadillo, homer; quadruped: bull, camel, cow, diplodocus, triceratops.
+// humanoid: man, armadillo, homer; quadruped: bear, bear_bis, bull, camel, cow, diplodocus, triceratops.
 INSTANTIATE_TEST_SUITE_P(CgalGroups, CompatibleGroup, ::testing::Values("humanoid", "quadruped"),
                          [](const ::testing::TestParamInfo<std::string>& info) { return info.param; });
 

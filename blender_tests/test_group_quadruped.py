@@ -1,0 +1,157 @@
+"""Quadrangulate Group on six real third-party quadrupeds (CGAL's camel, cow, diplodocus, triceratops and
+the two teddy bears bear and bear_bis; data/skeletons/quadruped/, 30 bones of the quadruped template,
+docs/fixtures.md) in one background Blender through the add-on's scripting API: identical face arrays,
+one shape key per model on the morph object (the reference is the basis), every key at 1 (the others 0)
+reproducing its model's own quad mesh within 1e-6 of the model size, and each model's fidelity.
+
+The bull of that folder is left out: its curled tail (a strand 0.5 % of the diagonal thick) has no
+bones, which puts its Hausdorff distance at 17 % (docs/fixtures.md, *Quadruped group*).
+
+Fidelity: issue #4 asks for the single-model bounds (two-sided Hausdorff <= 1 %, RMS <= 0.1 % of each
+model's bounding-box diagonal, no inverted quads).  These skeletons do not meet them yet (see
+docs/fixtures.md for the measured figures and where the distance is: ears, horns, the cow's tail
+tuft, the quads across the leg creases), so the test asserts the bounds measured at this quad count
+(MEASURED, with some margin) and prints every model's figures against the issue's bounds."""
+
+import time
+import unittest
+
+import bpy
+import numpy as np
+
+import helpers
+
+MODELS = ("camel", "cow", "diplodocus", "triceratops", "bear", "bear_bis")
+REFERENCE = "triceratops"     # the reference's cross-section counts are used for every model
+FAST = {"target_quads": 2000, "smoothing_iterations": 5, "distance_samples": 20000}
+ISSUE_BOUNDS = {"hausdorff": 0.01, "rms": 0.001, "inverted": 0}
+# Measured at FAST (group of these six, reference triceratops): per model the upper bounds asserted.
+# The issue's bounds are the target (ISSUE_BOUNDS); these only keep what the fixtures reach now.
+MEASURED = {
+    "camel": {"hausdorff": 0.035, "rms": 0.004},
+    "cow": {"hausdorff": 0.05, "rms": 0.004},
+    "diplodocus": {"hausdorff": 0.04, "rms": 0.005},
+    "triceratops": {"hausdorff": 0.03, "rms": 0.002},
+    "bear": {"hausdorff": 0.03, "rms": 0.003},
+    "bear_bis": {"hausdorff": 0.03, "rms": 0.003},
+}
+MAX_INVERTED_FRACTION = 0.02   # measured: see docs/fixtures.md (untangling is worked on separately)
+
+
+def _faces(me):
+    loops = np.empty(len(me.loops), dtype=np.int32)
+    me.loops.foreach_get("vertex_index", loops)
+    totals = np.empty(len(me.polygons), dtype=np.int32)
+    me.polygons.foreach_get("loop_total", totals)
+    return totals, loops
+
+
+def _diagonal(V):
+    return float(np.linalg.norm(V.max(axis=0) - V.min(axis=0)))
+
+
+def _evaluated_vertices(obj):
+    dg = bpy.context.evaluated_depsgraph_get()
+    dg.update()
+    ev = obj.evaluated_get(dg)
+    me = ev.to_mesh()
+    try:
+        return helpers.addon_module("bridge").mesh_vertices(me)
+    finally:
+        ev.to_mesh_clear()
+
+
+def _rows():
+    import os
+    rows = []
+    for name in MODELS:
+        mesh = helpers.mesh_path(name + ".off")
+        skeleton = os.path.join(helpers.SKELETON_DIR, "quadruped", name + ".json")
+        if mesh is None or not os.path.isfile(skeleton):
+            return None
+        rows.append((name, mesh, skeleton))
+    return rows
+
+
+class TestQuadrupedGroup(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        if helpers.INSTALL_ERROR:
+            raise unittest.SkipTest("add-on not installed")
+        if not helpers.addon_module("native").available(retry=True):
+            raise unittest.SkipTest("native module unavailable (see test_addon)")
+        rows = _rows()
+        if rows is None:
+            raise unittest.SkipTest("quadruped meshes or skeletons missing (scripts/extract_test_data.sh)")
+        helpers.clear_scene()
+        scripting = helpers.addon_module("scripting")
+        cls.bridge = helpers.addon_module("bridge")
+        cls.group = helpers.addon_module("group")
+        cls.morph_module = helpers.addon_module("morph")
+        cls.engine = helpers.addon_module("engine")
+        scripting.import_models(rows)
+        start = time.time()
+        cls.out = scripting.quadrangulate_group(reference=REFERENCE, frames=None, vertex_groups=False, **FAST)
+        cls.seconds = time.time() - start
+        cls.quads = cls.out["quads"]
+        cls.names = [q.name[:-len(".quads")] for q in cls.quads]
+        cls.reference = cls.names.index(REFERENCE)
+        cls.morph = cls.out["morph"]
+        print("test_group_quadruped: %d models, %d quads each, %.1f s" % (
+            len(cls.quads), len(cls.quads[0].data.polygons), cls.seconds))
+        for q in cls.quads:
+            print("test_group_quadruped: %-12s Hausdorff %.3f %% RMS %.4f %% inverted %d (issue: <= 1 %%, <= 0.1 %%, 0)"
+                  % (q.name, 100 * q["polypipe_hausdorff"], 100 * q["polypipe_rms"], q["polypipe_inverted_quads"]))
+
+    @classmethod
+    def tearDownClass(cls):
+        s = bpy.context.scene.polypipe
+        s.group.clear()
+        for key in list(FAST) + ["make_morph", "align_morph", "transfer_vertex_groups", "animate_morph",
+                                 "group_reference"]:
+            s.property_unset(key)
+        helpers.clear_scene()
+
+    def test_identical_face_arrays(self):
+        self.assertEqual(self.names, list(MODELS))
+        ref = _faces(self.quads[self.reference].data)
+        self.assertGreaterEqual(len(ref[0]), 1500)
+        for q in self.quads:
+            with self.subTest(q.name):
+                totals, loops = _faces(q.data)
+                self.assertTrue((totals == 4).all())
+                np.testing.assert_array_equal(totals, ref[0])
+                np.testing.assert_array_equal(loops, ref[1])
+                self.assertEqual(q["polypipe_genus"], 0)
+
+    def test_one_shape_key_per_model_reproducing_its_quad_mesh(self):
+        morph = self.morph
+        self.assertIsNotNone(morph)
+        blocks = morph.data.shape_keys.key_blocks
+        others = [n for i, n in enumerate(self.names) if i != self.reference]
+        self.assertEqual([kb.name for kb in blocks][1:], others)   # the basis is the reference
+        np.testing.assert_array_equal(_faces(morph.data)[1], _faces(self.quads[0].data)[1])
+        alignments = self.group.morph_alignments(morph)
+        try:
+            for name, quads in zip(self.names, self.quads):
+                with self.subTest(name):
+                    for kb in blocks[1:]:
+                        kb.value = 1.0 if kb.name == name else 0.0
+                    got = _evaluated_vertices(morph)
+                    want = self.morph_module.apply_matrix(alignments[name], self.bridge.mesh_vertices(quads.data))
+                    self.assertLessEqual(float(np.abs(got - want).max()), 1e-6 * _diagonal(want))
+        finally:
+            for kb in blocks[1:]:
+                kb.value = 0.0
+
+    def test_fidelity_per_model(self):
+        for q, name in zip(self.quads, self.names):
+            with self.subTest(name):
+                bound = MEASURED[name]
+                self.assertLessEqual(q["polypipe_hausdorff"], bound["hausdorff"])
+                self.assertLessEqual(q["polypipe_rms"], bound["rms"])
+                self.assertLessEqual(q["polypipe_inverted_quads"], MAX_INVERTED_FRACTION * len(q.data.polygons))
+
+
+if __name__ == "__main__":
+    unittest.main()
