@@ -47,6 +47,53 @@ def native_status():
         return "add-on not importable: %s" % exc
 
 
+def skip_without_native():
+    """For setUpClass: raise SkipTest when the add-on is not installed or its native module is missing."""
+    if INSTALL_ERROR:
+        raise unittest.SkipTest("add-on not installed")
+    if not addon_module("native").available(retry=True):
+        raise unittest.SkipTest("native module unavailable (see test_addon)")
+
+
+def faces(me):
+    """``(loop totals, loop vertex indices)`` of a Blender mesh."""
+    totals = np.empty(len(me.polygons), dtype=np.int32)
+    me.polygons.foreach_get("loop_total", totals)
+    loops = np.empty(len(me.loops), dtype=np.int32)
+    me.loops.foreach_get("vertex_index", loops)
+    return totals, loops
+
+
+def assert_identical_quad_faces(test, quads, reference):
+    """Every object of ``quads`` is all quads, has the face array of ``quads[reference]`` and genus 0."""
+    ref = faces(quads[reference].data)
+    for q in quads:
+        with test.subTest(q.name):
+            totals, loops = faces(q.data)
+            test.assertTrue((totals == 4).all())
+            np.testing.assert_array_equal(totals, ref[0])
+            np.testing.assert_array_equal(loops, ref[1])
+            test.assertEqual(q["polypipe_genus"], 0)
+
+
+def evaluated_vertices(obj):
+    """Vertex positions of ``obj`` after shape keys and modifiers (local frame)."""
+    import bpy
+    dg = bpy.context.evaluated_depsgraph_get()
+    dg.update()
+    ev = obj.evaluated_get(dg)
+    me = ev.to_mesh()
+    try:
+        return addon_module("bridge").mesh_vertices(me)
+    finally:
+        ev.to_mesh_clear()
+
+
+def diagonal(V):
+    """Bounding-box diagonal of the points ``V``."""
+    return float(np.linalg.norm(V.max(axis=0) - V.min(axis=0)))
+
+
 def require_native(test):
     """Skip the calling test if the native module is missing (test_addon reports that as a failure)."""
     if INSTALL_ERROR:

@@ -21,30 +21,6 @@ FRAMES = (1, 41)
 POSED_BONE_ANGLE = 0.6   # radians
 
 
-def _faces(me):
-    totals = np.empty(len(me.polygons), dtype=np.int32)
-    me.polygons.foreach_get("loop_total", totals)
-    loops = np.empty(len(me.loops), dtype=np.int32)
-    me.loops.foreach_get("vertex_index", loops)
-    return totals, loops
-
-
-def _evaluated_vertices(obj):
-    """Vertex positions of ``obj`` after shape keys and modifiers (local frame)."""
-    dg = bpy.context.evaluated_depsgraph_get()
-    dg.update()
-    ev = obj.evaluated_get(dg)
-    me = ev.to_mesh()
-    try:
-        return helpers.addon_module("bridge").mesh_vertices(me)
-    finally:
-        ev.to_mesh_clear()
-
-
-def _diagonal(V):
-    return float(np.linalg.norm(V.max(axis=0) - V.min(axis=0)))
-
-
 def _set_keys(obj, values):
     for kb in obj.data.shape_keys.key_blocks[1:]:
         kb.value = values.get(kb.name, 0.0)
@@ -118,14 +94,9 @@ class TestGroupRun(unittest.TestCase):
         _set_keys(self.morph, {})
 
     def test_identical_face_arrays_and_valid_meshes(self):
-        ref = _faces(self.quads[self.reference].data)
+        helpers.assert_identical_quad_faces(self, self.quads, self.reference)
         for q in self.quads:
             with self.subTest(q.name):
-                totals, loops = _faces(q.data)
-                self.assertTrue((totals == 4).all())
-                np.testing.assert_array_equal(totals, ref[0])
-                np.testing.assert_array_equal(loops, ref[1])
-                self.assertEqual(q["polypipe_genus"], 0)
                 # the single-model run's measured fidelity (docs/results.md) at this density
                 self.assertLess(q["polypipe_hausdorff"], 0.04)
                 self.assertLess(q["polypipe_rms"], 0.004)
@@ -146,7 +117,7 @@ class TestGroupRun(unittest.TestCase):
         blocks = morph.data.shape_keys.key_blocks
         others = [n for i, n in enumerate(self.names) if i != self.reference]
         self.assertEqual([kb.name for kb in blocks][1:], others)
-        np.testing.assert_array_equal(_faces(morph.data)[1], _faces(self.quads[0].data)[1])
+        np.testing.assert_array_equal(helpers.faces(morph.data)[1], helpers.faces(self.quads[0].data)[1])
         alignments = self.group.morph_alignments(morph)
         key_anim = morph.data.shape_keys.animation_data
         action = key_anim.action if key_anim else None
@@ -156,7 +127,7 @@ class TestGroupRun(unittest.TestCase):
             for name, quads in zip(self.names, self.quads):
                 with self.subTest(name=name, aligned=aligned):
                     _set_keys(morph, {name: 1.0})
-                    got = _evaluated_vertices(morph)
+                    got = helpers.evaluated_vertices(morph)
                     own = self.bridge.mesh_vertices(quads.data)
                     M = alignments[name]
                     if aligned and name != self.names[self.reference]:
@@ -165,7 +136,7 @@ class TestGroupRun(unittest.TestCase):
                     else:
                         np.testing.assert_array_equal(M, np.eye(4))
                     want = self.morph_module.apply_matrix(M, own)
-                    self.assertLessEqual(float(np.abs(got - want).max()), 1e-6 * _diagonal(want))
+                    self.assertLessEqual(float(np.abs(got - want).max()), 1e-6 * helpers.diagonal(want))
         finally:
             _set_keys(morph, {})
             if key_anim:
@@ -192,7 +163,7 @@ class TestGroupRun(unittest.TestCase):
         blocks = self.morph.data.shape_keys.key_blocks
         A = self.bridge.mesh_vertices(blocks[0])          # the reference (basis)
         B = self.bridge.mesh_vertices(blocks[self.names[other]])
-        Q = _faces(self.quads[0].data)[1].reshape(-1, 4)
+        Q = helpers.faces(self.quads[0].data)[1].reshape(-1, 4)
         sj = [self.engine.quad_quality(V, Q)["per_quad_scaled_jacobian"] for V in (A, B, 0.5 * (A + B))]
         bad = np.flatnonzero(sj[2] < 0)
         print("test_group: inverted quads %s %d, %s %d, half-way morph %d of %d (min scaled Jacobian %.3f), "
@@ -243,7 +214,7 @@ class TestGroupRun(unittest.TestCase):
         action = key_anim.action
         key_anim.action = None
         _set_keys(self.morph, {})
-        rest = _evaluated_vertices(self.morph)
+        rest = helpers.evaluated_vertices(self.morph)
         # the bone that alone moves most morph vertices; rotating it must carry them rigidly
         names = [g.name for g in self.morph.vertex_groups]
         morph_w = np.zeros((len(rest), len(names)))
@@ -264,7 +235,7 @@ class TestGroupRun(unittest.TestCase):
         try:
             pb.rotation_mode = 'XYZ'
             pb.rotation_euler = (POSED_BONE_ANGLE, 0.0, 0.0)
-            posed = _evaluated_vertices(self.morph)
+            posed = helpers.evaluated_vertices(self.morph)
             # the bone's skinning matrix taken to the morph object's frame
             to_arm = np.linalg.inv(np.array(arm.matrix_world)) @ np.array(self.morph.matrix_world)
             M = np.linalg.inv(to_arm) @ np.array(pb.matrix) @ np.linalg.inv(np.array(pb.bone.matrix_local)) \
@@ -273,7 +244,7 @@ class TestGroupRun(unittest.TestCase):
             pb.rotation_euler = (0.0, 0.0, 0.0)
             key_anim.action = action
         want = rest[owned] @ M[:3, :3].T + M[:3, 3]
-        diag = _diagonal(rest)
+        diag = helpers.diagonal(rest)
         moved = np.linalg.norm(posed[owned] - rest[owned], axis=1)
         print("test_group: bone %s owns %d morph vertices, moved up to %.3g (diagonal %.3g)"
               % (bone, int(owned.sum()), float(moved.max()), diag))

@@ -41,29 +41,6 @@ MEASURED = {
 MAX_INVERTED_FRACTION = 0.02   # measured up to 30 of 1950 (1.5 %); untangling is worked on separately
 
 
-def _faces(me):
-    loops = np.empty(len(me.loops), dtype=np.int32)
-    me.loops.foreach_get("vertex_index", loops)
-    totals = np.empty(len(me.polygons), dtype=np.int32)
-    me.polygons.foreach_get("loop_total", totals)
-    return totals, loops
-
-
-def _diagonal(V):
-    return float(np.linalg.norm(V.max(axis=0) - V.min(axis=0)))
-
-
-def _evaluated_vertices(obj):
-    dg = bpy.context.evaluated_depsgraph_get()
-    dg.update()
-    ev = obj.evaluated_get(dg)
-    me = ev.to_mesh()
-    try:
-        return helpers.addon_module("bridge").mesh_vertices(me)
-    finally:
-        ev.to_mesh_clear()
-
-
 def _rows():
     import os
     rows = []
@@ -79,10 +56,7 @@ def _rows():
 class TestQuadrupedGroup(unittest.TestCase):
     @classmethod
     def setUpClass(cls):
-        if helpers.INSTALL_ERROR:
-            raise unittest.SkipTest("add-on not installed")
-        if not helpers.addon_module("native").available(retry=True):
-            raise unittest.SkipTest("native module unavailable (see test_addon)")
+        helpers.skip_without_native()
         rows = _rows()
         if rows is None:
             raise unittest.SkipTest("quadruped meshes or skeletons missing (scripts/extract_test_data.sh)")
@@ -117,15 +91,8 @@ class TestQuadrupedGroup(unittest.TestCase):
 
     def test_identical_face_arrays(self):
         self.assertEqual(self.names, list(MODELS))
-        ref = _faces(self.quads[self.reference].data)
-        self.assertGreaterEqual(len(ref[0]), 1500)
-        for q in self.quads:
-            with self.subTest(q.name):
-                totals, loops = _faces(q.data)
-                self.assertTrue((totals == 4).all())
-                np.testing.assert_array_equal(totals, ref[0])
-                np.testing.assert_array_equal(loops, ref[1])
-                self.assertEqual(q["polypipe_genus"], 0)
+        self.assertGreaterEqual(len(self.quads[self.reference].data.polygons), 1500)
+        helpers.assert_identical_quad_faces(self, self.quads, self.reference)
 
     def test_one_shape_key_per_model_reproducing_its_quad_mesh(self):
         morph = self.morph
@@ -133,16 +100,16 @@ class TestQuadrupedGroup(unittest.TestCase):
         blocks = morph.data.shape_keys.key_blocks
         others = [n for i, n in enumerate(self.names) if i != self.reference]
         self.assertEqual([kb.name for kb in blocks][1:], others)   # the basis is the reference
-        np.testing.assert_array_equal(_faces(morph.data)[1], _faces(self.quads[0].data)[1])
+        np.testing.assert_array_equal(helpers.faces(morph.data)[1], helpers.faces(self.quads[0].data)[1])
         alignments = self.group.morph_alignments(morph)
         try:
             for name, quads in zip(self.names, self.quads):
                 with self.subTest(name):
                     for kb in blocks[1:]:
                         kb.value = 1.0 if kb.name == name else 0.0
-                    got = _evaluated_vertices(morph)
+                    got = helpers.evaluated_vertices(morph)
                     want = self.morph_module.apply_matrix(alignments[name], self.bridge.mesh_vertices(quads.data))
-                    self.assertLessEqual(float(np.abs(got - want).max()), 1e-6 * _diagonal(want))
+                    self.assertLessEqual(float(np.abs(got - want).max()), 1e-6 * helpers.diagonal(want))
         finally:
             for kb in blocks[1:]:
                 kb.value = 0.0
