@@ -13,6 +13,7 @@ docs/fixtures.md for the measured figures and where the distance is: ears, horns
 tuft, the quads across the leg creases), so the test asserts the bounds measured at this quad count
 (MEASURED, with some margin) and prints every model's figures against the issue's bounds."""
 
+import os
 import time
 import unittest
 
@@ -42,7 +43,6 @@ MAX_INVERTED_FRACTION = 0.02   # measured up to 30 of 1950 (1.5 %); untangling i
 
 
 def _rows():
-    import os
     rows = []
     for name in MODELS:
         mesh = helpers.mesh_path(name + ".off")
@@ -77,8 +77,9 @@ class TestQuadrupedGroup(unittest.TestCase):
         print("test_group_quadruped: %d models, %d quads each, %.1f s" % (
             len(cls.quads), len(cls.quads[0].data.polygons), cls.seconds))
         for q in cls.quads:
-            print("test_group_quadruped: %-12s Hausdorff %.3f %% RMS %.4f %% inverted %d (issue: <= 1 %%, <= 0.1 %%, 0)"
-                  % (q.name, 100 * q["polypipe_hausdorff"], 100 * q["polypipe_rms"], q["polypipe_inverted_quads"]))
+            print("test_group_quadruped: %-12s Hausdorff %.3f %% RMS %.4f %% inverted %d (issue: <= %g %%, <= %g %%, %d)"
+                  % (q.name, 100 * q["polypipe_hausdorff"], 100 * q["polypipe_rms"], q["polypipe_inverted_quads"],
+                     100 * ISSUE_BOUNDS["hausdorff"], 100 * ISSUE_BOUNDS["rms"], ISSUE_BOUNDS["inverted"]))
 
     @classmethod
     def tearDownClass(cls):
