@@ -27,16 +27,17 @@ REFERENCE = "triceratops"     # the reference's cross-section counts are used fo
 FAST = {"target_quads": 2000, "smoothing_iterations": 5, "distance_samples": 20000}
 ISSUE_BOUNDS = {"hausdorff": 0.01, "rms": 0.001, "inverted": 0}
 # Measured at FAST (1950 quads per model; group of these six, reference triceratops, default untangling):
-# Hausdorff / RMS / inverted camel 4.06 % / 0.328 % / 8, cow 8.49 % / 0.464 % / 14, diplodocus
-# 5.48 % / 0.765 % / 30, triceratops 2.88 % / 0.184 % / 12, bear 3.83 % / 0.311 % / 14, bear_bis
-# 2.73 % / 0.257 % / 16 (at 8000 quads about half of that, docs/fixtures.md).  Asserted: those plus
-# about 20 %, so a regression shows; the issue's bounds (ISSUE_BOUNDS) are not met yet.
+# Hausdorff / RMS / inverted camel 4.09 % / 0.299 % / 11, cow 5.64 % / 0.356 % / 10, diplodocus
+# 6.19 % / 0.739 % / 25, triceratops 2.88 % / 0.185 % / 13, bear 4.13 % / 0.310 % / 21, bear_bis
+# 2.75 % / 0.256 % / 16 (main 4082d2f; with the parameterization before KLU the cow was at 8.49 %, the
+# diplodocus 5.48 %, the bear 3.83 %; at 8000 quads about half of that, docs/fixtures.md).  Asserted:
+# the larger of the two plus # about 20 %, so a regression shows; the issue's bounds (ISSUE_BOUNDS) are not met yet.
 MEASURED = {
     "camel": {"hausdorff": 0.05, "rms": 0.004},
     "cow": {"hausdorff": 0.10, "rms": 0.0056},
-    "diplodocus": {"hausdorff": 0.066, "rms": 0.0092},
+    "diplodocus": {"hausdorff": 0.075, "rms": 0.0092},
     "triceratops": {"hausdorff": 0.035, "rms": 0.0023},
-    "bear": {"hausdorff": 0.046, "rms": 0.0038},
+    "bear": {"hausdorff": 0.05, "rms": 0.0038},
     "bear_bis": {"hausdorff": 0.033, "rms": 0.0031},
 }
 MAX_INVERTED_FRACTION = 0.02   # measured up to 30 of 1950 (1.5 %); untangling is worked on separately
