@@ -31,7 +31,7 @@ ISSUE_BOUNDS = {"hausdorff": 0.01, "rms": 0.001, "inverted": 0}
 # 6.19 % / 0.739 % / 25, triceratops 2.88 % / 0.185 % / 13, bear 4.13 % / 0.310 % / 21, bear_bis
 # 2.75 % / 0.256 % / 16 (main 4082d2f; with the parameterization before KLU the cow was at 8.49 %, the
 # diplodocus 5.48 %, the bear 3.83 %; at 8000 quads about half of that, docs/fixtures.md).  Asserted:
-# the larger of the two plus # about 20 %, so a regression shows; the issue's bounds (ISSUE_BOUNDS) are not met yet.
+# the larger of the two plus about 10-20 %, so a regression shows; the issue's bounds (ISSUE_BOUNDS) are not met yet.
 MEASURED = {
     "camel": {"hausdorff": 0.05, "rms": 0.004},
     "cow": {"hausdorff": 0.10, "rms": 0.0056},
