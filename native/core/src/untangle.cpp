@@ -1,6 +1,7 @@
 #include "polypipe/untangle.h"
 
 #include <algorithm>
+#include <utility>
 #include <array>
 #include <cmath>
 #include <string>
@@ -20,6 +21,20 @@ namespace {
 constexpr double kMinGain = 1e-3;
 // Accepted moves per step length before the step is halved anyway.
 constexpr int kMovesPerLevel = 8;
+// Unfolding: rings of quads round an inverted quad that may move with it,
+// and Gauss-Seidel passes over them.
+constexpr int kUnfoldRings = 3;
+constexpr int kUnfoldPasses = 4;
+// Gauss-Seidel sweeps of the barycentric embedding of a region (a few dozen
+// vertices: enough to converge).
+constexpr int kEmbeddingSweeps = 200;
+// A region is flattened only if its normals' mean is at least this long.
+constexpr double kFlatRegion = 0.5;
+// A re-embedded region's quads may pass this many times surface_gap from
+// the surface (or as far as before): flattening a region on a curved
+// surface takes its quads a little off it.
+constexpr double kRegionGap = 2.0;
+
 
 // The worst scaled Jacobian about the moved vertices, how many of their
 // quads are inverted, and by how much in all they fall short of the target.
@@ -42,9 +57,11 @@ class Untangler {
   Untangler(const SurfaceQuery& surface, QuadMesh& mesh, const std::vector<char>& fixed, const UntangleOptions& o,
             const std::vector<RowMatrix3d>& blend_with)
       : surface_(surface), mesh_(mesh), fixed_(fixed), options_(o), blend_with_(blend_with),
-        quads_(detail::quads_of_vertices(mesh)), anchors_(mesh.V) {}
+        quads_(detail::quads_of_vertices(mesh)), anchors_(mesh.V), moved_at_(mesh.V.rows(), 0),
+        settled_vertex_(mesh.V.rows(), -1), settled_quad_(mesh.Q.rows(), -1) {}
 
-  // Scaled Jacobian of quad q: the worst of the mesh's and its blends'.
+  // Scaled Jacobian of quad q (what metrics.h counts): the worst of the
+  // mesh's and its blends'.
   double quality(int q) const {
     std::array<Eigen::Vector3d, 4> p, blend;
     for (int k = 0; k < 4; ++k) p[k] = mesh_.V.row(mesh_.Q(q, k)).transpose();
@@ -56,29 +73,188 @@ class Untangler {
     return worst;
   }
 
-  // Accepted moves in one Gauss-Seidel sweep: each vertex of a poor quad on
-  // its own, then each quad still poor as a whole (a quad folded over a
-  // crease narrower than itself is stuck for every single-vertex move, its
-  // neighbours having room: shifting all its corners together frees it).
-  long sweep() {
+  // Quads still inverted after the sweeps are slivers folded across a ridge
+  // or a finger narrower than a quad (a Z in the surface's tangent plane):
+  // their own normal lies nearly in that plane, so the scaled Jacobian about
+  // it is flat (about -0.01) whichever way a corner moves, and opening it
+  // the right way round means first folding it further. So each such quad's
+  // neighbourhood (the quads round it, else one ring more, else two) is laid
+  // out anew in its tangent plane (unfold_region), kept only if it leaves
+  // fewer quads there inverted (as metrics.h counts them, blends included)
+  // and does not lower the worst. Accepted moves.
+  long unfold() {
     long moves = 0;
-    for (Eigen::Index v = 0; v < mesh_.V.rows(); ++v)
-      if (!fixed_[v] && !quads_[v].empty()) moves += improve({static_cast<int>(v)});
     for (Eigen::Index q = 0; q < mesh_.Q.rows(); ++q) {
-      if (quality(static_cast<int>(q)) >= options_.target) continue;
-      std::vector<int> free;
-      for (int k = 0; k < 4; ++k)
-        if (!fixed_[mesh_.Q(q, k)]) free.push_back(mesh_.Q(q, k));
-      if (free.size() > 1) moves += improve(free);
-      for (int k = 0; k < 4; ++k) {
-        const int a = mesh_.Q(q, k), b = mesh_.Q(q, (k + 1) % 4);
-        if (!fixed_[a] && !fixed_[b]) moves += improve({a, b});
+      const int i = static_cast<int>(q);
+      if (quality(i) >= 0) continue;
+      std::vector<int> region = {i};
+      for (int ring = 0; ring < kUnfoldRings; ++ring) {
+        region = quads_of(corners_of(region));
+        const long m = unfold_region(region);
+        if (m > 0) {
+          moves += m;
+          break;
+        }
       }
     }
     return moves;
   }
 
+  // Accepted moves in one Gauss-Seidel sweep: each vertex of a poor quad on
+  // its own, then each quad still poor as a whole (a quad folded over a
+  // crease narrower than itself is stuck for every single-vertex move, its
+  // neighbours having room: shifting all its corners together frees it).
+  // A search reads only the vertices of the quads round the moved ones, so
+  // one that found nothing is not run again until one of those has moved
+  // (it would find nothing again): the result is that of visiting all.
+  long sweep() {
+    long moves = 0;
+    for (Eigen::Index v = 0; v < mesh_.V.rows(); ++v) {
+      const int i = static_cast<int>(v);
+      if (fixed_[v] || quads_[v].empty() || !changed_since(quads_[v], settled_vertex_[v])) continue;
+      const long m = improve({i});
+      moves += m;
+      if (m == 0) settled_vertex_[v] = clock_;
+    }
+    for (Eigen::Index q = 0; q < mesh_.Q.rows(); ++q) {
+      const int i = static_cast<int>(q);
+      if (!changed_since(ring_of_quad(i), settled_quad_[q])) continue;
+      long m = 0;
+      if (quality(i) < options_.target) {
+        std::vector<int> free;
+        for (int k = 0; k < 4; ++k)
+          if (!fixed_[mesh_.Q(q, k)]) free.push_back(mesh_.Q(q, k));
+        if (free.size() > 1) m += improve(free);
+        for (int k = 0; k < 4; ++k) {
+          const int a = mesh_.Q(q, k), b = mesh_.Q(q, (k + 1) % 4);
+          if (!fixed_[a] && !fixed_[b]) m += improve({a, b});
+        }
+      }
+      moves += m;
+      if (m == 0) settled_quad_[q] = clock_;
+    }
+    return moves;
+  }
+
  private:
+  // Whether a vertex of `quads` has moved after time `since` (-1: never searched).
+  bool changed_since(const std::vector<int>& quads, long since) const {
+    if (since < 0) return true;
+    for (int q : quads)
+      for (int k = 0; k < 4; ++k)
+        if (moved_at_[mesh_.Q(q, k)] > since) return true;
+    return false;
+  }
+
+  // The corners of `quads`, each once.
+  std::vector<int> corners_of(const std::vector<int>& quads) const {
+    std::vector<int> corners;
+    for (int q : quads)
+      for (int k = 0; k < 4; ++k) corners.push_back(mesh_.Q(q, k));
+    std::sort(corners.begin(), corners.end());
+    corners.erase(std::unique(corners.begin(), corners.end()), corners.end());
+    return corners;
+  }
+
+  // Re-embeds the free vertices inside `region` (unfold()): the region's
+  // vertices are laid flat on its mean tangent plane, those inside moved to
+  // the mean of their neighbours there (Tutte's barycentric embedding, its
+  // boundary and the poly-pipe corners pinned), each moved by that much along
+  // the plane and put onto the surface; then each is searched as in sweep().
+  // Undone unless the quads there have fewer inverted after, a worst no
+  // lower, and the fidelity guards hold. Accepted moves.
+  long unfold_region(const std::vector<int>& region) {
+    const std::vector<int> vertices = corners_of(region);
+    const std::vector<int> quads = quads_of(vertices);
+    const auto local = [&](int v) {
+      return static_cast<int>(std::lower_bound(vertices.begin(), vertices.end(), v) - vertices.begin());
+    };
+    // Edges of the region, and which are on its boundary (used once).
+    std::vector<std::pair<int, int>> edges;
+    for (int q : region)
+      for (int k = 0; k < 4; ++k) {
+        const int a = local(mesh_.Q(q, k)), b = local(mesh_.Q(q, (k + 1) % 4));
+        edges.emplace_back(std::min(a, b), std::max(a, b));
+      }
+    std::sort(edges.begin(), edges.end());
+    const size_t n = vertices.size();
+    std::vector<char> pinned(n, 0);
+    std::vector<std::vector<int>> neighbours(n);
+    for (size_t i = 0; i < edges.size();) {
+      size_t j = i;
+      while (j < edges.size() && edges[j] == edges[i]) ++j;
+      const auto [a, b] = edges[i];
+      if (j - i == 1) pinned[a] = pinned[b] = 1;
+      neighbours[a].push_back(b);
+      neighbours[b].push_back(a);
+      i = j;
+    }
+    Eigen::Vector3d normal = Eigen::Vector3d::Zero(), centre = Eigen::Vector3d::Zero();
+    std::vector<int> inside;
+    for (size_t i = 0; i < n; ++i) {
+      const Eigen::Vector3d x = mesh_.V.row(vertices[i]).transpose();
+      normal += surface_.face_normal(surface_.closest_point(x).face);
+      centre += x / n;
+      if (fixed_[vertices[i]]) pinned[i] = 1;
+      if (!pinned[i]) inside.push_back(vertices[i]);
+    }
+    // A region wrapped round a finger has no one plane to be flattened on.
+    if (inside.empty() || normal.norm() < kFlatRegion * n) return 0;
+    normal.normalize();
+    const Eigen::Vector3d e1 = normal.unitOrthogonal(), e2 = normal.cross(e1);
+    std::vector<Eigen::Vector2d> uv(n);
+    for (size_t i = 0; i < n; ++i) {
+      const Eigen::Vector3d d = mesh_.V.row(vertices[i]).transpose() - centre;
+      uv[i] = Eigen::Vector2d(d.dot(e1), d.dot(e2));
+    }
+    const std::vector<Eigen::Vector2d> flat = uv;
+    for (int sweep = 0; sweep < kEmbeddingSweeps; ++sweep)
+      for (size_t i = 0; i < n; ++i) {
+        if (pinned[i]) continue;
+        Eigen::Vector2d sum = Eigen::Vector2d::Zero();
+        for (int j : neighbours[i]) sum += uv[j];
+        uv[i] = sum / neighbours[i].size();
+      }
+    const Score before = score(quads);
+    const double gap = deviation(quads);
+    double edge = 0;
+    for (int v : inside) edge += detail::mean_edge_length(mesh_, v, quads_[v]) / inside.size();
+    RowMatrix3d saved(n, 3);
+    for (size_t i = 0; i < n; ++i) saved.row(i) = mesh_.V.row(vertices[i]);
+    ++clock_;
+    for (size_t i = 0; i < n; ++i) {
+      if (pinned[i]) continue;
+      const Eigen::Vector2d d = uv[i] - flat[i];
+      const Eigen::Vector3d x = saved.row(i).transpose() + d.x() * e1 + d.y() * e2;
+      mesh_.V.row(vertices[i]) = surface_.closest_point(x).position.transpose();
+      moved_at_[vertices[i]] = clock_;
+    }
+    long moves = 1;
+    for (int pass = 0; pass < kUnfoldPasses; ++pass) {
+      long m = 0;
+      for (int v : inside) m += improve({v});
+      moves += m;
+      if (m == 0) break;
+    }
+    const Score after = score(quads);
+    if (after.inverted < before.inverted && after.worst >= before.worst &&
+        deviation(quads) <= std::max(gap, kRegionGap * options_.surface_gap * edge))
+      return moves;
+    ++clock_;
+    for (size_t i = 0; i < n; ++i) {
+      mesh_.V.row(vertices[i]) = saved.row(i);
+      moved_at_[vertices[i]] = clock_;
+    }
+    return 0;
+  }
+
+  // The quads round the corners of quad q: what its searches read.
+  std::vector<int> ring_of_quad(int q) const {
+    std::vector<int> corners(4);
+    for (int k = 0; k < 4; ++k) corners[k] = mesh_.Q(q, k);
+    return quads_of(corners);
+  }
+
   // The quads that use any of `vertices`, each once.
   std::vector<int> quads_of(const std::vector<int>& vertices) const {
     std::vector<int> quads;
@@ -212,6 +388,8 @@ class Untangler {
         try_positions();
         place(best_positions);
         if (best_positions == x) break;
+        ++clock_;
+        for (int v : vertices) moved_at_[v] = clock_;
         current = best;
         ++moves;
       }
@@ -226,6 +404,10 @@ class Untangler {
   const std::vector<RowMatrix3d>& blend_with_;
   const std::vector<std::vector<int>> quads_;
   const RowMatrix3d anchors_;  // #V  positions before untangling
+  long clock_ = 0;                  // accepted moves so far
+  std::vector<long> moved_at_;      // #V  clock_ at each vertex's last move
+  std::vector<long> settled_vertex_;  // #V  clock_ when its own search last found nothing
+  std::vector<long> settled_quad_;    // #Q  clock_ when its corners' searches last found nothing
 };
 
 // Quads below the target and the worst quality over all quads.
@@ -271,13 +453,21 @@ UntangleResult untangle_quad_mesh(const SurfaceQuery& surface, QuadMesh& mesh, c
   // Until a sweep neither lifts a quad above the target nor raises the worst:
   // where the target cannot be reached (darts at a corner on a crease) the
   // moves only shave the shortfall.
+  // Then the quads still inverted are unfolded in their tangent planes, and
+  // the sweeps go on while that helps.
   while (r.sweeps < options.iterations) {
     ++r.sweeps;
     r.moves += untangler.sweep();
     const int poor_before = r.poor_after;
     const double worst_before = r.worst_after;
     tally(untangler, mesh, options.target, r.poor_after, r.worst_after);
-    if (r.poor_after >= poor_before && r.worst_after <= worst_before + kMinGain) break;
+    if (r.poor_after >= poor_before && r.worst_after <= worst_before + kMinGain) {
+      if (r.worst_after >= 0) break;
+      const long unfolded = untangler.unfold();
+      if (unfolded == 0) break;
+      r.moves += unfolded;
+      tally(untangler, mesh, options.target, r.poor_after, r.worst_after);
+    }
   }
   return r;
 }

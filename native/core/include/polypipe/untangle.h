@@ -11,7 +11,12 @@
 // back onto the closest surface point. A vertex is moved alone, then, for
 // quads still poor, with the other free corners of the quad and with each
 // edge's other end: a quad wrapped over a finger narrower than itself has no
-// single-vertex move that helps, while its neighbours have room.
+// single-vertex move that helps, while its neighbours have room. When the
+// sweeps stall, the neighbourhood of each quad still inverted (one, two or
+// three rings of quads) is re-embedded in its tangent plane: Tutte's
+// barycentric embedding (1963) with the ring's boundary and the poly-pipe
+// corners pinned, put back onto the surface, then searched as above; kept
+// only if fewer of its quads are inverted and the worst did not fall.
 //
 // For a compatible group the same search runs on each model with its half-way
 // blends with the others in the objective (each model brought onto the
