@@ -47,10 +47,10 @@ TEST_P(Quadrangulate, ValidQuadMeshOnTheSurface) {
   EXPECT_LT(r.metrics.distance.hausdorff_relative, 0.03);
   EXPECT_LT(r.metrics.distance.rms_relative, 0.002);
 
-  // Quads: at most one in 2000 inverted after untangling (the target is none:
-  // man and the eight have none here, armadillo one), semi-regular (irregular
-  // vertices only where the poly-pipe has them).
-  EXPECT_LE(r.metrics.quads.inverted_quads, 0.0005 * q.Q.rows());
+  // Quads: none inverted after untangling, but for armadillo's two slivers
+  // (measured; docs/quadrangulation.md, known limits); semi-regular
+  // (irregular vertices only where the poly-pipe has them).
+  EXPECT_LE(r.metrics.quads.inverted_quads, c.mesh == "armadillo" ? 2 : 0);
   const TopologyReport pt = analyze_topology(r.polypipe.polypipe.Q,
                                              static_cast<int>(r.polypipe.polypipe.V.rows()));
   EXPECT_LE(r.metrics.quads.irregular_vertices, pt.num_vertices);
@@ -75,6 +75,7 @@ struct ThinPartsCase {
   const char* model;
   int quads;
   double max_hausdorff, max_rms;  // fractions of the bounding-box diagonal
+  int max_inverted;               // slivers left by untangling (as measured)
 };
 
 class QuadrangulateThinParts : public ::testing::TestWithParam<ThinPartsCase> {};
@@ -93,7 +94,7 @@ TEST_P(QuadrangulateThinParts, FollowsThem) {
   EXPECT_EQ(r.metrics.parameterization.flipped, 0);
   EXPECT_LT(r.metrics.distance.hausdorff_relative, c.max_hausdorff);
   EXPECT_LT(r.metrics.distance.rms_relative, c.max_rms);
-  EXPECT_LT(r.metrics.quads.inverted_quads, 0.01 * q.Q.rows());
+  EXPECT_LE(r.metrics.quads.inverted_quads, c.max_inverted);
 }
 
 INSTANTIATE_TEST_SUITE_P(
@@ -105,11 +106,11 @@ INSTANTIATE_TEST_SUITE_P(
         // the ears and the outer toes (docs/fixtures.md) 0.970 % and 0.066 %
         // at 8000 quads (1.22 % and 0.064 % without them), 0.79 % at 10000;
         // 1.33 % at 5000, where the heels and the snout tip are the misses.
-        ThinPartsCase{"camel", 8000, 0.01, 0.001},
+        ThinPartsCase{"camel", 8000, 0.01, 0.001, 3},
         // Claws and ear flaps 0.4 % thick: without their bones the hands and
         // ear tips were 1.57 % away; 1.03 % and 0.092 % measured (0.96 % before
         // the untangling slides claw-tip vertices).
-        ThinPartsCase{"armadillo", 8000, 0.011, 0.001}),
+        ThinPartsCase{"armadillo", 8000, 0.011, 0.001, 1}),
     [](const ::testing::TestParamInfo<ThinPartsCase>& info) { return std::string(info.param.model); });
 
 // Compatible quadrangulation of the humanoid group (man, armadillo, homer):

@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <vector>
 
 #include "polypipe/errors.h"
@@ -92,6 +93,9 @@ TEST(Untangle, RejectsBadArguments) {
   UntangleOptions o;
   o.directions = 2;
   EXPECT_THROW(untangle_quad_mesh(plane, g.quads, g.fixed, o), Error);
+  o = {};
+  o.unfold_rings = -1;
+  EXPECT_THROW(untangle_quad_mesh(plane, g.quads, g.fixed, o), Error);
 }
 
 // CGAL's man at 8000 quads, where fairing leaves about sixty inverted quads
@@ -127,6 +131,40 @@ TEST(Untangle, ManAt8000QuadsKeepsAlmostNoInvertedQuad) {
   for (Eigen::Index v = 0; v < faired.V.rows(); ++v)
     if (faired.V.row(v) != r.quads.mesh.V.row(v))
       EXPECT_LT(r.polypipe.surface->closest_point(r.quads.mesh.V.row(v).transpose()).distance, 1e-9 * diagonal) << v;
+}
+
+// CGAL's bunny00 at 8000 quads: the sweeps leave one sliver folded at a
+// valence-3 poly-pipe corner (scaled Jacobian -0.008: its own normal lies in
+// the surface's tangent plane, and no move of its free corners, alone or
+// together, raises it). Re-embedding the rings round it opens it. Fidelity
+// as with the sweeps alone (200,000 samples: Hausdorff 0.630 % -> 0.639 %
+// either way; RMS 0.053 %).
+TEST(Untangle, Bunny00At8000QuadsKeepsNoInvertedQuad) {
+  const ModelInput model = testing::fixture_model("bunny00", "bunny00.json");
+  QuadrangulateOptions options;
+  options.resample.target_quads = 8000;
+  options.distance.samples = 100000;
+  options.untangle.iterations = 0;
+  QuadrangulationResult r = quadrangulate(model, options);
+  const QualityReport faired = r.metrics;
+  const QuadMesh start = r.quads.mesh;
+  std::vector<char> fixed(start.V.rows(), 0);
+  std::fill_n(fixed.begin(), r.partition.corner_vertex.size(), 1);
+
+  UntangleOptions without;
+  without.unfold_rings = 0;  // the sweeps alone
+  untangle_quad_mesh(*r.polypipe.surface, r.quads.mesh, fixed, without);
+  ASSERT_GE(quad_quality(r.quads.mesh).inverted_quads, 1);  // else this test no longer tests anything
+
+  r.quads.mesh = start;
+  const UntangleResult u = untangle_quad_mesh(*r.polypipe.surface, r.quads.mesh, fixed);
+  const QualityReport after = measure(model.mesh, r, options.distance);
+  EXPECT_EQ(after.quads.inverted_quads, 0);
+  EXPECT_GT(u.worst_after, 0);
+  EXPECT_EQ(r.quads.mesh.Q, start.Q);
+  EXPECT_EQ(r.quads.mesh.V.topRows(r.partition.corner_vertex.size()), start.V.topRows(r.partition.corner_vertex.size()));
+  EXPECT_LE(after.distance.hausdorff_relative, 1.03 * faired.distance.hausdorff_relative);
+  EXPECT_LE(after.distance.rms_relative, 1.01 * faired.distance.rms_relative);
 }
 
 }  // namespace

@@ -21,9 +21,7 @@ namespace {
 constexpr double kMinGain = 1e-3;
 // Accepted moves per step length before the step is halved anyway.
 constexpr int kMovesPerLevel = 8;
-// Unfolding: rings of quads round an inverted quad that may move with it,
-// and Gauss-Seidel passes over them.
-constexpr int kUnfoldRings = 3;
+// Unfolding: searches over a re-embedded region's vertices afterwards.
 constexpr int kUnfoldPasses = 4;
 // Gauss-Seidel sweeps of the barycentric embedding of a region (a few dozen
 // vertices: enough to converge).
@@ -88,7 +86,7 @@ class Untangler {
       const int i = static_cast<int>(q);
       if (quality(i) >= 0) continue;
       std::vector<int> region = {i};
-      for (int ring = 0; ring < kUnfoldRings; ++ring) {
+      for (int ring = 0; ring < options_.unfold_rings; ++ring) {
         region = quads_of(corners_of(region));
         const long m = unfold_region(region);
         if (m > 0) {
@@ -422,10 +420,10 @@ void tally(const Untangler& u, const QuadMesh& mesh, double target, int& poor, d
 }
 
 void check_options(const UntangleOptions& o) {
-  if (o.iterations < 0 || o.directions < 3 || o.step_levels < 1 || !(o.sample_drift >= 0) ||
-      !(o.surface_gap >= 0) || !(o.target <= 1))
-    throw Error("untangling: iterations >= 0, directions >= 3, step_levels >= 1, sample_drift >= 0, "
-                "surface_gap >= 0 and target <= 1 are needed");
+  if (o.iterations < 0 || o.unfold_rings < 0 || o.directions < 3 || o.step_levels < 1 ||
+      !(o.sample_drift >= 0) || !(o.surface_gap >= 0) || !(o.target <= 1))
+    throw Error("untangling: iterations >= 0, unfold_rings >= 0, directions >= 3, step_levels >= 1, "
+                "sample_drift >= 0, surface_gap >= 0 and target <= 1 are needed");
 }
 
 // Points of `mesh` under the 4x4 similarity M.

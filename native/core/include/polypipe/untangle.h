@@ -46,6 +46,9 @@ struct UntangleOptions {
   // edge midpoints) than before the move or than this many mean edge
   // lengths: a quad opened across a crease must not bridge it.
   double surface_gap = 0.05;
+  // Rings of quads round a quad still inverted when the sweeps stall that
+  // are re-embedded together (1, then 2, ...; 0: off).
+  int unfold_rings = 3;
   int directions = 8;    // compass directions in the tangent plane
   int step_levels = 6;   // trial steps 1/2, 1/4, ... of the vertex's mean edge length
 };
