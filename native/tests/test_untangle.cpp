@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <string>
 #include <vector>
 
 #include "polypipe/errors.h"
@@ -98,26 +99,43 @@ TEST(Untangle, RejectsBadArguments) {
   EXPECT_THROW(untangle_quad_mesh(plane, g.quads, g.fixed, o), Error);
 }
 
+// A CGAL model quadrangulated at `quads` without untangling (measured with
+// `samples` per surface), and its poly-pipe corners as fixed flags.
+struct Faired {
+  ModelInput model;
+  QuadrangulateOptions options;
+  QuadrangulationResult result;
+  std::vector<char> fixed;
+};
+
+Faired without_untangling(const std::string& name, int quads, int samples) {
+  Faired f;
+  f.model = testing::fixture_model(name, name + ".json");
+  f.options.resample.target_quads = quads;
+  f.options.distance.samples = samples;
+  f.options.untangle.iterations = 0;
+  f.result = quadrangulate(f.model, f.options);
+  f.fixed.assign(f.result.quads.mesh.V.rows(), 0);
+  std::fill_n(f.fixed.begin(), f.result.partition.corner_vertex.size(), 1);
+  return f;
+}
+
 // CGAL's man at 8000 quads, where fairing leaves about sixty inverted quads
 // (fingers of the open hand, armpit, toes): untangling leaves at most one in
 // 2000 (two, slivers on the open hand; the target is none), never lowers the
 // minimum scaled Jacobian, keeps the poly-pipe corners and costs no fidelity
 // beyond sampling noise.
 TEST(Untangle, ManAt8000QuadsKeepsAlmostNoInvertedQuad) {
-  const ModelInput model = testing::fixture_model("man", "man.json");
-  QuadrangulateOptions options;
-  options.distance.samples = 100000;
-  options.untangle.iterations = 0;
-  QuadrangulationResult r = quadrangulate(model, options);
+  Faired f = without_untangling("man", 8000, 100000);
+  const ModelInput& model = f.model;
+  QuadrangulationResult& r = f.result;
   const QualityReport before = r.metrics;
   ASSERT_GT(before.quads.inverted_quads, 10);  // else this test no longer tests anything
   const QuadMesh faired = r.quads.mesh;
 
   const Eigen::Index corners = r.partition.corner_vertex.size();
-  std::vector<char> fixed(faired.V.rows(), 0);
-  std::fill_n(fixed.begin(), corners, 1);
-  const UntangleResult u = untangle_quad_mesh(*r.polypipe.surface, r.quads.mesh, fixed);
-  const QualityReport after = measure(model.mesh, r, options.distance);
+  const UntangleResult u = untangle_quad_mesh(*r.polypipe.surface, r.quads.mesh, f.fixed);
+  const QualityReport after = measure(model.mesh, r, f.options.distance);
 
   EXPECT_LE(after.quads.inverted_quads, 0.0005 * faired.Q.rows());
   EXPECT_GE(after.quads.min_scaled_jacobian, before.quads.min_scaled_jacobian);
@@ -140,16 +158,11 @@ TEST(Untangle, ManAt8000QuadsKeepsAlmostNoInvertedQuad) {
 // as with the sweeps alone (200,000 samples: Hausdorff 0.630 % -> 0.639 %
 // either way; RMS 0.053 %).
 TEST(Untangle, Bunny00At8000QuadsKeepsNoInvertedQuad) {
-  const ModelInput model = testing::fixture_model("bunny00", "bunny00.json");
-  QuadrangulateOptions options;
-  options.resample.target_quads = 8000;
-  options.distance.samples = 100000;
-  options.untangle.iterations = 0;
-  QuadrangulationResult r = quadrangulate(model, options);
+  Faired f = without_untangling("bunny00", 8000, 100000);
+  QuadrangulationResult& r = f.result;
   const QualityReport faired = r.metrics;
   const QuadMesh start = r.quads.mesh;
-  std::vector<char> fixed(start.V.rows(), 0);
-  std::fill_n(fixed.begin(), r.partition.corner_vertex.size(), 1);
+  const std::vector<char>& fixed = f.fixed;
 
   UntangleOptions without;
   without.unfold_rings = 0;  // the sweeps alone
@@ -158,7 +171,7 @@ TEST(Untangle, Bunny00At8000QuadsKeepsNoInvertedQuad) {
 
   r.quads.mesh = start;
   const UntangleResult u = untangle_quad_mesh(*r.polypipe.surface, r.quads.mesh, fixed);
-  const QualityReport after = measure(model.mesh, r, options.distance);
+  const QualityReport after = measure(f.model.mesh, r, f.options.distance);
   EXPECT_EQ(after.quads.inverted_quads, 0);
   EXPECT_GT(u.worst_after, 0);
   EXPECT_EQ(r.quads.mesh.Q, start.Q);
