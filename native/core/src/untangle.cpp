@@ -465,6 +465,9 @@ UntangleResult untangle_quad_mesh(const SurfaceQuery& surface, QuadMesh& mesh, c
       if (unfolded == 0) break;
       r.moves += unfolded;
       tally(untangler, mesh, options.target, r.poor_after, r.worst_after);
+      // The last inverted quad opened: more sweeps would only shave the
+      // shortfall of quads that are not inverted (bunny00: 9 sweeps, not 4).
+      if (r.worst_after >= 0) break;
     }
   }
   return r;
