@@ -77,11 +77,14 @@ def main():
     ap.add_argument("--build", help="build folder holding native/cli/polypipe (default: build)")
     ap.add_argument("models", nargs="*")
     args = ap.parse_args()
+    default_out = os.path.abspath(args.out) == os.path.join(ROOT, "docs", "results.md")
+    command = "python3 scripts/results_table.py --quads %d%s" % (
+        args.quads, "" if default_out else " --out " + os.path.relpath(args.out, ROOT))
     lines = ["# Results on the CGAL data set", "",
-             "Produced by `python3 scripts/results_table.py --quads %d` (target %d quads per model); "
+             "Produced by `%s` (target %d quads per model); "
              "definitions in [metrics.md](metrics.md). Stretch is the normalized L2 stretch (1 is ideal); "
              "distances are fractions of the input's bounding-box diagonal; time is the pipeline's wall time "
-             "without the metrics, on this project's 2-core machine." % (args.quads, args.quads), "",
+             "without the metrics, on this project's 2-core machine." % (command, args.quads), "",
              "| model | genus | poly-pipe quads | output quads | valid | param. stretch | quad-mesh stretch "
              "| Hausdorff | RMS | inverted quads | mean abs(angle-90) | min scaled Jacobian | irregular vertices "
              "| time (s) |",
