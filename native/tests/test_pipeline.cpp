@@ -108,9 +108,10 @@ INSTANTIATE_TEST_SUITE_P(
         // 1.33 % at 5000, where the heels and the snout tip are the misses.
         ThinPartsCase{"camel", 8000, 0.01, 0.001, 3},
         // Claws and ear flaps 0.4 % thick: without their bones the hands and
-        // ear tips were 1.57 % away; 1.03 % and 0.092 % measured (0.96 % before
-        // the untangling slides claw-tip vertices).
-        ThinPartsCase{"armadillo", 8000, 0.011, 0.001, 1}),
+        // ear tips were 1.57 % away. At 9000 quads 0.86 % and 0.087 % measured;
+        // at 8000 the unboned claws of the left hand keep it at 1.03 % (0.96 %
+        // before the untangling slides claw-tip vertices).
+        ThinPartsCase{"armadillo", 9000, 0.01, 0.001, 1}),
     [](const ::testing::TestParamInfo<ThinPartsCase>& info) { return std::string(info.param.model); });
 
 // Compatible quadrangulation of the humanoid group (man, armadillo, homer):
