@@ -320,7 +320,6 @@ class WeightedMapSolver {
     }
     numeric_ = klu_factor(column_start_.data(), row_index_.data(), values_.data(), symbolic_, &common_);
     if (!numeric_) throw Error(patch_name(q_) + ": mean-value system is singular");
-
   }
 
   // Unknowns from which METIS's nested dissection orders the matrix, not
