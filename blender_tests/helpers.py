@@ -94,6 +94,45 @@ def diagonal(V):
     return float(np.linalg.norm(V.max(axis=0) - V.min(axis=0)))
 
 
+def set_shape_keys(obj, values):
+    """Each shape key of ``obj`` but the basis to ``values[name]``, 0 where not given."""
+    for kb in obj.data.shape_keys.key_blocks[1:]:
+        kb.value = values.get(kb.name, 0.0)
+
+
+def assert_keys_reproduce_models(test, morph, names, reference, quads, check_alignment=None):
+    """The morph object has one shape key per model but the reference (its basis), in order, the faces of
+    the quad meshes, and each model's key at 1 (the others 0) gives that model's quad mesh after its
+    stored alignment within 1e-6 of the model size.  ``check_alignment(name, M)``, if given, asserts
+    what each stored 4x4 alignment must be.  A keyframed sequence is set aside meanwhile (it would drive
+    the values)."""
+    blocks = morph.data.shape_keys.key_blocks
+    others = [n for i, n in enumerate(names) if i != reference]
+    test.assertEqual([kb.name for kb in blocks][1:], others)
+    np.testing.assert_array_equal(faces(morph.data)[1], faces(quads[0].data)[1])
+    alignments = addon_module("group").morph_alignments(morph)
+    apply_matrix = addon_module("morph").apply_matrix
+    mesh_vertices = addon_module("bridge").mesh_vertices
+    key_anim = morph.data.shape_keys.animation_data
+    action = key_anim.action if key_anim else None
+    if key_anim:
+        key_anim.action = None
+    try:
+        for name, q in zip(names, quads):
+            with test.subTest(name=name):
+                set_shape_keys(morph, {name: 1.0})
+                got = evaluated_vertices(morph)
+                M = alignments[name]
+                if check_alignment:
+                    check_alignment(name, M)
+                want = apply_matrix(M, mesh_vertices(q.data))
+                test.assertLessEqual(float(np.abs(got - want).max()), 1e-6 * diagonal(want))
+    finally:
+        set_shape_keys(morph, {})
+        if key_anim:
+            key_anim.action = action
+
+
 def require_native(test):
     """Skip the calling test if the native module is missing (test_addon reports that as a failure)."""
     if INSTALL_ERROR:

@@ -1,5 +1,5 @@
-"""Quadrangulate Group on real CGAL models of one kind (the humanoid group man/armadillo/homer; see
-helpers.GROUP_FOLDERS for why not yet the five quadrupeds): identical face arrays, one shape key per
+"""Quadrangulate Group on real CGAL models of one kind (the humanoid group man/armadillo/homer; the
+quadrupeds have test_group_quadruped.py): identical face arrays, one shape key per
 model on the morph object, each key at 1 reproducing its model's quad mesh, the morph at 0.5 with
 no inverted quad, the keyframed sequence, skin weights transferred from the reference (Blender's automatic
 weights) deforming the morph object with the reference armature, sources byte-identical, settings saved
@@ -19,11 +19,6 @@ import helpers
 FAST = {"target_quads": 2000, "smoothing_iterations": 5, "distance_samples": 20000}
 FRAMES = (1, 41)
 POSED_BONE_ANGLE = 0.6   # radians
-
-
-def _set_keys(obj, values):
-    for kb in obj.data.shape_keys.key_blocks[1:]:
-        kb.value = values.get(kb.name, 0.0)
 
 
 def _rig(rows, settings, bridge, engine):
@@ -52,7 +47,6 @@ class TestGroupRun(unittest.TestCase):
         cls.bridge = helpers.addon_module("bridge")
         cls.engine = helpers.addon_module("engine")
         cls.group = helpers.addon_module("group")
-        cls.morph_module = helpers.addon_module("morph")
         cls.folder, rows = helpers.group_fixture(3)
         if len(rows) < 2:
             raise unittest.SkipTest("no group fixture with meshes available")
@@ -91,7 +85,7 @@ class TestGroupRun(unittest.TestCase):
         self.assertEqual(self.status, {'FINISHED'})
         self.assertTrue(all(q is not None for q in self.quads))
         self.assertIsNotNone(self.morph)
-        _set_keys(self.morph, {})
+        helpers.set_shape_keys(self.morph, {})
 
     def test_identical_face_arrays_and_valid_meshes(self):
         helpers.assert_identical_quad_faces(self, self.quads, self.reference)
@@ -114,33 +108,13 @@ class TestGroupRun(unittest.TestCase):
     def _check_keys_reproduce_models(self, morph, aligned):
         """Each key at 1 (the others 0) gives its model's quad mesh (after its stored similarity when
         ``aligned``; exactly otherwise) within 1e-6 of the model size."""
-        blocks = morph.data.shape_keys.key_blocks
-        others = [n for i, n in enumerate(self.names) if i != self.reference]
-        self.assertEqual([kb.name for kb in blocks][1:], others)
-        np.testing.assert_array_equal(helpers.faces(morph.data)[1], helpers.faces(self.quads[0].data)[1])
-        alignments = self.group.morph_alignments(morph)
-        key_anim = morph.data.shape_keys.animation_data
-        action = key_anim.action if key_anim else None
-        if key_anim:
-            key_anim.action = None    # the sequence would drive the values
-        try:
-            for name, quads in zip(self.names, self.quads):
-                with self.subTest(name=name, aligned=aligned):
-                    _set_keys(morph, {name: 1.0})
-                    got = helpers.evaluated_vertices(morph)
-                    own = self.bridge.mesh_vertices(quads.data)
-                    M = alignments[name]
-                    if aligned and name != self.names[self.reference]:
-                        L = M[:3, :3] / np.cbrt(np.linalg.det(M[:3, :3]))
-                        np.testing.assert_allclose(L @ L.T, np.eye(3), atol=1e-9)   # a similarity
-                    else:
-                        np.testing.assert_array_equal(M, np.eye(4))
-                    want = self.morph_module.apply_matrix(M, own)
-                    self.assertLessEqual(float(np.abs(got - want).max()), 1e-6 * helpers.diagonal(want))
-        finally:
-            _set_keys(morph, {})
-            if key_anim:
-                key_anim.action = action
+        def check_alignment(name, M):
+            if aligned and name != self.names[self.reference]:
+                L = M[:3, :3] / np.cbrt(np.linalg.det(M[:3, :3]))
+                np.testing.assert_allclose(L @ L.T, np.eye(3), atol=1e-9)   # a similarity
+            else:
+                np.testing.assert_array_equal(M, np.eye(4))
+        helpers.assert_keys_reproduce_models(self, morph, self.names, self.reference, self.quads, check_alignment)
 
     def test_one_shape_key_per_model_reproducing_its_quad_mesh(self):
         self._check_keys_reproduce_models(self.morph, aligned=True)
@@ -213,7 +187,7 @@ class TestGroupRun(unittest.TestCase):
         key_anim = self.morph.data.shape_keys.animation_data
         action = key_anim.action
         key_anim.action = None
-        _set_keys(self.morph, {})
+        helpers.set_shape_keys(self.morph, {})
         rest = helpers.evaluated_vertices(self.morph)
         # the bone that alone moves most morph vertices; rotating it must carry them rigidly
         names = [g.name for g in self.morph.vertex_groups]

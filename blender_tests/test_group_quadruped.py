@@ -18,7 +18,6 @@ import time
 import unittest
 
 import bpy
-import numpy as np
 
 import helpers
 
@@ -63,10 +62,6 @@ class TestQuadrupedGroup(unittest.TestCase):
             raise unittest.SkipTest("quadruped meshes or skeletons missing (scripts/extract_test_data.sh)")
         helpers.clear_scene()
         scripting = helpers.addon_module("scripting")
-        cls.bridge = helpers.addon_module("bridge")
-        cls.group = helpers.addon_module("group")
-        cls.morph_module = helpers.addon_module("morph")
-        cls.engine = helpers.addon_module("engine")
         scripting.import_models(rows)
         start = time.time()
         cls.out = scripting.quadrangulate_group(reference=REFERENCE, frames=None, vertex_groups=False, **FAST)
@@ -97,24 +92,8 @@ class TestQuadrupedGroup(unittest.TestCase):
         helpers.assert_identical_quad_faces(self, self.quads, self.reference)
 
     def test_one_shape_key_per_model_reproducing_its_quad_mesh(self):
-        morph = self.morph
-        self.assertIsNotNone(morph)
-        blocks = morph.data.shape_keys.key_blocks
-        others = [n for i, n in enumerate(self.names) if i != self.reference]
-        self.assertEqual([kb.name for kb in blocks][1:], others)   # the basis is the reference
-        np.testing.assert_array_equal(helpers.faces(morph.data)[1], helpers.faces(self.quads[0].data)[1])
-        alignments = self.group.morph_alignments(morph)
-        try:
-            for name, quads in zip(self.names, self.quads):
-                with self.subTest(name):
-                    for kb in blocks[1:]:
-                        kb.value = 1.0 if kb.name == name else 0.0
-                    got = helpers.evaluated_vertices(morph)
-                    want = self.morph_module.apply_matrix(alignments[name], self.bridge.mesh_vertices(quads.data))
-                    self.assertLessEqual(float(np.abs(got - want).max()), 1e-6 * helpers.diagonal(want))
-        finally:
-            for kb in blocks[1:]:
-                kb.value = 0.0
+        self.assertIsNotNone(self.morph)
+        helpers.assert_keys_reproduce_models(self, self.morph, self.names, self.reference, self.quads)
 
     def test_fidelity_per_model(self):
         for q, name in zip(self.quads, self.names):

@@ -5,6 +5,8 @@
 
 #include <vector>
 
+#include <gtest/gtest.h>
+
 #include "polypipe/mesh.h"
 
 namespace polypipe::testing {
@@ -36,6 +38,17 @@ inline PlanarGrid planar_grid(int n) {
   g.plane.F.resize(2, 3);
   g.plane.F << 0, 1, 2, 0, 2, 3;
   return g;
+}
+
+// What a stage that moves vertices on the plane may do to the grid it was
+// given as `start`: the same quads, every vertex still on the plane, the
+// fixed ones where they were.
+inline void expect_moved_within_plane(const PlanarGrid& g, const QuadMesh& start) {
+  EXPECT_EQ(g.quads.Q, start.Q);
+  for (Eigen::Index v = 0; v < g.quads.V.rows(); ++v) {
+    EXPECT_NEAR(g.quads.V(v, 2), 0.0, 1e-12) << "vertex " << v << " left the plane";
+    if (g.fixed[v]) EXPECT_EQ(g.quads.V.row(v), start.V.row(v)) << "fixed vertex " << v << " moved";
+  }
 }
 
 }  // namespace polypipe::testing

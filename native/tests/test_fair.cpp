@@ -14,6 +14,7 @@
 namespace polypipe {
 namespace {
 
+using testing::expect_moved_within_plane;
 using testing::planar_grid;
 using testing::PlanarGrid;
 
@@ -23,18 +24,13 @@ TEST(Fair, UntanglesADartInThePlaneAndKeepsTheRest) {
   g.quads.V.row(g.id(2, 2)) << 3.3, 3.2, 0;
   ASSERT_GT(quad_quality(g.quads).inverted_quads, 0);
   const QuadMesh before = g.quads;
-  const std::vector<char>& fixed = g.fixed;
   const SurfaceQuery plane(g.plane);
   FairingOptions o;
   o.sample_drift = 10;  // this test is about untangling, not about keeping the samples
-  const FairingResult r = fair_quad_mesh(plane, g.quads, fixed, o);
+  const FairingResult r = fair_quad_mesh(plane, g.quads, g.fixed, o);
   EXPECT_GT(r.moves, 0);
   EXPECT_EQ(quad_quality(g.quads).inverted_quads, 0);
-  EXPECT_EQ(g.quads.Q, before.Q);
-  for (Eigen::Index v = 0; v < g.quads.V.rows(); ++v) {
-    EXPECT_NEAR(g.quads.V(v, 2), 0.0, 1e-12) << "vertex " << v << " left the plane";
-    if (fixed[v]) EXPECT_EQ(g.quads.V.row(v), before.V.row(v)) << "fixed vertex " << v << " moved";
-  }
+  expect_moved_within_plane(g, before);
 }
 
 TEST(Fair, LeavesAGoodGridAlone) {

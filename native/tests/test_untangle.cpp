@@ -15,6 +15,7 @@
 namespace polypipe {
 namespace {
 
+using testing::expect_moved_within_plane;
 using testing::planar_grid;
 using testing::PlanarGrid;
 
@@ -38,11 +39,7 @@ TEST(Untangle, FoldedGridInThePlane) {
   EXPECT_EQ(r.poor_after, 0);
   EXPECT_LT(r.worst_before, 0);
   EXPECT_NEAR(r.worst_after, after.min_scaled_jacobian, 1e-12);
-  EXPECT_EQ(g.quads.Q, start.Q);
-  for (Eigen::Index v = 0; v < g.quads.V.rows(); ++v) {
-    EXPECT_NEAR(g.quads.V(v, 2), 0.0, 1e-12) << "vertex " << v << " left the plane";
-    if (g.fixed[v]) EXPECT_EQ(g.quads.V.row(v), start.V.row(v)) << "fixed vertex " << v << " moved";
-  }
+  expect_moved_within_plane(g, start);
   // Deterministic: the same input gives the same vertices.
   QuadMesh again = start;
   untangle_quad_mesh(plane, again, g.fixed, o);

@@ -237,11 +237,14 @@ QuadCorners quad_corners(const std::array<Eigen::Vector3d, 4>& p) {
   return c;
 }
 
-QuadCorners quad_corners(const QuadMesh& mesh, Eigen::Index q) {
+// The four corner positions of quad q, in order.
+std::array<Eigen::Vector3d, 4> corner_positions(const QuadMesh& mesh, Eigen::Index q) {
   std::array<Eigen::Vector3d, 4> p;
   for (int i = 0; i < 4; ++i) p[i] = corner(mesh.V, mesh.Q(q, i));
-  return quad_corners(p);
+  return p;
 }
+
+QuadCorners quad_corners(const QuadMesh& mesh, Eigen::Index q) { return quad_corners(corner_positions(mesh, q)); }
 
 struct CornerMeasure {
   double angle_degrees = 0;
@@ -405,9 +408,7 @@ SurfaceDistanceResult surface_distance(const TriMesh& a, const SurfaceQuery& a_s
 }
 
 double quad_min_scaled_jacobian(const QuadMesh& mesh, Eigen::Index q) {
-  std::array<Eigen::Vector3d, 4> p;
-  for (int i = 0; i < 4; ++i) p[i] = corner(mesh.V, mesh.Q(q, i));
-  return quad_min_scaled_jacobian(p);
+  return quad_min_scaled_jacobian(corner_positions(mesh, q));
 }
 
 double quad_min_scaled_jacobian(const std::array<Eigen::Vector3d, 4>& corners) {

@@ -1,10 +1,10 @@
 #include "polypipe/untangle.h"
 
 #include <algorithm>
-#include <utility>
 #include <array>
 #include <cmath>
 #include <string>
+#include <utility>
 
 #include <Eigen/Geometry>
 
@@ -32,7 +32,6 @@ constexpr double kFlatRegion = 0.5;
 // the surface (or as far as before): flattening a region on a curved
 // surface takes its quads a little off it.
 constexpr double kRegionGap = 2.0;
-
 
 // The worst scaled Jacobian about the moved vertices, how many of their
 // quads are inverted, and by how much in all they fall short of the target.
@@ -247,11 +246,7 @@ class Untangler {
   }
 
   // The quads round the corners of quad q: what its searches read.
-  std::vector<int> ring_of_quad(int q) const {
-    std::vector<int> corners(4);
-    for (int k = 0; k < 4; ++k) corners[k] = mesh_.Q(q, k);
-    return quads_of(corners);
-  }
+  std::vector<int> ring_of_quad(int q) const { return quads_of(corners_of({q})); }
 
   // The quads that use any of `vertices`, each once.
   std::vector<int> quads_of(const std::vector<int>& vertices) const {
