@@ -163,6 +163,7 @@ TEST(Untangle, Bunny00At8000QuadsKeepsNoInvertedQuad) {
 
   UntangleOptions without;
   without.unfold_rings = 0;  // the sweeps alone
+  without.corner_slide = 0;
   untangle_quad_mesh(*r.polypipe.surface, r.quads.mesh, fixed, without);
   ASSERT_GE(quad_quality(r.quads.mesh).inverted_quads, 1);  // else this test no longer tests anything
 
@@ -173,6 +174,55 @@ TEST(Untangle, Bunny00At8000QuadsKeepsNoInvertedQuad) {
   EXPECT_GT(u.worst_after, 0);
   EXPECT_EQ(r.quads.mesh.Q, start.Q);
   EXPECT_EQ(r.quads.mesh.V.topRows(r.partition.corner_vertex.size()), start.V.topRows(r.partition.corner_vertex.size()));
+  EXPECT_LE(after.distance.hausdorff_relative, 1.03 * faired.distance.hausdorff_relative);
+  EXPECT_LE(after.distance.rms_relative, 1.01 * faired.distance.rms_relative);
+}
+
+// CGAL's elephant at 9000 quads: after sweeps and unfolding, one sliver
+// stays folded at a valence-3 poly-pipe corner whose two patch boundaries
+// leave it in nearly one direction; with the corner fixed nothing opens it.
+// Released, the corner gives way by a small part of an edge and the sliver
+// opens; every other corner stays put.
+TEST(Untangle, ElephantAt9000QuadsReleasesACornerToOpenASliver) {
+  Faired f = without_untangling("elephant", 9000, 100000);
+  QuadrangulationResult& r = f.result;
+  const QualityReport faired = r.metrics;
+  const QuadMesh start = r.quads.mesh;
+  const Eigen::Index corners = r.partition.corner_vertex.size();
+
+  UntangleOptions kept;
+  kept.corner_slide = 0;
+  untangle_quad_mesh(*r.polypipe.surface, r.quads.mesh, f.fixed, kept);
+  const QuadQualityResult with_fixed = quad_quality(r.quads.mesh);
+  ASSERT_GE(with_fixed.inverted_quads, 1);  // else this test no longer tests anything
+  bool at_corner = false;
+  for (Eigen::Index q = 0; q < start.Q.rows(); ++q)
+    if (with_fixed.per_quad_scaled_jacobian[q] < 0)
+      for (int k = 0; k < 4; ++k) at_corner |= r.quads.mesh.Q(q, k) < corners;
+  ASSERT_TRUE(at_corner);
+
+  r.quads.mesh = start;
+  const UntangleResult u = untangle_quad_mesh(*r.polypipe.surface, r.quads.mesh, f.fixed);
+  const QualityReport after = measure(f.model.mesh, r, f.options.distance);
+  EXPECT_EQ(after.quads.inverted_quads, 0);
+  EXPECT_GT(u.worst_after, 0);
+  EXPECT_EQ(r.quads.mesh.Q, start.Q);
+  int moved = 0;
+  for (Eigen::Index c = 0; c < corners; ++c) {
+    double edge = 0;  // the corner's mean edge length before untangling
+    int edges = 0;
+    for (Eigen::Index q = 0; q < start.Q.rows(); ++q)
+      for (int k = 0; k < 4; ++k)
+        if (start.Q(q, k) == c) {
+          edge += (start.V.row(start.Q(q, (k + 1) % 4)) - start.V.row(c)).norm();
+          ++edges;
+        }
+    const double shift = (r.quads.mesh.V.row(c) - start.V.row(c)).norm();
+    moved += shift > 0;
+    EXPECT_LE(shift, UntangleOptions{}.corner_slide * edge / edges) << "corner " << c;
+  }
+  EXPECT_GE(moved, 1);
+  EXPECT_LE(moved, 4);  // the released corners only
   EXPECT_LE(after.distance.hausdorff_relative, 1.03 * faired.distance.hausdorff_relative);
   EXPECT_LE(after.distance.rms_relative, 1.01 * faired.distance.rms_relative);
 }

@@ -53,9 +53,12 @@ class Untangler {
  public:
   Untangler(const SurfaceQuery& surface, QuadMesh& mesh, const std::vector<char>& fixed, const UntangleOptions& o,
             const std::vector<RowMatrix3d>& blend_with)
-      : surface_(surface), mesh_(mesh), fixed_(fixed), options_(o), blend_with_(blend_with),
+      : surface_(surface), mesh_(mesh), corner_(fixed), fixed_(fixed), options_(o), blend_with_(blend_with),
         quads_(detail::quads_of_vertices(mesh)), anchors_(mesh.V), moved_at_(mesh.V.rows(), 0),
-        settled_vertex_(mesh.V.rows(), -1), settled_quad_(mesh.Q.rows(), -1) {}
+        settled_vertex_(mesh.V.rows(), -1), settled_quad_(mesh.Q.rows(), -1) {
+    for (Eigen::Index v = 0; v < mesh.V.rows(); ++v)
+      anchor_edge_.push_back(quads_[v].empty() ? 0.0 : detail::mean_edge_length(mesh, static_cast<int>(v), quads_[v]));
+  }
 
   // Scaled Jacobian of quad q (what metrics.h counts): the worst of the
   // mesh's and its blends'.
@@ -95,6 +98,30 @@ class Untangler {
       }
     }
     return moves;
+  }
+
+  // A sliver at a valence-3 poly-pipe corner whose two patch boundaries
+  // leave it in nearly one direction opens only if the corner itself gives
+  // way: once sweeps and unfolding have stalled, the fixed corners of the
+  // quads still inverted may move like any other vertex, under the same
+  // drift and surface guards (so they stay where the artist's skeleton put
+  // them to within a fraction of an edge). How many were released.
+  int release_corners() {
+    int released = 0;
+    for (Eigen::Index q = 0; q < mesh_.Q.rows(); ++q) {
+      if (quality(static_cast<int>(q)) >= 0) continue;
+      for (int k = 0; k < 4; ++k) {
+        const int v = mesh_.Q(q, k);
+        released += fixed_[v] != 0;
+        fixed_[v] = 0;
+      }
+    }
+    // The searches that found nothing may find something now.
+    if (released > 0) {
+      std::fill(settled_vertex_.begin(), settled_vertex_.end(), -1);
+      std::fill(settled_quad_.begin(), settled_quad_.end(), -1);
+    }
+    return released;
   }
 
   // Accepted moves in one Gauss-Seidel sweep: each vertex of a poor quad on
@@ -234,7 +261,8 @@ class Untangler {
       if (m == 0) break;
     }
     const Score after = score(quads);
-    if (after.inverted < before.inverted && after.worst >= before.worst &&
+    const bool corners_near = std::none_of(inside.begin(), inside.end(), [&](int v) { return corner_[v] && slid_too_far(v); });
+    if (corners_near && after.inverted < before.inverted && after.worst >= before.worst &&
         deviation(quads) <= std::max(gap, kRegionGap * options_.surface_gap * edge))
       return moves;
     ++clock_;
@@ -268,13 +296,21 @@ class Untangler {
     return s;
   }
 
-  // Whether each of `vertices` has its quads within reach of its anchor.
+  // Whether each of `vertices` has its quads within reach of its anchor
+  // (a released corner: is itself near it, by its edges before untangling,
+  // which its sliding would stretch).
   bool near_anchors(const std::vector<int>& vertices) const {
-    for (int v : vertices)
-      if (detail::distance_to_quads(mesh_, quads_[v], anchors_.row(v)) >
-          options_.sample_drift * detail::mean_edge_length(mesh_, v, quads_[v]))
+    for (int v : vertices) {
+      if (corner_[v] ? slid_too_far(v)
+                     : detail::distance_to_quads(mesh_, quads_[v], anchors_.row(v)) >
+                           options_.sample_drift * detail::mean_edge_length(mesh_, v, quads_[v]))
         return false;
+    }
     return true;
+  }
+
+  bool slid_too_far(int v) const {
+    return (mesh_.V.row(v) - anchors_.row(v)).norm() > options_.corner_slide * anchor_edge_[v];
   }
 
   // How far `quads` pass from the surface: the largest distance of a quad's
@@ -392,11 +428,13 @@ class Untangler {
 
   const SurfaceQuery& surface_;
   QuadMesh& mesh_;
-  const std::vector<char>& fixed_;
+  const std::vector<char>& corner_;  // #V  fixed on entry
+  std::vector<char> fixed_;          // #V  fixed now: released corners are cleared (release_corners)
   const UntangleOptions& options_;
   const std::vector<RowMatrix3d>& blend_with_;
   const std::vector<std::vector<int>> quads_;
   const RowMatrix3d anchors_;  // #V  positions before untangling
+  std::vector<double> anchor_edge_;  // #V  mean edge length there
   long clock_ = 0;                  // accepted moves so far
   std::vector<long> moved_at_;      // #V  clock_ at each vertex's last move
   std::vector<long> settled_vertex_;  // #V  clock_ when its own search last found nothing
@@ -416,9 +454,9 @@ void tally(const Untangler& u, const QuadMesh& mesh, double target, int& poor, d
 
 void check_options(const UntangleOptions& o) {
   if (o.iterations < 0 || o.unfold_rings < 0 || o.directions < 3 || o.step_levels < 1 ||
-      !(o.sample_drift >= 0) || !(o.surface_gap >= 0) || !(o.target <= 1))
+      !(o.sample_drift >= 0) || !(o.surface_gap >= 0) || !(o.corner_slide >= 0) || !(o.target <= 1))
     throw Error("untangling: iterations >= 0, unfold_rings >= 0, directions >= 3, step_levels >= 1, "
-                "sample_drift >= 0, surface_gap >= 0 and target <= 1 are needed");
+                "sample_drift >= 0, surface_gap >= 0, corner_slide >= 0 and target <= 1 are needed");
 }
 
 // Points of `mesh` under the 4x4 similarity M.
@@ -457,7 +495,10 @@ UntangleResult untangle_quad_mesh(const SurfaceQuery& surface, QuadMesh& mesh, c
     if (r.poor_after >= poor_before && r.worst_after <= worst_before + kMinGain) {
       if (r.worst_after >= 0) break;
       const long unfolded = untangler.unfold();
-      if (unfolded == 0) break;
+      if (unfolded == 0) {
+        if (options.corner_slide > 0 && untangler.release_corners() > 0) continue;
+        break;
+      }
       r.moves += unfolded;
       tally(untangler, mesh, options.target, r.poor_after, r.worst_after);
       // The last inverted quad opened: more sweeps would only shave the

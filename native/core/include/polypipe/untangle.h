@@ -16,7 +16,10 @@
 // three rings of quads) is re-embedded in its tangent plane: Tutte's
 // barycentric embedding (1963) with the ring's boundary and the poly-pipe
 // corners pinned, put back onto the surface, then searched as above; kept
-// only if fewer of its quads are inverted and the worst did not fall.
+// only if fewer of its quads are inverted and the worst did not fall. When
+// that stalls too, the poly-pipe corners of the quads still inverted may
+// slide a little (a sliver at a valence-3 corner whose patch boundaries leave
+// it in nearly one direction opens no other way), and the search goes on.
 //
 // For a compatible group the same search runs on each model with its half-way
 // blends with the others in the objective (each model brought onto the
@@ -49,6 +52,10 @@ struct UntangleOptions {
   // Rings of quads round a quad still inverted when the sweeps stall that
   // are re-embedded together (1, then 2, ...; 0: off).
   int unfold_rings = 3;
+  // When all else stalls, the fixed vertices of quads still inverted
+  // (poly-pipe corners at a sliver) may move after all, this many of their
+  // mean edge lengths at most (0: never).
+  double corner_slide = 2.0;
   int directions = 8;    // compass directions in the tangent plane
   int step_levels = 6;   // trial steps 1/2, 1/4, ... of the vertex's mean edge length
 };
@@ -62,7 +69,8 @@ struct UntangleResult {
   double worst_after = 1.0;
 };
 
-// Moves the vertices of `mesh` (not those with fixed[v] != 0, #V) along
+// Moves the vertices of `mesh` (those with fixed[v] != 0, #V, only as a last
+// resort, within options.corner_slide of where they were) along
 // `surface` so that the smallest scaled Jacobian of each poor quad rises. A
 // move is kept only if it raises the smallest scaled Jacobian of the vertex's
 // quads and does not invert more of them: the mesh's minimum never decreases
