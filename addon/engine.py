@@ -654,7 +654,7 @@ def quad_metrics(result):
     ``vertices``, ``quads``, ``patches`` (poly-pipe quads), ``genus``, ``seconds`` (total) always;
     when the metrics were computed also ``parameterization_stretch`` and ``quad_mesh_stretch``
     (normalized L2 stretch, 1 is ideal), ``hausdorff`` and ``rms`` (fractions of the input's
-    bounding-box diagonal), ``inverted_quads``, ``irregular_vertices``, ``min_scaled_jacobian``,
+    bounding-box diagonal), ``inverted_quads``, ``turned_over_quads``, ``irregular_vertices``, ``min_scaled_jacobian``,
     ``mean_angle_deviation`` (degrees), ``valid`` (bool).  See docs/metrics.md."""
     report = result.get("report") or {}
     pipe = result.get("polypipe") or {}
@@ -680,7 +680,8 @@ def quad_metrics(result):
 
 def metric_figures(metrics):
     """Flat figures of a metrics dict (a report's ``metrics``, or :func:`quad_mesh_metrics`):
-    ``genus``, ``quad_mesh_stretch``, ``hausdorff``, ``rms``, ``inverted_quads``, ``irregular_vertices``,
+    ``genus``, ``quad_mesh_stretch``, ``hausdorff``, ``rms``, ``inverted_quads``, ``turned_over_quads``
+    (facing against the input surface), ``irregular_vertices``,
     ``min_scaled_jacobian``, ``mean_angle_deviation``, ``valid``."""
     m = metrics
     return {
@@ -689,6 +690,7 @@ def metric_figures(metrics):
         "hausdorff": float(_get(m, "distance", "hausdorff_relative", default=0.0)),
         "rms": float(_get(m, "distance", "rms_relative", default=0.0)),
         "inverted_quads": int(_get(m, "quads", "inverted_quads", default=0)),
+        "turned_over_quads": int(_get(m, "quads", "turned_over_quads", default=0)),
         "irregular_vertices": int(_get(m, "quads", "irregular_vertices", default=0)),
         "min_scaled_jacobian": float(_get(m, "quads", "min_scaled_jacobian", default=0.0)),
         "mean_angle_deviation": float(_get(m, "quads", "mean_angle_deviation_degrees", default=0.0)),

@@ -209,7 +209,7 @@ PATCH_ATTRIBUTE = "polypipe_patch"
 # custom properties written from engine.quad_metrics (prefixed "polypipe_"); removed before a re-run so
 # a run without metrics leaves none of the previous run's figures behind
 METRIC_KEYS = ("vertices", "quads", "patches", "genus", "seconds", "parameterization_stretch",
-               "quad_mesh_stretch", "hausdorff", "rms", "inverted_quads", "irregular_vertices",
+               "quad_mesh_stretch", "hausdorff", "rms", "inverted_quads", "turned_over_quads", "irregular_vertices",
                "min_scaled_jacobian", "mean_angle_deviation", "valid")
 
 

@@ -107,6 +107,7 @@ QUAD_RESULT_ROWS = (
     ("Hausdorff", "polypipe_hausdorff", "%.3f %%"),
     ("RMS Distance", "polypipe_rms", "%.3f %%"),
     ("Inverted Quads", "polypipe_inverted_quads", "%d"),
+    ("Turned-over Quads", "polypipe_turned_over_quads", "%d"),
     ("Irregular Vertices", "polypipe_irregular_vertices", "%d"),
     ("Min Scaled Jacobian", "polypipe_min_scaled_jacobian", "%.3f"),
     ("Total Time", "polypipe_seconds", "%.2f s"),

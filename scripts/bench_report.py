@@ -48,7 +48,8 @@ def figures(row):
         return {}
     return {"stretch": m["quad_mesh_stretch"]["l2_normalized"],
             "hausdorff": m["distance"]["hausdorff_relative"], "rms": m["distance"]["rms_relative"],
-            "irregular": m["quads"]["irregular_vertices"], "inverted": m["quads"]["inverted_quads"]}
+            "irregular": m["quads"]["irregular_vertices"], "inverted": m["quads"]["inverted_quads"],
+            "turned_over": m["quads"].get("turned_over_quads")}
 
 
 def row_line(row):
@@ -64,7 +65,8 @@ def _percent(value):
 
 def comparison_table(rows):
     header = ["model", "tool", "target", "succeeded", "quads out", "wall (s)", "CPU (s)", "peak RSS (MB)",
-              "RSS before (MB)", "quad L2 stretch", "Hausdorff", "RMS", "irregular vertices", "inverted quads"]
+              "RSS before (MB)", "quad L2 stretch", "Hausdorff", "RMS", "irregular vertices", "inverted quads",
+              "turned-over quads"]
     body = []
     for r in rows:
         f = figures(r)
@@ -72,7 +74,7 @@ def comparison_table(rows):
                      fmt(r.get("wall_seconds"), "%.2f"), fmt(r.get("cpu_seconds"), "%.2f"),
                      fmt(r.get("peak_mb"), "%.0f"), fmt(r.get("before_mb"), "%.0f"), fmt(f.get("stretch"), "%.3f"),
                      _percent(f.get("hausdorff")), _percent(f.get("rms")), fmt(f.get("irregular"), "%d"),
-                     fmt(f.get("inverted"), "%d")])
+                     fmt(f.get("inverted"), "%d"), fmt(f.get("turned_over"), "%d")])
     return markdown_table(header, body)
 
 

@@ -53,6 +53,8 @@ def validity(m):
     problems = topology_problems(m)
     if m["quads"]["inverted_quads"]:
         problems.append("inverted quads")
+    if m["quads"]["turned_over_quads"]:
+        problems.append("turned-over quads")
     return "yes" if not problems else "no: " + ", ".join(problems)
 
 
@@ -60,12 +62,12 @@ def row(model, r):
     m = r["metrics"]
     t = r["timings_seconds"]
     pipeline = sum(v for k, v in t.items() if k != "metrics")
-    return ("| %s | %d | %d | %d | %s | %.3f | %.3f | %.2f%% | %.3f%% | %d | %.2f | %.2f | %d | %.2f |" % (
+    return ("| %s | %d | %d | %d | %s | %.3f | %.3f | %.2f%% | %.3f%% | %d | %d | %.2f | %.2f | %d | %.2f |" % (
         model, r["mesh_genus"], r["polypipe"]["quads"], r["quad_mesh"]["quads"],
         validity(m),
         m["parameterization_stretch"]["l2_normalized"], m["quad_mesh_stretch"]["l2_normalized"],
         100 * m["distance"]["hausdorff_relative"], 100 * m["distance"]["rms_relative"],
-        m["quads"]["inverted_quads"], m["quads"]["mean_angle_deviation_degrees"],
+        m["quads"]["inverted_quads"], m["quads"]["turned_over_quads"], m["quads"]["mean_angle_deviation_degrees"],
         m["quads"]["min_scaled_jacobian"], m["quads"]["irregular_vertices"], pipeline))
 
 
@@ -86,9 +88,9 @@ def main():
              "distances are fractions of the input's bounding-box diagonal; time is the pipeline's wall time "
              "without the metrics, on this project's 2-core machine." % (command, args.quads), "",
              "| model | genus | poly-pipe quads | output quads | valid | param. stretch | quad-mesh stretch "
-             "| Hausdorff | RMS | inverted quads | mean abs(angle-90) | min scaled Jacobian | irregular vertices "
+             "| Hausdorff | RMS | inverted quads | turned-over quads | mean abs(angle-90) | min scaled Jacobian | irregular vertices "
              "| time (s) |",
-             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     failures = []
     cli = os.path.join(args.build, "native", "cli", "polypipe") if args.build else CLI
     for model in args.models or MODELS:

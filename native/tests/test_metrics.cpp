@@ -1,4 +1,5 @@
 // Known-answer tests of the metrics stage (definitions: docs/metrics.md).
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
@@ -10,6 +11,7 @@
 
 #include "polypipe/errors.h"
 #include "polypipe/metrics.h"
+#include "polypipe/surface.h"
 
 namespace polypipe {
 namespace {
@@ -412,6 +414,44 @@ TEST(QuadQuality, TorusIsRegular) {
   EXPECT_EQ(r.inverted_quads, 0);
   EXPECT_EQ(r.valence_histogram[4], 32 * 16);
   EXPECT_GT(r.min_scaled_jacobian, 0.9);  // near-rectangular trapezoids
+}
+
+// ---------------------------------------------------------- surface facing --
+
+// A strip of three unit-high quads on the plane z = 0 whose middle column of
+// vertices is swapped (x = 0, 2, 1, 3): the middle quad lies on the plane
+// turned over, a perfect rectangle about its own normal, so quad_quality
+// sees nothing; against the plane's normal it faces down.
+TEST(SurfaceFacing, FoldedStripShowsItsBack) {
+  QuadMesh strip = grid(3, 1, 1.0, 1.0);
+  for (int j = 0; j < 2; ++j) {
+    strip.V(j * 4 + 1, 0) = 2;
+    strip.V(j * 4 + 2, 0) = 1;
+  }
+  TriMesh plane;
+  plane.V.resize(4, 3);
+  plane.V << -1, -1, 0, 4, -1, 0, 4, 2, 0, -1, 2, 0;
+  plane.F.resize(2, 3);
+  plane.F << 0, 1, 2, 0, 2, 3;
+  const SurfaceFacingResult r = surface_facing(SurfaceQuery(plane), strip);
+  EXPECT_EQ(r.turned_over_quads, 1);
+  ASSERT_EQ(r.per_quad_cosine.size(), 3u);
+  EXPECT_NEAR(r.per_quad_cosine[0], 1.0, 1e-12);
+  EXPECT_NEAR(r.per_quad_cosine[1], -1.0, 1e-12);
+  EXPECT_NEAR(r.per_quad_cosine[2], 1.0, 1e-12);
+  EXPECT_EQ(quad_quality(strip).inverted_quads, 0);
+}
+
+// A torus against its own triangulation faces out everywhere; the same
+// quads in reverse order face in everywhere.
+TEST(SurfaceFacing, TorusAgainstItsTriangulation) {
+  QuadMesh t = torus(32, 16, 2.0, 0.5);
+  const SurfaceQuery surface(TriMesh{t.V, split(t.Q)});
+  const SurfaceFacingResult out = surface_facing(surface, t);
+  EXPECT_EQ(out.turned_over_quads, 0);
+  EXPECT_GT(*std::min_element(out.per_quad_cosine.begin(), out.per_quad_cosine.end()), 0.95);
+  t.Q = t.Q.rowwise().reverse().eval();
+  EXPECT_EQ(surface_facing(surface, t).turned_over_quads, 32 * 16);
 }
 
 // -------------------------------------------------------------- validity --

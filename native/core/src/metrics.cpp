@@ -445,6 +445,25 @@ QuadQualityResult quad_quality(const QuadMesh& mesh) {
   return r;
 }
 
+SurfaceFacingResult surface_facing(const SurfaceQuery& surface, const QuadMesh& mesh) {
+  check_indices(mesh.Q, mesh.V.rows(), "quad mesh");
+  std::vector<Eigen::Vector3d> normal(mesh.V.rows());
+  tbb::parallel_for(tbb::blocked_range<Eigen::Index>(0, mesh.V.rows()), [&](const auto& range) {
+    for (Eigen::Index v = range.begin(); v != range.end(); ++v)
+      normal[v] = surface.face_normal(surface.closest_point(mesh.V.row(v).transpose()).face);
+  });
+  SurfaceFacingResult r;
+  r.per_quad_cosine.resize(mesh.Q.rows());
+  for (Eigen::Index q = 0; q < mesh.Q.rows(); ++q) {
+    Eigen::Vector3d under = Eigen::Vector3d::Zero();
+    for (int k = 0; k < 4; ++k) under += normal[mesh.Q(q, k)];
+    const double length = under.norm();
+    r.per_quad_cosine[q] = length > 0 ? quad_corners(mesh, q).normal.dot(under) / length : 0.0;
+    r.turned_over_quads += r.per_quad_cosine[q] < 0;
+  }
+  return r;
+}
+
 ValidityReport validity(const QuadMesh& mesh, int expected_genus) {
   check_indices(mesh.Q, mesh.V.rows(), "quad mesh");
   ValidityReport r;

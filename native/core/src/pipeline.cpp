@@ -168,7 +168,14 @@ QualityReport measure_quad_mesh(const TriMesh& input, const QuadMesh& quads, int
   q.distance = input_surface ? surface_distance(input, *input_surface, quads, distance)
                              : surface_distance(input, quads, distance);
   q.quads = quad_quality(quads);
+  if (input_surface) {
+    q.facing = surface_facing(*input_surface, quads);
+  } else {
+    const SurfaceQuery surface(input);
+    q.facing = surface_facing(surface, quads);
+  }
   q.validity = validity(quads, expected_genus);
+  q.validity.turned_over_quads = q.facing.turned_over_quads;
   return q;
 }
 

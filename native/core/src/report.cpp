@@ -59,6 +59,7 @@ json quality_json(const QualityReport& q) {
             {"max_angle_degrees", q.quads.max_angle},
             {"min_scaled_jacobian", q.quads.min_scaled_jacobian},
             {"inverted_quads", q.quads.inverted_quads},
+            {"turned_over_quads", q.facing.turned_over_quads},
             {"irregular_vertices", q.quads.irregular_vertices}}},
           {"validity",
            {{"valid", v.valid()},

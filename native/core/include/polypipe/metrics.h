@@ -151,6 +151,24 @@ double quad_min_scaled_jacobian(const QuadMesh& mesh, Eigen::Index q);
 // Same for a quad given by its four corner positions, in order.
 double quad_min_scaled_jacobian(const std::array<Eigen::Vector3d, 4>& corners);
 
+// --------------------------------------------------------- surface facing --
+
+struct SurfaceFacingResult {
+  // Per quad, the cosine between its unit vector area (as quad_quality) and
+  // the mean of the surface's unit face normals at the closest points of its
+  // four corners; 0 where either is zero (degenerate quad, normals cancelling).
+  std::vector<double> per_quad_cosine;  // #Q
+  int turned_over_quads = 0;            // cosine < 0
+};
+
+// Which way each quad faces against the surface it stands for. A quad can be
+// well shaped about its own normal (positive scaled Jacobian) and still lie
+// turned over on the surface, the grid folded back along its edges: seen
+// from outside it shows its back. quad_quality cannot see that; this can, for
+// any remesher's output measured against its input. Throws MeshError on
+// out-of-range indices.
+SurfaceFacingResult surface_facing(const SurfaceQuery& surface, const QuadMesh& mesh);
+
 // -------------------------------------------------------------- validity --
 
 struct ValidityReport {
@@ -163,12 +181,17 @@ struct ValidityReport {
   int expected_genus = -1;
   int inverted_quads = 0;
   int degenerate_quads = 0;
+  // Facing against the input surface (surface_facing); validity() leaves it
+  // 0, the pipeline's measure fills it in.
+  int turned_over_quads = 0;
 
   // What docs/metrics.md asks of an output: closed, 2-manifold, consistently
-  // oriented, one component of the input's genus, no inverted or degenerate quad.
+  // oriented, one component of the input's genus, no inverted, turned-over
+  // or degenerate quad.
   bool valid() const {
     return closed && manifold && oriented && components == 1 && genus == expected_genus &&
-           inverted_quads == 0 && degenerate_quads == 0 && topology.degenerate_faces == 0;
+           inverted_quads == 0 && turned_over_quads == 0 && degenerate_quads == 0 &&
+           topology.degenerate_faces == 0;
   }
 };
 

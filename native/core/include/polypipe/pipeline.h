@@ -36,6 +36,7 @@ struct QualityReport {
   StretchResult quad_mesh;         // each output quad against the unit square
   SurfaceDistanceResult distance;  // output quads against the input surface
   QuadQualityResult quads;
+  SurfaceFacingResult facing;      // output quads against the input surface's normals
   ValidityReport validity;
 };
 
