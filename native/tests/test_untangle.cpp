@@ -119,9 +119,10 @@ Faired without_untangling(const std::string& name, int quads, int samples) {
 
 // CGAL's man at 8000 quads, where fairing leaves about sixty inverted quads
 // (fingers of the open hand, armpit, toes): untangling leaves at most one in
-// 2000 (two, slivers on the open hand; the target is none), never lowers the
-// minimum scaled Jacobian, keeps the poly-pipe corners and costs no fidelity
-// beyond sampling noise.
+// 1000 (five, slivers past the open hand and at the toes; the target is
+// none), turns no quad over on the surface, never lowers the minimum scaled
+// Jacobian, keeps the poly-pipe corners and costs no fidelity beyond
+// sampling noise.
 TEST(Untangle, ManAt8000QuadsKeepsAlmostNoInvertedQuad) {
   Faired f = without_untangling("man", 8000, 100000);
   const ModelInput& model = f.model;
@@ -134,7 +135,8 @@ TEST(Untangle, ManAt8000QuadsKeepsAlmostNoInvertedQuad) {
   const UntangleResult u = untangle_quad_mesh(*r.polypipe.surface, r.quads.mesh, f.fixed);
   const QualityReport after = measure(model.mesh, r, f.options.distance);
 
-  EXPECT_LE(after.quads.inverted_quads, 0.0005 * faired.Q.rows());
+  EXPECT_LE(after.quads.inverted_quads, 0.001 * faired.Q.rows());
+  EXPECT_LE(after.facing.turned_over_quads, before.facing.turned_over_quads);
   EXPECT_GE(after.quads.min_scaled_jacobian, before.quads.min_scaled_jacobian);
   EXPECT_GE(u.worst_after, u.worst_before);
   EXPECT_LE(after.distance.hausdorff_relative, 1.02 * before.distance.hausdorff_relative);
@@ -148,12 +150,14 @@ TEST(Untangle, ManAt8000QuadsKeepsAlmostNoInvertedQuad) {
       EXPECT_LT(r.polypipe.surface->closest_point(r.quads.mesh.V.row(v).transpose()).distance, 1e-9 * diagonal) << v;
 }
 
-// CGAL's bunny00 at 8000 quads: the sweeps leave one sliver folded at a
-// valence-3 poly-pipe corner (scaled Jacobian -0.008: its own normal lies in
-// the surface's tangent plane, and no move of its free corners, alone or
-// together, raises it). Re-embedding the rings round it opens it. Fidelity
-// as with the sweeps alone (200,000 samples: Hausdorff 0.630 % -> 0.639 %
-// either way; RMS 0.053 %).
+// CGAL's bunny00 at 8000 quads: the sweeps leave slivers folded at valence-3
+// poly-pipe corners (scaled Jacobian about -0.01: their own normal lies in
+// the surface's tangent plane, and no move of their free corners, alone or
+// together, raises it without turning a quad over). Re-embedding the rings
+// round them and then letting their corners slide opens them (with the
+// corners kept, 3 stay inverted), and no quad ends up turned over that was
+// not after fairing. Fidelity as with the sweeps alone (200,000 samples:
+// Hausdorff 0.630 % -> 0.639 % either way; RMS 0.053 %).
 TEST(Untangle, Bunny00At8000QuadsKeepsNoInvertedQuad) {
   Faired f = without_untangling("bunny00", 8000, 100000);
   QuadrangulationResult& r = f.result;
@@ -171,9 +175,9 @@ TEST(Untangle, Bunny00At8000QuadsKeepsNoInvertedQuad) {
   const UntangleResult u = untangle_quad_mesh(*r.polypipe.surface, r.quads.mesh, fixed);
   const QualityReport after = measure(f.model.mesh, r, f.options.distance);
   EXPECT_EQ(after.quads.inverted_quads, 0);
+  EXPECT_LE(after.facing.turned_over_quads, faired.facing.turned_over_quads);
   EXPECT_GT(u.worst_after, 0);
   EXPECT_EQ(r.quads.mesh.Q, start.Q);
-  EXPECT_EQ(r.quads.mesh.V.topRows(r.partition.corner_vertex.size()), start.V.topRows(r.partition.corner_vertex.size()));
   EXPECT_LE(after.distance.hausdorff_relative, 1.03 * faired.distance.hausdorff_relative);
   EXPECT_LE(after.distance.rms_relative, 1.01 * faired.distance.rms_relative);
 }

@@ -77,7 +77,9 @@ json untangle_json(const UntangleResult& u) {
           {"poor_quads_before", u.poor_before},
           {"poor_quads_after", u.poor_after},
           {"worst_scaled_jacobian_before", u.worst_before},
-          {"worst_scaled_jacobian_after", u.worst_after}};
+          {"worst_scaled_jacobian_after", u.worst_after},
+          {"turned_over_quads_before", u.turned_over_before},
+          {"turned_over_quads_after", u.turned_over_after}};
 }
 }  // namespace
 

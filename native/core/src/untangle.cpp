@@ -38,6 +38,7 @@ constexpr double kRegionGap = 2.0;
 struct Score {
   double worst = 1.0;
   int inverted = 0;
+  int turned_over = 0;  // facing against the surface (Untangler::turned_over)
   double shortfall = 0.0;
 };
 
@@ -45,7 +46,7 @@ struct Score {
 // the worst one or, failing that, the others below the target: two poor
 // quads side by side tie on the worst, and neither would move first.
 bool better(const Score& a, const Score& b) {
-  return a.inverted <= b.inverted && a.worst >= b.worst &&
+  return a.inverted <= b.inverted && a.turned_over <= b.turned_over && a.worst >= b.worst &&
          (a.worst > b.worst + kMinGain || a.shortfall < b.shortfall - kMinGain);
 }
 
@@ -56,6 +57,8 @@ class Untangler {
       : surface_(surface), mesh_(mesh), corner_(fixed), fixed_(fixed), options_(o), blend_with_(blend_with),
         quads_(detail::quads_of_vertices(mesh)), anchors_(mesh.V), moved_at_(mesh.V.rows(), 0),
         settled_vertex_(mesh.V.rows(), -1), settled_quad_(mesh.Q.rows(), -1) {
+    for (Eigen::Index v = 0; v < mesh.V.rows(); ++v)
+      normal_.push_back(surface.face_normal(surface.closest_point(mesh.V.row(v).transpose()).face));
     for (Eigen::Index v = 0; v < mesh.V.rows(); ++v)
       anchor_edge_.push_back(quads_[v].empty() ? 0.0 : detail::mean_edge_length(mesh, static_cast<int>(v), quads_[v]));
   }
@@ -71,6 +74,19 @@ class Untangler {
       worst = std::min(worst, quad_min_scaled_jacobian(blend));
     }
     return worst;
+  }
+
+  // Whether quad q faces against the surface under it (metrics.h,
+  // surface_facing): well shaped about its own normal, it may still lie
+  // turned over, the grid folded back along its edges. No move may turn one
+  // over: the max-min of the scaled Jacobian is blind to it, and "opened" the
+  // slivers along a pleat's folds by turning them over (bunny00 at 9000
+  // quads: 10 turned over after fairing, 36 after untangling, 7 now).
+  bool turned_over(int q) const {
+    Eigen::Vector3d under = Eigen::Vector3d::Zero();
+    for (int k = 0; k < 4; ++k) under += normal_[mesh_.Q(q, k)];
+    const auto at = [&](int k) { return Eigen::Vector3d(mesh_.V.row(mesh_.Q(q, k)).transpose()); };
+    return (at(2) - at(0)).cross(at(3) - at(1)).dot(under) < 0;
   }
 
   // Quads still inverted after the sweeps are slivers folded across a ridge
@@ -262,7 +278,9 @@ class Untangler {
     }
     const Score after = score(quads);
     const bool corners_near = std::none_of(inside.begin(), inside.end(), [&](int v) { return corner_[v] && slid_too_far(v); });
-    if (corners_near && after.inverted < before.inverted && after.worst >= before.worst &&
+    const bool fewer = (after.inverted < before.inverted && after.turned_over <= before.turned_over) ||
+                       (after.turned_over < before.turned_over && after.inverted <= before.inverted);
+    if (corners_near && fewer && after.worst >= before.worst &&
         deviation(quads) <= std::max(gap, kRegionGap * options_.surface_gap * edge))
       return moves;
     ++clock_;
@@ -291,6 +309,7 @@ class Untangler {
       const double j = quality(q);
       s.worst = std::min(s.worst, j);
       s.inverted += j < 0;
+      s.turned_over += turned_over(q);
       s.shortfall += std::max(0.0, options_.target - j);
     }
     return s;
@@ -435,20 +454,25 @@ class Untangler {
   const std::vector<std::vector<int>> quads_;
   const RowMatrix3d anchors_;  // #V  positions before untangling
   std::vector<double> anchor_edge_;  // #V  mean edge length there
+  // #V  unit surface normal there: a vertex moves a fraction of an edge, so
+  // it is still the normal under it
+  std::vector<Eigen::Vector3d> normal_;
   long clock_ = 0;                  // accepted moves so far
   std::vector<long> moved_at_;      // #V  clock_ at each vertex's last move
   std::vector<long> settled_vertex_;  // #V  clock_ when its own search last found nothing
   std::vector<long> settled_quad_;    // #Q  clock_ when its corners' searches last found nothing
 };
 
-// Quads below the target and the worst quality over all quads.
-void tally(const Untangler& u, const QuadMesh& mesh, double target, int& poor, double& worst) {
-  poor = 0;
+// Quads below the target, the worst quality over all quads and the quads
+// turned over.
+void tally(const Untangler& u, const QuadMesh& mesh, double target, int& poor, double& worst, int& turned) {
+  poor = turned = 0;
   worst = 1.0;
   for (Eigen::Index q = 0; q < mesh.Q.rows(); ++q) {
     const double j = u.quality(static_cast<int>(q));
     poor += j < target;
     worst = std::min(worst, j);
+    turned += u.turned_over(static_cast<int>(q));
   }
 }
 
@@ -478,9 +502,10 @@ UntangleResult untangle_quad_mesh(const SurfaceQuery& surface, QuadMesh& mesh, c
   check_options(options);
   Untangler untangler(surface, mesh, fixed, options, blend_with);
   UntangleResult r;
-  tally(untangler, mesh, options.target, r.poor_before, r.worst_before);
+  tally(untangler, mesh, options.target, r.poor_before, r.worst_before, r.turned_over_before);
   r.poor_after = r.poor_before;
   r.worst_after = r.worst_before;
+  r.turned_over_after = r.turned_over_before;
   // Until a sweep neither lifts a quad above the target nor raises the worst:
   // where the target cannot be reached (darts at a corner on a crease) the
   // moves only shave the shortfall.
@@ -491,7 +516,7 @@ UntangleResult untangle_quad_mesh(const SurfaceQuery& surface, QuadMesh& mesh, c
     r.moves += untangler.sweep();
     const int poor_before = r.poor_after;
     const double worst_before = r.worst_after;
-    tally(untangler, mesh, options.target, r.poor_after, r.worst_after);
+    tally(untangler, mesh, options.target, r.poor_after, r.worst_after, r.turned_over_after);
     if (r.poor_after >= poor_before && r.worst_after <= worst_before + kMinGain) {
       if (r.worst_after >= 0) break;
       const long unfolded = untangler.unfold();
@@ -500,7 +525,7 @@ UntangleResult untangle_quad_mesh(const SurfaceQuery& surface, QuadMesh& mesh, c
         break;
       }
       r.moves += unfolded;
-      tally(untangler, mesh, options.target, r.poor_after, r.worst_after);
+      tally(untangler, mesh, options.target, r.poor_after, r.worst_after, r.turned_over_after);
       // The last inverted quad opened: more sweeps would only shave the
       // shortfall of quads that are not inverted (bunny00: 9 sweeps, not 4).
       if (r.worst_after >= 0) break;

@@ -67,6 +67,8 @@ struct UntangleResult {
   int poor_after = 0;
   double worst_before = 1.0;  // smallest scaled Jacobian over the mesh and its blends
   double worst_after = 1.0;
+  int turned_over_before = 0;  // quads facing against the surface (metrics.h, surface_facing)
+  int turned_over_after = 0;
 };
 
 // Moves the vertices of `mesh` (those with fixed[v] != 0, #V, only as a last
