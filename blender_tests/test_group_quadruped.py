@@ -29,7 +29,10 @@ ISSUE_BOUNDS = {"hausdorff": 0.01, "rms": 0.001, "inverted": 0}
 # Hausdorff / RMS / inverted camel 4.09 % / 0.299 % / 11, cow 5.64 % / 0.356 % / 10, diplodocus
 # 6.19 % / 0.739 % / 25, triceratops 2.88 % / 0.185 % / 13, bear 4.13 % / 0.310 % / 21, bear_bis
 # 2.75 % / 0.256 % / 16 (main 4082d2f; with the parameterization before KLU the cow was at 8.49 %, the
-# diplodocus 5.48 %, the bear 3.83 %; at 8000 quads about half of that, docs/fixtures.md).  Asserted:
+# diplodocus 5.48 %, the bear 3.83 %; at 8000 quads about half of that, docs/fixtures.md). Since
+# untangling turns no quad over (it had opened slivers by turning them), more slivers stay inverted:
+# camel 4.41 % / 0.325 % / 20, cow 8.28 % / 0.447 % / 16, diplodocus 6.07 % / 0.734 % / 40,
+# triceratops 2.88 % / 0.186 % / 12, bear 2.78 % / 0.289 % / 24, bear_bis 2.77 % / 0.268 % / 29.  Asserted:
 # the larger of the two plus about 10-20 %, so a regression shows; the issue's bounds (ISSUE_BOUNDS) are not met yet.
 MEASURED = {
     "camel": {"hausdorff": 0.05, "rms": 0.004},
@@ -39,7 +42,7 @@ MEASURED = {
     "bear": {"hausdorff": 0.05, "rms": 0.0038},
     "bear_bis": {"hausdorff": 0.033, "rms": 0.0031},
 }
-MAX_INVERTED_FRACTION = 0.02   # measured up to 30 of 1950 (1.5 %); untangling is worked on separately
+MAX_INVERTED_FRACTION = 0.025  # measured up to 40 of 1950 (2.1 %); untangling is worked on separately
 
 
 def _rows():
@@ -73,8 +76,10 @@ class TestQuadrupedGroup(unittest.TestCase):
         print("test_group_quadruped: %d models, %d quads each, %.1f s" % (
             len(cls.quads), len(cls.quads[0].data.polygons), cls.seconds))
         for q in cls.quads:
-            print("test_group_quadruped: %-12s Hausdorff %.3f %% RMS %.4f %% inverted %d (issue: <= %g %%, <= %g %%, %d)"
+            print("test_group_quadruped: %-12s Hausdorff %.3f %% RMS %.4f %% inverted %d turned over %d "
+                  "(issue: <= %g %%, <= %g %%, %d)"
                   % (q.name, 100 * q["polypipe_hausdorff"], 100 * q["polypipe_rms"], q["polypipe_inverted_quads"],
+                     q.get("polypipe_turned_over_quads", -1),
                      100 * ISSUE_BOUNDS["hausdorff"], 100 * ISSUE_BOUNDS["rms"], ISSUE_BOUNDS["inverted"]))
 
     @classmethod
