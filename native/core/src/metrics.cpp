@@ -251,6 +251,16 @@ struct CornerMeasure {
   double scaled_jacobian = 0;
 };
 
+// The turn of corner i's edges about the quad's normal over their lengths
+// (0 for a degenerate quad). Apart from the angle: untangling asks for it
+// millions of times, and the atan2 would be a tenth of its work.
+double corner_scaled_jacobian(const QuadCorners& c, int i) {
+  if (c.degenerate) return 0;
+  const Eigen::Vector3d e1 = c.p[(i + 1) % 4] - c.p[i];
+  const Eigen::Vector3d e2 = c.p[(i + 3) % 4] - c.p[i];
+  return e1.cross(e2).dot(c.normal) / (e1.norm() * e2.norm());
+}
+
 CornerMeasure corner_measure(const QuadCorners& c, int i) {
   const Eigen::Vector3d e1 = c.p[(i + 1) % 4] - c.p[i];
   const Eigen::Vector3d e2 = c.p[(i + 3) % 4] - c.p[i];
@@ -258,11 +268,10 @@ CornerMeasure corner_measure(const QuadCorners& c, int i) {
   CornerMeasure m;
   m.angle_degrees = std::atan2(cross.norm(), e1.dot(e2)) * 180 / EIGEN_PI;
   if (c.degenerate) return m;
-  const double turn = cross.dot(c.normal);
-  m.scaled_jacobian = turn / (e1.norm() * e2.norm());
+  m.scaled_jacobian = corner_scaled_jacobian(c, i);
   // A reflex corner turns against the quad's normal: its interior angle is the
   // outer one, so a dart's corners still sum to 360 and its deviation shows.
-  if (turn < 0) m.angle_degrees = 360 - m.angle_degrees;
+  if (cross.dot(c.normal) < 0) m.angle_degrees = 360 - m.angle_degrees;
   return m;
 }
 
@@ -414,7 +423,7 @@ double quad_min_scaled_jacobian(const QuadMesh& mesh, Eigen::Index q) {
 double quad_min_scaled_jacobian(const std::array<Eigen::Vector3d, 4>& corners) {
   const QuadCorners c = quad_corners(corners);
   double smallest = 1.0;
-  for (int i = 0; i < 4; ++i) smallest = std::min(smallest, corner_measure(c, i).scaled_jacobian);
+  for (int i = 0; i < 4; ++i) smallest = std::min(smallest, corner_scaled_jacobian(c, i));
   return smallest;
 }
 
