@@ -2,6 +2,7 @@
 // pipeline builds one per model and hands it to every stage, even after the
 // mesh it came from is gone.
 #include <memory>
+#include <random>
 
 #include <gtest/gtest.h>
 
@@ -37,6 +38,35 @@ TEST(SurfaceQuery, OutlivesItsMesh) {
     EXPECT_EQ(hit->face, f);
     EXPECT_TRUE(surface.inside(inner)) << "face " << f;
   }
+}
+
+// The search that starts near a given triangle answers exactly as the global
+// one (untangling's results depend on it to the last bit), from a start on
+// the right triangle, next to it, or across the model.
+TEST(SurfaceQuery, SearchFromANearbyTriangleFindsTheSamePoint) {
+  const TriMesh mesh = testing::cgal_mesh("man");
+  const SurfaceQuery surface(mesh);
+  const double diag = bounding_box_diagonal(mesh.V);
+  std::mt19937 random(7);
+  std::uniform_real_distribution<double> offset(-1, 1);
+  const double reach[] = {0, 1e-4, 3e-3, 2e-2, 0.3};  // of the diagonal
+  int cases = 0;
+  for (Eigen::Index v = 0; v < mesh.V.rows(); v += 53)
+    for (double r : reach) {
+      const Eigen::Vector3d p =
+          mesh.V.row(v).transpose() + r * diag * Eigen::Vector3d(offset(random), offset(random), offset(random));
+      const SurfacePoint global = surface.closest_point(p);
+      const SurfacePoint start = surface.closest_point(mesh.V.row(v).transpose());
+      const int far = static_cast<int>(random() % mesh.F.rows());
+      for (int near : {start.face, global.face, far}) {
+        const SurfacePoint local = surface.closest_point(p, near);
+        ASSERT_EQ(local.position, global.position) << "vertex " << v << " reach " << r << " from " << near;
+        EXPECT_EQ(local.face, global.face) << "vertex " << v << " reach " << r << " from " << near;
+        EXPECT_EQ(local.distance, global.distance);
+        ++cases;
+      }
+    }
+  EXPECT_GT(cases, 1000);
 }
 
 }  // namespace

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <initializer_list>
+#include <limits>
 #include <string>
 #include <utility>
 
@@ -56,7 +58,8 @@ class Untangler {
             const std::vector<RowMatrix3d>& blend_with)
       : surface_(surface), mesh_(mesh), corner_(fixed), fixed_(fixed), options_(o), blend_with_(blend_with),
         quads_(detail::quads_of_vertices(mesh)), anchors_(mesh.V), moved_at_(mesh.V.rows(), 0),
-        settled_vertex_(mesh.V.rows(), -1), settled_quad_(mesh.Q.rows(), -1) {
+        settled_vertex_(mesh.V.rows(), -1), settled_quad_(mesh.Q.rows(), -1), face_(mesh.V.rows(), -1),
+        face_at_(mesh.V) {
     for (Eigen::Index v = 0; v < mesh.V.rows(); ++v)
       normal_.push_back(surface.face_normal(surface.closest_point(mesh.V.row(v).transpose()).face));
     for (Eigen::Index v = 0; v < mesh.V.rows(); ++v)
@@ -233,7 +236,7 @@ class Untangler {
     std::vector<int> inside;
     for (size_t i = 0; i < n; ++i) {
       const Eigen::Vector3d x = mesh_.V.row(vertices[i]).transpose();
-      normal += surface_.face_normal(surface_.closest_point(x).face);
+      normal += surface_.face_normal(face_of(vertices[i]));
       centre += x / n;
       if (fixed_[vertices[i]]) pinned[i] = 1;
       if (!pinned[i]) inside.push_back(vertices[i]);
@@ -256,7 +259,8 @@ class Untangler {
         uv[i] = sum / neighbours[i].size();
       }
     const Score before = score(quads);
-    const double gap = deviation(quads);
+    const std::vector<std::pair<int, int>> quad_edges = edges_of(quads);
+    const double gap = deviation(quads, quad_edges);
     double edge = 0;
     for (int v : inside) edge += detail::mean_edge_length(mesh_, v, quads_[v]) / inside.size();
     RowMatrix3d saved(n, 3);
@@ -266,7 +270,7 @@ class Untangler {
       if (pinned[i]) continue;
       const Eigen::Vector2d d = uv[i] - flat[i];
       const Eigen::Vector3d x = saved.row(i).transpose() + d.x() * e1 + d.y() * e2;
-      mesh_.V.row(vertices[i]) = surface_.closest_point(x).position.transpose();
+      mesh_.V.row(vertices[i]) = closest_near(x, {vertices[i]}).position.transpose();
       moved_at_[vertices[i]] = clock_;
     }
     long moves = 1;
@@ -281,7 +285,7 @@ class Untangler {
     const bool fewer = (after.inverted < before.inverted && after.turned_over <= before.turned_over) ||
                        (after.turned_over < before.turned_over && after.inverted <= before.inverted);
     if (corners_near && fewer && after.worst >= before.worst &&
-        deviation(quads) <= std::max(gap, kRegionGap * options_.surface_gap * edge))
+        deviation(quads, quad_edges) <= std::max(gap, kRegionGap * options_.surface_gap * edge))
       return moves;
     ++clock_;
     for (size_t i = 0; i < n; ++i) {
@@ -332,18 +336,57 @@ class Untangler {
     return (mesh_.V.row(v) - anchors_.row(v)).norm() > options_.corner_slide * anchor_edge_[v];
   }
 
+  // The triangle closest to vertex v: its tangent plane, and where the
+  // searches for points about it start. Queried again only once v has moved.
+  int face_of(int v) {
+    const Eigen::Vector3d x = mesh_.V.row(v).transpose();
+    if (face_[v] < 0 || x != face_at_.row(v).transpose()) {
+      face_[v] = closest_near(x, {v}).face;
+      face_at_.row(v) = x.transpose();
+    }
+    return face_[v];
+  }
+
+  // The closest surface point to p, which lies about the vertices `near`:
+  // the search starts from the first of their triangles known (where the
+  // vertex was when last asked, which is close enough).
+  SurfacePoint closest_near(const Eigen::Vector3d& p, std::initializer_list<int> near) const {
+    for (int v : near)
+      if (face_[v] >= 0) return surface_.closest_point(p, face_[v]);
+    return surface_.closest_point(p);
+  }
+
+  // The edges of `quads`, each once (smaller end first); only those with an
+  // end among `moving` if that is given.
+  std::vector<std::pair<int, int>> edges_of(const std::vector<int>& quads, const std::vector<int>& moving = {}) const {
+    std::vector<std::pair<int, int>> edges;
+    const auto moves = [&](int v) { return std::find(moving.begin(), moving.end(), v) != moving.end(); };
+    for (int q : quads)
+      for (int k = 0; k < 4; ++k) {
+        const int a = mesh_.Q(q, k), b = mesh_.Q(q, (k + 1) % 4);
+        if (moving.empty() || moves(a) || moves(b)) edges.emplace_back(std::min(a, b), std::max(a, b));
+      }
+    std::sort(edges.begin(), edges.end());
+    edges.erase(std::unique(edges.begin(), edges.end()), edges.end());
+    return edges;
+  }
+
   // How far `quads` pass from the surface: the largest distance of a quad's
-  // centre or edge midpoint to its closest surface point.
-  double deviation(const std::vector<int>& quads) const {
+  // centre or the midpoint of one of `edges` (of those quads) to its closest
+  // surface point; as soon as one passes `limit`, that one's.
+  double deviation(const std::vector<int>& quads, const std::vector<std::pair<int, int>>& edges,
+                   double limit = std::numeric_limits<double>::infinity()) const {
     double worst = 0;
+    for (const auto& [a, b] : edges) {
+      worst = std::max(worst, closest_near(0.5 * (mesh_.V.row(a) + mesh_.V.row(b)).transpose(), {a, b}).distance);
+      if (worst > limit) return worst;
+    }
     for (int q : quads) {
       Eigen::Vector3d centre = Eigen::Vector3d::Zero();
-      for (int k = 0; k < 4; ++k) {
-        const Eigen::Vector3d a = mesh_.V.row(mesh_.Q(q, k)), b = mesh_.V.row(mesh_.Q(q, (k + 1) % 4));
-        centre += a / 4;
-        worst = std::max(worst, surface_.closest_point(0.5 * (a + b)).distance);
-      }
-      worst = std::max(worst, surface_.closest_point(centre).distance);
+      for (int k = 0; k < 4; ++k) centre += mesh_.V.row(mesh_.Q(q, k)).transpose() / 4;
+      const Eigen::Vector4i c = mesh_.Q.row(q).transpose();
+      worst = std::max(worst, closest_near(centre, {c[0], c[1], c[2], c[3]}).distance);
+      if (worst > limit) return worst;
     }
     return worst;
   }
@@ -394,13 +437,15 @@ class Untangler {
       for (size_t i = 0; i < vertices.size(); ++i) mesh_.V.row(vertices[i]) = p[i].transpose();
     };
     // Fidelity: the quads may not pass further from the surface than they
-    // did, or than a small fraction of an edge.
-    const double allowed = std::max(deviation(quads), options_.surface_gap * edge);
+    // did, or than a small fraction of an edge. The midpoints of the edges
+    // between unmoved vertices stay within that, so they are not asked again.
+    const double allowed = std::max(deviation(quads, edges_of(quads)), options_.surface_gap * edge);
+    const std::vector<std::pair<int, int>> moved_edges = edges_of(quads, vertices);
     Score best;
     const auto try_positions = [&] {
       place(trial);
       const Score s = score(quads);
-      if (better(s, best) && near_anchors(vertices) && deviation(quads) <= allowed) {
+      if (better(s, best) && near_anchors(vertices) && deviation(quads, moved_edges, allowed) <= allowed) {
         best = s;
         best_positions = trial;
       }
@@ -413,7 +458,7 @@ class Untangler {
         Eigen::Vector3d n = Eigen::Vector3d::Zero();
         for (size_t i = 0; i < vertices.size(); ++i) {
           x[i] = mesh_.V.row(vertices[i]).transpose();
-          n += surface_.face_normal(surface_.closest_point(x[i]).face);
+          n += surface_.face_normal(face_of(vertices[i]));
         }
         if (n.norm() == 0) return moves;
         n.normalize();
@@ -423,16 +468,17 @@ class Untangler {
         for (int k = 0; k < options_.directions; ++k) {
           const double a = 2 * EIGEN_PI * k / options_.directions;
           const Eigen::Vector3d d = step * (std::cos(a) * e1 + std::sin(a) * e2);
-          for (size_t i = 0; i < x.size(); ++i) trial[i] = surface_.closest_point(x[i] + d).position;
+          for (size_t i = 0; i < x.size(); ++i) trial[i] = closest_near(x[i] + d, {vertices[i]}).position;
           try_positions();
         }
         place(x);
         for (size_t i = 0; i < x.size(); ++i)
-          trial[i] = surface_.closest_point(x[i] + fraction * (neighbour_mean(vertices[i]) - x[i])).position;
+          trial[i] = closest_near(x[i] + fraction * (neighbour_mean(vertices[i]) - x[i]), {vertices[i]}).position;
         try_positions();
         place(x);
         for (size_t i = 0; i < x.size(); ++i)
-          trial[i] = surface_.closest_point(x[i] + fraction * (parallelogram_corner(vertices[i]) - x[i])).position;
+          trial[i] =
+              closest_near(x[i] + fraction * (parallelogram_corner(vertices[i]) - x[i]), {vertices[i]}).position;
         try_positions();
         place(best_positions);
         if (best_positions == x) break;
@@ -461,6 +507,8 @@ class Untangler {
   std::vector<long> moved_at_;      // #V  clock_ at each vertex's last move
   std::vector<long> settled_vertex_;  // #V  clock_ when its own search last found nothing
   std::vector<long> settled_quad_;    // #Q  clock_ when its corners' searches last found nothing
+  std::vector<int> face_;             // #V  face_of(v) where v stood at face_at_ (-1: not asked yet)
+  RowMatrix3d face_at_;               // #V
 };
 
 // Quads below the target, the worst quality over all quads and the quads

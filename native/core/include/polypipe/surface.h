@@ -32,6 +32,9 @@ class SurfaceQuery {
   std::optional<SurfacePoint> first_hit(const Eigen::Vector3d& origin,
                                         const Eigen::Vector3d& direction) const;
   SurfacePoint closest_point(const Eigen::Vector3d& p) const;
+  // The same point and triangle as closest_point(p), found faster when p is
+  // near triangle `near` (a valid index; the nearer, the faster).
+  SurfacePoint closest_point(const Eigen::Vector3d& p, int near) const;
   // Whether p lies inside the closed surface (majority of three ray parities).
   bool inside(const Eigen::Vector3d& p) const;
   // Unit normal of triangle `face` (right-handed in its vertex order; zero if degenerate).
@@ -41,6 +44,8 @@ class SurfaceQuery {
   struct Tree;
   // Weights of p on triangle `face`.
   Eigen::Vector3d barycentric(int face, const Eigen::Vector3d& p) const;
+  // The answer to the closest-point query p: `position` on triangle `face`.
+  SurfacePoint closest_on(int face, const Eigen::Vector3d& position, const Eigen::Vector3d& p) const;
   std::unique_ptr<Tree> tree_;
 };
 
