@@ -215,8 +215,12 @@ OneSided one_sided(const SurfaceSamples& from, const SurfaceQuery& to) {
 
 // -------------------------------------------------------- quad quality --
 
+// A quad's edges, edge[i] from corner i to i + 1, each computed once: corner
+// i turns from edge[i] to minus edge[i - 1], which is bit for bit what
+// p[i - 1] - p[i] would give.
 struct QuadCorners {
-  std::array<Eigen::Vector3d, 4> p;
+  std::array<Eigen::Vector3d, 4> edge;
+  std::array<double, 4> length;
   Eigen::Vector3d normal;  // unit vector area; zero if degenerate
   bool degenerate = false;
 };
@@ -224,13 +228,14 @@ struct QuadCorners {
 QuadCorners quad_corners(const std::array<Eigen::Vector3d, 4>& p) {
   QuadCorners c;
   double longest = 0, shortest = kInf;
-  c.p = p;
   for (int i = 0; i < 4; ++i) {
-    const double l = (c.p[(i + 1) % 4] - c.p[i]).squaredNorm();
+    c.edge[i] = p[(i + 1) % 4] - p[i];
+    const double l = c.edge[i].squaredNorm();
+    c.length[i] = std::sqrt(l);
     longest = std::max(longest, l);
     shortest = std::min(shortest, l);
   }
-  const Eigen::Vector3d n = (c.p[2] - c.p[0]).cross(c.p[3] - c.p[1]);
+  const Eigen::Vector3d n = (p[2] - p[0]).cross(p[3] - p[1]);
   // Relative test, so the verdict does not depend on the model's units.
   c.degenerate = shortest == 0 || n.norm() <= 1e-12 * longest;
   c.normal = c.degenerate ? Eigen::Vector3d::Zero() : Eigen::Vector3d(n.normalized());
@@ -256,17 +261,16 @@ struct CornerMeasure {
 // millions of times, and the atan2 would be a tenth of its work.
 double corner_scaled_jacobian(const QuadCorners& c, int i) {
   if (c.degenerate) return 0;
-  const Eigen::Vector3d e1 = c.p[(i + 1) % 4] - c.p[i];
-  const Eigen::Vector3d e2 = c.p[(i + 3) % 4] - c.p[i];
-  return e1.cross(e2).dot(c.normal) / (e1.norm() * e2.norm());
+  const int before = (i + 3) % 4;
+  return c.edge[before].cross(c.edge[i]).dot(c.normal) / (c.length[i] * c.length[before]);
 }
 
 CornerMeasure corner_measure(const QuadCorners& c, int i) {
-  const Eigen::Vector3d e1 = c.p[(i + 1) % 4] - c.p[i];
-  const Eigen::Vector3d e2 = c.p[(i + 3) % 4] - c.p[i];
-  const Eigen::Vector3d cross = e1.cross(e2);
+  const Eigen::Vector3d& e1 = c.edge[i];
+  const Eigen::Vector3d& before = c.edge[(i + 3) % 4];
+  const Eigen::Vector3d cross = before.cross(e1);
   CornerMeasure m;
-  m.angle_degrees = std::atan2(cross.norm(), e1.dot(e2)) * 180 / EIGEN_PI;
+  m.angle_degrees = std::atan2(cross.norm(), -e1.dot(before)) * 180 / EIGEN_PI;
   if (c.degenerate) return m;
   m.scaled_jacobian = corner_scaled_jacobian(c, i);
   // A reflex corner turns against the quad's normal: its interior angle is the
