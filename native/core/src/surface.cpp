@@ -37,7 +37,9 @@ Eigen::Vector3d to_eigen(const Point& p) { return {p.x(), p.y(), p.z()}; }
 // Squared distance from p to triangle t (Ericson, "Real-Time Collision
 // Detection" 2005, 5.1.5): a few dozen flops, where CGAL's exact-minded
 // projection takes several times that. NaN for some degenerate triangles.
-double squared_distance(const Eigen::Vector3d& p, const Triangle& t) {
+// `over` tells whether the closest point is inside the triangle.
+double squared_distance(const Eigen::Vector3d& p, const Triangle& t, bool& over) {
+  over = false;
   const Eigen::Vector3d a = to_eigen(t[0]), b = to_eigen(t[1]), c = to_eigen(t[2]);
   const Eigen::Vector3d ab = b - a, ac = c - a, ap = p - a, bp = p - b, cp = p - c;
   const double d1 = ab.dot(ap), d2 = ac.dot(ap);
@@ -54,7 +56,13 @@ double squared_distance(const Eigen::Vector3d& p, const Triangle& t) {
   if (va <= 0 && d4 - d3 >= 0 && d5 - d6 >= 0)
     return (bp - (d4 - d3) / ((d4 - d3) + (d5 - d6)) * (c - b)).squaredNorm();
   const double w = 1 / (va + vb + vc);
+  over = true;
   return (ap - vb * w * ab - vc * w * ac).squaredNorm();
+}
+
+double squared_distance(const Eigen::Vector3d& p, const Triangle& t) {
+  bool over;
+  return squared_distance(p, t, over);
 }
 
 // CGAL's closest-point search (its Projection_traits, the same steps in the
@@ -203,14 +211,16 @@ SurfacePoint SurfaceQuery::closest_point(const Eigen::Vector3d& p) const {
 // have been that corner, kept: then the search is CGAL's own.
 SurfacePoint SurfaceQuery::closest_point(const Eigen::Vector3d& p, int near) const {
   const std::vector<Triangle>& triangles = tree_->triangles;
-  double nearest = squared_distance(p, triangles.at(near));
+  bool over;  // p is over the inside of triangle `near`: the walk ends there
+  double nearest = squared_distance(p, triangles.at(near), over);
   if (!std::isfinite(nearest)) return closest_point(p);
-  for (int step = 0; step < kMaxWalk; ++step) {
+  for (int step = 0; step < kMaxWalk && !over; ++step) {
     const int from = near;
     for (int other : tree_->across[from]) {
       if (other < 0) continue;
-      const double d = squared_distance(p, triangles[other]);
-      if (d < nearest) nearest = d, near = other;
+      bool inside;
+      const double d = squared_distance(p, triangles[other], inside);
+      if (d < nearest) nearest = d, near = other, over = inside;
     }
     if (near == from) break;
   }
