@@ -109,7 +109,7 @@ INSTANTIATE_TEST_SUITE_P(
         // Thin legs whose bones start inside the body, a tail, foot pads 1 %
         // thick; its quads used to fold at the tops of the legs (Hausdorff
         // 6.5 %, RMS 0.76 %, 832 inverted quads at 8000 quads). With bones in
-        // the ears and the outer toes (docs/fixtures.md) 0.970 % and 0.066 %
+        // the ears and the outer toes (docs/fixtures.md) 0.969 % and 0.064 %
         // at 8000 quads (1.22 % and 0.064 % without them), 0.79 % at 10000;
         // 1.33 % at 5000, where the heels and the snout tip are the misses.
         // Inverted 4, turned over 73 (the ear fold, pleats at the legs' tops).
