@@ -152,16 +152,13 @@ TEST(Untangle, ManAt8000QuadsKeepsAlmostNoInvertedQuad) {
       EXPECT_LT(r.polypipe.surface->closest_point(r.quads.mesh.V.row(v).transpose()).distance, 1e-9 * diagonal) << v;
 }
 
-// CGAL's bunny00 at 8000 quads: the sweeps leave slivers folded at valence-3
-// poly-pipe corners (scaled Jacobian about -0.01: their own normal lies in
-// the surface's tangent plane, and no move of their free corners, alone or
-// together, raises it without turning a quad over). Re-embedding the rings
-// round them and then letting their corners slide opens them (with the
-// corners kept, 3 stay inverted), and no quad ends up turned over that was
-// not after fairing. Fidelity as with the sweeps alone (200,000 samples:
-// Hausdorff 0.630 % -> 0.639 % either way; RMS 0.053 %).
-TEST(Untangle, Bunny00At8000QuadsKeepsNoInvertedQuad) {
-  Faired f = without_untangling("bunny00", 8000, 100000);
+// CGAL's refined_elephant at 8000 quads: the sweeps alone leave one quad
+// inverted (of 22 after fairing); re-embedding the rings round it opens it,
+// with every poly-pipe corner kept. (This was bunny00 until its fixture became
+// an artist's skeleton, data/skeletons/bunny00.json, whose sweeps leave no
+// inverted quad at 8000 quads.)
+TEST(Untangle, RefinedElephantAt8000QuadsKeepsNoInvertedQuad) {
+  Faired f = without_untangling("refined_elephant", 8000, 100000);
   QuadrangulationResult& r = f.result;
   const QualityReport faired = r.metrics;
   const QuadMesh start = r.quads.mesh;
