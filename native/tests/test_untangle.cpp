@@ -153,8 +153,8 @@ TEST(Untangle, ManAt8000QuadsKeepsAlmostNoInvertedQuad) {
 }
 
 // CGAL's refined_elephant at 8000 quads: the sweeps alone leave one quad
-// inverted (of 22 after fairing); re-embedding the rings round it opens it,
-// with every poly-pipe corner kept. (This was bunny00 until its fixture became
+// inverted (of 22 after fairing); re-embedding the rings round it and, last,
+// letting poly-pipe corners slide opens it, turning no quad over. (This was bunny00 until its fixture became
 // an artist's skeleton, data/skeletons/bunny00.json, whose sweeps leave no
 // inverted quad at 8000 quads.)
 TEST(Untangle, RefinedElephantAt8000QuadsKeepsNoInvertedQuad) {
