@@ -84,7 +84,8 @@ class Untangler {
   // turned over, the grid folded back along its edges. No move may turn one
   // over: the max-min of the scaled Jacobian is blind to it, and "opened" the
   // slivers along a pleat's folds by turning them over (bunny00 at 9000
-  // quads: 10 turned over after fairing, 36 after untangling, 7 now).
+  // quads, former skeleton: 10 turned over after fairing, 36 after
+  // untangling, 7 with this rule).
   bool turned_over(int q) const {
     Eigen::Vector3d under = Eigen::Vector3d::Zero();
     for (int k = 0; k < 4; ++k) under += normal_[mesh_.Q(q, k)];
@@ -123,8 +124,8 @@ class Untangler {
   // leave it in nearly one direction opens only if the corner itself gives
   // way: once sweeps and unfolding have stalled, the fixed corners of the
   // quads still inverted may move like any other vertex, under the same
-  // drift and surface guards (so they stay where the artist's skeleton put
-  // them to within a fraction of an edge). How many were released.
+  // drift and surface guards, and no further than corner_slide of their
+  // edges from where the skeleton put them. How many were released.
   int release_corners() {
     int released = 0;
     for (Eigen::Index q = 0; q < mesh_.Q.rows(); ++q) {
