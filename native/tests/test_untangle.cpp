@@ -9,6 +9,7 @@
 #include "polypipe/pipeline.h"
 #include "polypipe/surface.h"
 #include "polypipe/untangle.h"
+#include "../core/src/quad_neighbourhood.h"
 #include "planar_grid.h"
 #include "test_data.h"
 
@@ -210,19 +211,14 @@ TEST(Untangle, ElephantAt9000QuadsReleasesACornerToOpenASliver) {
   EXPECT_EQ(after.quads.inverted_quads, 0);
   EXPECT_GT(u.worst_after, 0);
   EXPECT_EQ(r.quads.mesh.Q, start.Q);
+  const std::vector<std::vector<int>> quads_of = detail::quads_of_vertices(start);
   int moved = 0;
   for (Eigen::Index c = 0; c < corners; ++c) {
-    double edge = 0;  // the corner's mean edge length before untangling
-    int edges = 0;
-    for (Eigen::Index q = 0; q < start.Q.rows(); ++q)
-      for (int k = 0; k < 4; ++k)
-        if (start.Q(q, k) == c) {
-          edge += (start.V.row(start.Q(q, (k + 1) % 4)) - start.V.row(c)).norm();
-          ++edges;
-        }
+    // The corner's mean edge length before untangling.
+    const double edge = detail::mean_edge_length(start, static_cast<int>(c), quads_of[c]);
     const double shift = (r.quads.mesh.V.row(c) - start.V.row(c)).norm();
     moved += shift > 0;
-    EXPECT_LE(shift, UntangleOptions{}.corner_slide * edge / edges) << "corner " << c;
+    EXPECT_LE(shift, UntangleOptions{}.corner_slide * edge) << "corner " << c;
   }
   EXPECT_GE(moved, 1);
   EXPECT_LE(moved, 4);  // the released corners only

@@ -458,6 +458,11 @@ QuadQualityResult quad_quality(const QuadMesh& mesh) {
   return r;
 }
 
+double quad_facing_cosine(const std::array<Eigen::Vector3d, 4>& corners, const Eigen::Vector3d& under) {
+  const double length = under.norm();
+  return length > 0 ? quad_corners(corners).normal.dot(under) / length : 0.0;
+}
+
 SurfaceFacingResult surface_facing(const SurfaceQuery& surface, const QuadMesh& mesh) {
   check_indices(mesh.Q, mesh.V.rows(), "quad mesh");
   std::vector<Eigen::Vector3d> normal(mesh.V.rows());
@@ -470,8 +475,7 @@ SurfaceFacingResult surface_facing(const SurfaceQuery& surface, const QuadMesh& 
   for (Eigen::Index q = 0; q < mesh.Q.rows(); ++q) {
     Eigen::Vector3d under = Eigen::Vector3d::Zero();
     for (int k = 0; k < 4; ++k) under += normal[mesh.Q(q, k)];
-    const double length = under.norm();
-    r.per_quad_cosine[q] = length > 0 ? quad_corners(mesh, q).normal.dot(under) / length : 0.0;
+    r.per_quad_cosine[q] = quad_facing_cosine(corner_positions(mesh, q), under);
     r.turned_over_quads += r.per_quad_cosine[q] < 0;
   }
   return r;

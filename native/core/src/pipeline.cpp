@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <optional>
 #include <typeinfo>
 
 #include "polypipe/errors.h"
@@ -163,17 +164,14 @@ std::vector<QuadrangulationResult> quadrangulate_compatible(const std::vector<Mo
 QualityReport measure_quad_mesh(const TriMesh& input, const QuadMesh& quads, int expected_genus,
                                 const SurfaceDistanceOptions& distance,
                                 const SurfaceQuery* input_surface) {
+  // Without an index of the input, one is built here for both the distances and the facing.
+  std::optional<SurfaceQuery> own;
+  const SurfaceQuery& surface = input_surface ? *input_surface : own.emplace(input);
   QualityReport q;
   q.quad_mesh = quad_mesh_stretch(quads);
-  q.distance = input_surface ? surface_distance(input, *input_surface, quads, distance)
-                             : surface_distance(input, quads, distance);
+  q.distance = surface_distance(input, surface, quads, distance);
   q.quads = quad_quality(quads);
-  if (input_surface) {
-    q.facing = surface_facing(*input_surface, quads);
-  } else {
-    const SurfaceQuery surface(input);
-    q.facing = surface_facing(surface, quads);
-  }
+  q.facing = surface_facing(surface, quads);
   q.validity = validity(quads, expected_genus);
   q.validity.turned_over_quads = q.facing.turned_over_quads;
   return q;

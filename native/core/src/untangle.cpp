@@ -61,7 +61,7 @@ class Untangler {
         settled_vertex_(mesh.V.rows(), -1), settled_quad_(mesh.Q.rows(), -1), face_(mesh.V.rows(), -1),
         face_at_(mesh.V) {
     for (Eigen::Index v = 0; v < mesh.V.rows(); ++v)
-      normal_.push_back(surface.face_normal(surface.closest_point(mesh.V.row(v).transpose()).face));
+      normal_.push_back(surface.face_normal(face_of(static_cast<int>(v))));
     for (Eigen::Index v = 0; v < mesh.V.rows(); ++v)
       anchor_edge_.push_back(quads_[v].empty() ? 0.0 : detail::mean_edge_length(mesh, static_cast<int>(v), quads_[v]));
   }
@@ -87,10 +87,13 @@ class Untangler {
   // quads, former skeleton: 10 turned over after fairing, 36 after
   // untangling, 7 with this rule).
   bool turned_over(int q) const {
+    std::array<Eigen::Vector3d, 4> p;
     Eigen::Vector3d under = Eigen::Vector3d::Zero();
-    for (int k = 0; k < 4; ++k) under += normal_[mesh_.Q(q, k)];
-    const auto at = [&](int k) { return Eigen::Vector3d(mesh_.V.row(mesh_.Q(q, k)).transpose()); };
-    return (at(2) - at(0)).cross(at(3) - at(1)).dot(under) < 0;
+    for (int k = 0; k < 4; ++k) {
+      p[k] = mesh_.V.row(mesh_.Q(q, k)).transpose();
+      under += normal_[mesh_.Q(q, k)];
+    }
+    return quad_facing_cosine(p, under) < 0;
   }
 
   // Quads still inverted after the sweeps are slivers folded across a ridge

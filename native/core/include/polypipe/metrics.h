@@ -161,6 +161,11 @@ struct SurfaceFacingResult {
   int turned_over_quads = 0;            // cosine < 0
 };
 
+// Cosine between the quad's unit vector area and `under` (the sum of the
+// surface normals below its corners); 0 where either is zero. Below 0: the
+// quad lies turned over.
+double quad_facing_cosine(const std::array<Eigen::Vector3d, 4>& corners, const Eigen::Vector3d& under);
+
 // Which way each quad faces against the surface it stands for. A quad can be
 // well shaped about its own normal (positive scaled Jacobian) and still lie
 // turned over on the surface, the grid folded back along its edges: seen
