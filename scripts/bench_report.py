@@ -46,7 +46,8 @@ def figures(row):
     m = row.get("metrics")
     if not m:
         return {}
-    return {"stretch": m["quad_mesh_stretch"]["l2_normalized"],
+    s = m["quad_mesh_stretch"]
+    return {"stretch": "%.3f (%.3f x %.3f)" % (s["l2_normalized"], s.get("within_patches", 0), s.get("patch_areas", 0)),
             "hausdorff": m["distance"]["hausdorff_relative"], "rms": m["distance"]["rms_relative"],
             "irregular": m["quads"]["irregular_vertices"], "inverted": m["quads"]["inverted_quads"],
             "turned_over": m["quads"].get("turned_over_quads")}
@@ -72,7 +73,7 @@ def comparison_table(rows):
         f = figures(r)
         body.append([r["model"], r["tool"], r["target"], r["result"], r.get("quads", "-"),
                      fmt(r.get("wall_seconds"), "%.2f"), fmt(r.get("cpu_seconds"), "%.2f"),
-                     fmt(r.get("peak_mb"), "%.0f"), fmt(r.get("before_mb"), "%.0f"), fmt(f.get("stretch"), "%.3f"),
+                     fmt(r.get("peak_mb"), "%.0f"), fmt(r.get("before_mb"), "%.0f"), f.get("stretch", "-"),
                      _percent(f.get("hausdorff")), _percent(f.get("rms")), fmt(f.get("irregular"), "%d"),
                      fmt(f.get("inverted"), "%d"), fmt(f.get("turned_over"), "%d")])
     return markdown_table(header, body)

@@ -58,14 +58,19 @@ def validity(m):
     return "yes" if not problems else "no: " + ", ".join(problems)
 
 
+def split_stretch(s):
+    """A stretch figure as "L2n (within patches x patch areas)", its exact split (docs/metrics.md)."""
+    return "%.3f (%.3f x %.3f)" % (s["l2_normalized"], s["within_patches"], s["patch_areas"])
+
+
 def row(model, r):
     m = r["metrics"]
     t = r["timings_seconds"]
     pipeline = sum(v for k, v in t.items() if k != "metrics")
-    return ("| %s | %d | %d | %d | %s | %.3f | %.3f | %.2f%% | %.3f%% | %d | %d | %.2f | %.2f | %d | %.2f |" % (
+    return ("| %s | %d | %d | %d | %s | %s | %s | %.2f%% | %.3f%% | %d | %d | %.2f | %.2f | %d | %.2f |" % (
         model, r["mesh_genus"], r["polypipe"]["quads"], r["quad_mesh"]["quads"],
         validity(m),
-        m["parameterization_stretch"]["l2_normalized"], m["quad_mesh_stretch"]["l2_normalized"],
+        split_stretch(m["parameterization_stretch"]), split_stretch(m["quad_mesh_stretch"]),
         100 * m["distance"]["hausdorff_relative"], 100 * m["distance"]["rms_relative"],
         m["quads"]["inverted_quads"], m["quads"]["turned_over_quads"], m["quads"]["mean_angle_deviation_degrees"],
         m["quads"]["min_scaled_jacobian"], m["quads"]["irregular_vertices"], pipeline))
@@ -84,7 +89,9 @@ def main():
         args.quads, "" if default_out else " --out " + os.path.relpath(args.out, ROOT))
     lines = ["# Results on the CGAL data set", "",
              "Produced by `%s` (target %d quads per model); "
-             "definitions in [metrics.md](metrics.md). Stretch is the normalized L2 stretch (1 is ideal); "
+             "definitions in [metrics.md](metrics.md). Stretch is the normalized L2 stretch (1 is ideal), "
+             "with its exact split into the part within patches (quads) and the part from their unequal areas "
+             "in brackets (L2n = within x areas); "
              "distances are fractions of the input's bounding-box diagonal; time is the pipeline's wall time "
              "without the metrics, on this project's 2-core machine." % (command, args.quads), "",
              "| model | genus | poly-pipe quads | output quads | valid | param. stretch | quad-mesh stretch "

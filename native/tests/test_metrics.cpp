@@ -203,6 +203,43 @@ TEST(ParameterizationStretch, NormalizedIsAtLeastOne) {
   EXPECT_EQ(r.flipped, 0);
 }
 
+// Two unit-square patches mapped isometrically up to their own scales 1 and
+// 2 (3D areas 1 and 4): each patch alone is perfect, so within_patches = 1
+// and all of L2n comes from the areas, sqrt(E[A^2] / E[A]^2) =
+// sqrt(8.5 / 6.25).
+TEST(ParameterizationStretch, SplitsPatchAreasFromWithinPatches) {
+  const QuadMesh g = grid(2, 2, 0.5, 0.5);
+  const RowMatrix3i one = split(g.Q);
+  RowMatrix3i F(2 * one.rows(), 3);
+  F << one, (one.array() + static_cast<int>(g.V.rows())).matrix();
+  RowMatrix2d UV(2 * g.V.rows(), 2);
+  UV << xy(g.V), xy(g.V);
+  RowMatrix3d V3(2 * g.V.rows(), 3);
+  V3 << rigid(g.V, 1.0), rigid(g.V, 2.0);
+  Eigen::VectorXi patch(F.rows());
+  patch << Eigen::VectorXi::Zero(one.rows()), Eigen::VectorXi::Ones(one.rows());
+  const StretchResult r = parameterization_stretch(V3, UV, F, patch);
+  EXPECT_NEAR(r.within_patches, 1.0, 1e-12);
+  EXPECT_NEAR(r.patch_areas, std::sqrt(8.5 / 6.25), 1e-12);
+  EXPECT_NEAR(r.l2_normalized, r.within_patches * r.patch_areas, 1e-12);
+  EXPECT_EQ(parameterization_stretch(V3, UV, F).within_patches, 0.0);  // no patch ids
+}
+
+// One patch of singular values (2, 0.5) everywhere: no area spread, and
+// within_patches is the patch's own L2n.
+TEST(ParameterizationStretch, SplitOfOnePatchIsItsOwnStretch) {
+  const QuadMesh g = grid(3, 3, 1.0 / 3, 1.0 / 3);
+  RowMatrix3d V = g.V;
+  V.col(0) *= 2;
+  V.col(1) *= 0.5;
+  const StretchResult r =
+      parameterization_stretch(rigid(V, 1.0), xy(g.V), split(g.Q), Eigen::VectorXi::Zero(18));
+  EXPECT_NEAR(r.patch_areas, 1.0, 1e-12);
+  EXPECT_NEAR(r.within_patches, std::sqrt(2.125), 1e-12);
+  EXPECT_THROW(parameterization_stretch(rigid(V, 1.0), xy(g.V), split(g.Q), Eigen::VectorXi::Zero(3)),
+               MeshError);
+}
+
 TEST(ParameterizationStretch, RejectsMismatchedInput) {
   const QuadMesh g = grid(1, 1, 1.0, 1.0);
   EXPECT_THROW(parameterization_stretch(g.V, RowMatrix2d(2, 2), split(g.Q)), MeshError);
@@ -229,6 +266,22 @@ TEST(QuadMeshStretch, TwoToOneRectangles) {
   EXPECT_NEAR(r.l2, std::sqrt(2.5), 1e-12);
   EXPECT_NEAR(r.l2_normalized, std::sqrt(1.25), 1e-12);
   EXPECT_NEAR(r.linf, 2.0, 1e-12);
+  // Equal quads: all of it is their shape, none their sizes.
+  EXPECT_NEAR(r.within_patches, std::sqrt(1.25), 1e-12);
+  EXPECT_NEAR(r.patch_areas, 1.0, 1e-12);
+}
+
+// Squares of sides 1 and 2 side by side: shape perfect, sizes not.
+TEST(QuadMeshStretch, SquaresOfTwoSizesSplitIntoPatchAreas) {
+  QuadMesh q;
+  q.V.resize(8, 3);
+  q.V << 0, 0, 0, 1, 0, 0, 1, 1, 0, 0, 1, 0, 3, 0, 0, 5, 0, 0, 5, 2, 0, 3, 2, 0;
+  q.Q.resize(2, 4);
+  q.Q << 0, 1, 2, 3, 4, 5, 6, 7;
+  const StretchResult r = quad_mesh_stretch(q);
+  EXPECT_NEAR(r.within_patches, 1.0, 1e-12);
+  EXPECT_NEAR(r.patch_areas, std::sqrt(8.5 / 6.25), 1e-12);
+  EXPECT_NEAR(r.l2_normalized, std::sqrt(8.5 / 6.25), 1e-12);
 }
 
 // Averaging both splits makes the value independent of which corner comes

@@ -315,12 +315,48 @@ void add_valences(const QuadMesh& mesh, QuadQualityResult& r) {
 
 // ------------------------------------------------------------------ API --
 
-StretchResult parameterization_stretch(const RowMatrix3d& V3, const RowMatrix2d& UV,
-                                       const RowMatrix3i& F, const StretchOptions& options) {
+namespace {
+
+// Per-patch sums of one map, for StretchResult::within_patches and patch_areas.
+class PatchSums {
+ public:
+  void add(int patch, const TriangleStretch& t, double weight = 1.0) {
+    if (patch >= static_cast<int>(l2sq_area3_.size())) {
+      l2sq_area3_.resize(patch + 1, 0.0);
+      area_3d_.resize(patch + 1, 0.0);
+      area_2d_.resize(patch + 1, 0.0);
+    }
+    l2sq_area3_[patch] += weight * t.l2_squared() * t.area_3d;
+    area_3d_[patch] += weight * t.area_3d;
+    area_2d_[patch] += weight * std::abs(t.area_2d);
+  }
+
+  void write(StretchResult& r) const {
+    double weight = 0, l2sq_area3 = 0;
+    for (size_t p = 0; p < area_2d_.size(); ++p) {
+      if (area_2d_[p] <= 0) continue;
+      weight += area_3d_[p] * area_3d_[p] / area_2d_[p];
+      l2sq_area3 += l2sq_area3_[p];
+    }
+    if (weight <= 0 || r.area_3d <= 0) return;
+    r.within_patches = std::sqrt(l2sq_area3 / weight);
+    r.patch_areas = std::sqrt(weight * r.area_2d) / r.area_3d;
+  }
+
+ private:
+  std::vector<double> l2sq_area3_, area_3d_, area_2d_;
+};
+
+// Both parameterization_stretch overloads; `patch` may be null.
+StretchResult map_stretch(const RowMatrix3d& V3, const RowMatrix2d& UV, const RowMatrix3i& F,
+                          const Eigen::VectorXi* patch, const StretchOptions& options) {
   if (V3.rows() != UV.rows())
     throw MeshError("parameterization has " + std::to_string(UV.rows()) + " UVs for " +
                     std::to_string(V3.rows()) + " vertices");
   check_indices(F, V3.rows(), "parameterization");
+  if (patch && (patch->size() != F.rows() || (patch->size() > 0 && patch->minCoeff() < 0)))
+    throw MeshError("parameterization has " + std::to_string(patch->size()) + " patch ids for " +
+                    std::to_string(F.rows()) + " triangles, or a negative one");
   const double uv_diag =
       UV.rows() > 0 ? (UV.colwise().maxCoeff() - UV.colwise().minCoeff()).norm() : 0.0;
   const double min_area = options.degenerate_tolerance * uv_diag * uv_diag;
@@ -328,6 +364,7 @@ StretchResult parameterization_stretch(const RowMatrix3d& V3, const RowMatrix2d&
   StretchResult r;
   r.per_face.resize(F.rows());
   StretchSums sums;
+  PatchSums by_patch;
   for (Eigen::Index f = 0; f < F.rows(); ++f) {
     const Eigen::Vector2d p0 = UV.row(F(f, 0)), p1 = UV.row(F(f, 1)), p2 = UV.row(F(f, 2));
     if (std::abs(signed_area(p0, p1, p2)) <= min_area) {
@@ -340,9 +377,24 @@ StretchResult parameterization_stretch(const RowMatrix3d& V3, const RowMatrix2d&
     if (t.area_2d < 0) ++r.flipped;
     r.per_face[f] = std::sqrt(t.l2_squared());
     sums.add(t);
+    if (patch) by_patch.add((*patch)(f), t);
   }
   sums.write(r);
+  if (patch) by_patch.write(r);
   return r;
+}
+
+}  // namespace
+
+StretchResult parameterization_stretch(const RowMatrix3d& V3, const RowMatrix2d& UV,
+                                       const RowMatrix3i& F, const StretchOptions& options) {
+  return map_stretch(V3, UV, F, nullptr, options);
+}
+
+StretchResult parameterization_stretch(const RowMatrix3d& V3, const RowMatrix2d& UV,
+                                       const RowMatrix3i& F, const Eigen::VectorXi& patch,
+                                       const StretchOptions& options) {
+  return map_stretch(V3, UV, F, &patch, options);
 }
 
 StretchResult quad_mesh_stretch(const QuadMesh& mesh) {
@@ -350,6 +402,7 @@ StretchResult quad_mesh_stretch(const QuadMesh& mesh) {
   StretchResult r;
   r.per_face.resize(mesh.Q.rows());
   StretchSums sums;
+  PatchSums by_quad;
   for (Eigen::Index q = 0; q < mesh.Q.rows(); ++q) {
     StretchSums quad;
     for (const auto& tri : kBothSplits) {
@@ -359,10 +412,12 @@ StretchResult quad_mesh_stretch(const QuadMesh& mesh) {
           kUnitSquare[tri[2]]);
       quad.add(t, 0.5);
       sums.add(t, 0.5);
+      by_quad.add(static_cast<int>(q), t, 0.5);
     }
     r.per_face[q] = quad.l2();
   }
   sums.write(r);
+  by_quad.write(r);
   return r;
 }
 

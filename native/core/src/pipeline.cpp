@@ -186,7 +186,9 @@ QualityReport measure(const TriMesh& input, const QuadrangulationResult& r,
   RowMatrix3d V3(3 * count, 3);
   RowMatrix2d UV(3 * count, 2);
   RowMatrix3i F(count, 3);
+  Eigen::VectorXi patch(count);
   for (Eigen::Index t = 0; t < count; ++t) {
+    patch(t) = static_cast<int>(home[t].first);
     const PatchChart& chart = r.parameterization.charts[home[t].first];
     const Eigen::Index k = home[t].second;
     for (int j = 0; j < 3; ++j) {
@@ -195,7 +197,7 @@ QualityReport measure(const TriMesh& input, const QuadrangulationResult& r,
       F(t, j) = static_cast<int>(3 * t + j);
     }
   }
-  q.parameterization = parameterization_stretch(V3, UV, F);
+  q.parameterization = parameterization_stretch(V3, UV, F, patch);
   return q;
 }
 

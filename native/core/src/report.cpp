@@ -38,6 +38,8 @@ json stretch_json(const StretchResult& s) {
   return {{"l2", s.l2},
           {"l2_normalized", s.l2_normalized},
           {"linf", s.linf},
+          {"within_patches", s.within_patches},
+          {"patch_areas", s.patch_areas},
           {"flipped_triangles", s.flipped},
           {"degenerate_triangles", s.degenerate}};
 }

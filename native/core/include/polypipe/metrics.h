@@ -48,6 +48,18 @@ struct StretchResult {
   int degenerate = 0;     // domain triangles of (near) zero 2D area (not summed)
   double area_3d = 0.0;   // sum of A3 over the summed triangles
   double area_2d = 0.0;   // sum of |A2| over the summed triangles
+  // With patch ids (parameterization_stretch's `patch`; in quad_mesh_stretch
+  // each quad is a patch): L2n(M) split
+  // exactly as within_patches * patch_areas. patch_areas is the L2n the
+  // patches would have if each were mapped isometrically up to its own scale
+  //   sqrt(sum_p w_p * sum A2 / (sum A3)^2),  w_p = A3(p)^2 / A2(p),
+  // which is above 1 whenever the patches' 3D areas per unit domain differ;
+  // within_patches is the w-weighted rms of each patch's own L2n(p),
+  //   sqrt(sum L2(T)^2 A3(T) / sum_p w_p),
+  // which is above 1 when a patch is not mapped isometrically up to a scale.
+  // 0 when no patch ids were given.
+  double within_patches = 0.0;
+  double patch_areas = 0.0;
 
   // No flipped and no degenerate domain triangle.
   bool locally_injective() const { return flipped == 0 && degenerate == 0; }
@@ -62,6 +74,11 @@ struct StretchResult {
 // Throws MeshError on mismatched sizes or out-of-range indices.
 StretchResult parameterization_stretch(const RowMatrix3d& V3, const RowMatrix2d& UV,
                                        const RowMatrix3i& F, const StretchOptions& options = {});
+// Same, also splitting L2n into within_patches and patch_areas.
+//   patch  #F  patch id (>= 0) of each triangle
+StretchResult parameterization_stretch(const RowMatrix3d& V3, const RowMatrix2d& UV,
+                                       const RowMatrix3i& F, const Eigen::VectorXi& patch,
+                                       const StretchOptions& options = {});
 
 // L2 stretch of a quad mesh as if every quad were parameterized over the unit
 // square, corners (0,0) (1,0) (1,1) (0,1) in the order of Q's row. Each quad is
