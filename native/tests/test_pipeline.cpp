@@ -47,14 +47,15 @@ TEST_P(Quadrangulate, ValidQuadMeshOnTheSurface) {
   EXPECT_LT(r.metrics.distance.hausdorff_relative, 0.03);
   EXPECT_LT(r.metrics.distance.rms_relative, 0.002);
 
-  // Quads: after untangling a sliver along a pleat's fold on man and on
-  // armadillo stays inverted, and some quads lie turned over on the surface
-  // (measured: 1 and 1 inverted, 30 and 14 turned over; the eight none;
-  // docs/quadrangulation.md, known limits); semi-regular (irregular vertices
-  // only where the poly-pipe has them).
+  // Quads: after untangling a sliver over man's fingers stays inverted, and
+  // some quads lie turned over on the surface (measured: man 1 inverted, 18
+  // turned over, armadillo 0 and 7; 1 and 1, 30 and 14 before fairing and
+  // untangling turned no quad over; the eight none; docs/quadrangulation.md,
+  // known limits); semi-regular (irregular vertices only where the poly-pipe
+  // has them).
   const bool eight = c.mesh == std::string("eight");
   EXPECT_LE(r.metrics.quads.inverted_quads, eight ? 0 : 1);
-  EXPECT_LE(r.metrics.facing.turned_over_quads, eight ? 0 : c.mesh == std::string("man") ? 33 : 16);
+  EXPECT_LE(r.metrics.facing.turned_over_quads, eight ? 0 : c.mesh == std::string("man") ? 20 : 9);
   const TopologyReport pt = analyze_topology(r.polypipe.polypipe.Q,
                                              static_cast<int>(r.polypipe.polypipe.V.rows()));
   EXPECT_LE(r.metrics.quads.irregular_vertices, pt.num_vertices);
@@ -112,14 +113,15 @@ INSTANTIATE_TEST_SUITE_P(
         // the ears and the outer toes (docs/fixtures.md) 0.969 % and 0.064 %
         // at 8000 quads (1.22 % and 0.064 % without them), 0.79 % at 10000;
         // 1.33 % at 5000, where the heels and the snout tip are the misses.
-        // Inverted 4, turned over 73 (the ear fold, pleats at the legs' tops).
-        ThinPartsCase{"camel", 8000, 0.01, 0.001, 4, 80},
+        // Inverted 0, turned over 17 (pleats at the legs' tops; 4 and 73
+        // before fairing and untangling turned no quad over).
+        ThinPartsCase{"camel", 8000, 0.01, 0.001, 1, 20},
         // Claws and ear flaps 0.4 % thick: without their bones the hands and
         // ear tips were 1.57 % away. At 9000 quads 0.86 % and 0.087 % measured;
         // at 8000 the unboned claws of the left hand keep it at 1.03 % (0.96 %
         // before the untangling slides claw-tip vertices).
-        // Inverted 1, turned over 25.
-        ThinPartsCase{"armadillo", 9000, 0.01, 0.001, 1, 28}),
+        // Inverted 1, turned over 9 (25 before).
+        ThinPartsCase{"armadillo", 9000, 0.01, 0.001, 1, 11}),
     [](const ::testing::TestParamInfo<ThinPartsCase>& info) { return std::string(info.param.model); });
 
 // Compatible quadrangulation of the humanoid group (man, armadillo, homer):

@@ -121,9 +121,10 @@ Faired without_untangling(const std::string& name, int quads, int samples) {
 // CGAL's man at 8000 quads, where fairing leaves about fifty inverted quads
 // (fingers, armpit, toes): untangling leaves at most one in 2000 (three,
 // slivers that would open only by turning over; none with the old objective,
-// which turned them over; the target is none), turns no quad over by its own
-// count (the surface normals where the vertices were; measured at the
-// vertices' final places 36 -> 41), never lowers the minimum scaled Jacobian,
+// which turned them over; the target is none), leaves no more quads turned
+// over than it was given (judged by the surface normals where the vertices
+// are now; 36 -> 41 when they were those where the vertices had been), never
+// lowers the minimum scaled Jacobian,
 // keeps the poly-pipe corners and costs no fidelity beyond sampling noise.
 TEST(Untangle, ManAt8000QuadsKeepsAlmostNoInvertedQuad) {
   Faired f = without_untangling("man", 8000, 100000);
@@ -151,6 +152,27 @@ TEST(Untangle, ManAt8000QuadsKeepsAlmostNoInvertedQuad) {
   for (Eigen::Index v = 0; v < faired.V.rows(); ++v)
     if (faired.V.row(v) != r.quads.mesh.V.row(v))
       EXPECT_LT(r.polypipe.surface->closest_point(r.quads.mesh.V.row(v).transpose()).distance, 1e-9 * diagonal) << v;
+}
+
+// CGAL's man at 9000 quads: quads turned over on the surface (metrics.h,
+// surface_facing) at the fingers, the armpits, the ears and the toes, most of
+// them already in the sampled grid. Fairing turns none over (measured 37
+// sampled, 22 faired), untangling, which judges the facing where the
+// vertices are now, takes them further down (14; 38 in all before), and
+// leaves at most one quad inverted (as before) at no cost in fidelity.
+TEST(Untangle, ManAt9000QuadsTurnsFewQuadsOver) {
+  Faired f = without_untangling("man", 9000, 100000);
+  QuadrangulationResult& r = f.result;
+  const QualityReport faired = r.metrics;
+  EXPECT_LE(faired.facing.turned_over_quads, 25);
+  const UntangleResult u = untangle_quad_mesh(*r.polypipe.surface, r.quads.mesh, f.fixed);
+  const QualityReport after = measure(f.model.mesh, r, f.options.distance);
+  EXPECT_EQ(u.turned_over_before, faired.facing.turned_over_quads);
+  EXPECT_LT(after.facing.turned_over_quads, faired.facing.turned_over_quads);
+  EXPECT_LE(after.facing.turned_over_quads, 16);
+  EXPECT_LE(after.quads.inverted_quads, 1);
+  EXPECT_LE(after.distance.hausdorff_relative, 1.02 * faired.distance.hausdorff_relative);
+  EXPECT_LE(after.distance.rms_relative, 1.02 * faired.distance.rms_relative);
 }
 
 // CGAL's refined_elephant at 8000 quads: the sweeps alone leave one quad

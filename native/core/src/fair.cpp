@@ -15,6 +15,7 @@ namespace polypipe {
 
 namespace {
 
+using detail::count_turned_over;
 using detail::distance_to_quads;
 using detail::mean_edge_length;
 using detail::quads_of_vertices;
@@ -96,7 +97,9 @@ class Fairer {
  public:
   Fairer(const SurfaceQuery& surface, QuadMesh& mesh, const std::vector<char>& fixed, const FairingOptions& o)
       : surface_(surface), mesh_(mesh), fixed_(fixed), options_(o), quads_(quads_of_vertices(mesh)),
-        samples_(mesh.V) {}
+        samples_(mesh.V) {
+    for (Eigen::Index v = 0; v < mesh.V.rows(); ++v) normal_.push_back(normal_at(mesh.V.row(v)));
+  }
 
   void sweep(FairingResult& result) {
     for (Eigen::Index c = 0; c < mesh_.V.rows(); ++c)
@@ -117,7 +120,7 @@ class Fairer {
   void balance_fan(int c, FairingResult& result) {
     const std::vector<int> fan = fan_of(mesh_, c, quads_[c]);
     if (fan.size() < 3) return;
-    const std::vector<Eigen::Vector3d> target = spread_fan(mesh_, c, fan, normal_at(mesh_.V.row(c)));
+    const std::vector<Eigen::Vector3d> target = spread_fan(mesh_, c, fan, normal_[c]);
     for (size_t i = 0; i < fan.size(); ++i)
       if (!fixed_[fan[i]]) try_move(fan[i], target[i], result);
   }
@@ -126,20 +129,30 @@ class Fairer {
   // surface; undoes it if a quad of v would get worse than allowed, or if
   // v's quads would leave its sample (the surface point the map put there)
   // further than options.sample_drift of their edges: otherwise vertices
-  // on a claw or ear tip slide off it and the mesh cuts the tip.
+  // on a claw or ear tip slide off it and the mesh cuts the tip. Also undone
+  // if it turns more of v's quads over on the surface (metrics.h,
+  // surface_facing), which the scaled Jacobian about a quad's own normal
+  // cannot see: a quad pulled across a fold comes out well shaped but
+  // facing inwards (camel at 10,000 quads: 33 turned over after sampling,
+  // 57 after fairing without this rule).
   void try_move(int v, const Eigen::Vector3d& target, FairingResult& result) {
     const Eigen::Vector3d x = mesh_.V.row(v);
-    const Eigen::Vector3d n = normal_at(x);
+    const Eigen::Vector3d n = normal_[v];
     Eigen::Vector3d d = options_.step * (target - x);
     d -= d.dot(n) * n;  // tangential only: the surface, not the mesh, says where normal is
     const double before = worst_jacobian(mesh_, quads_[v]);
+    const int turned_before = count_turned_over(mesh_, quads_[v], normal_);
     const double reach = options_.sample_drift * mean_edge_length(mesh_, v, quads_[v]);
-    mesh_.V.row(v) = surface_.closest_point(x + d).position.transpose();
+    const SurfacePoint to = surface_.closest_point(x + d);
+    mesh_.V.row(v) = to.position.transpose();
+    normal_[v] = surface_.face_normal(to.face);
     if (worst_jacobian(mesh_, quads_[v]) >= std::min(before, kGoodEnough) &&
+        count_turned_over(mesh_, quads_[v], normal_) <= turned_before &&
         distance_to_quads(mesh_, quads_[v], samples_.row(v)) <= reach) {
       ++result.moves;
     } else {
       mesh_.V.row(v) = x.transpose();
+      normal_[v] = n;
       ++result.rejected;
     }
   }
@@ -150,6 +163,7 @@ class Fairer {
   const FairingOptions& options_;
   const std::vector<std::vector<int>> quads_;
   const RowMatrix3d samples_;  // #V  positions before fairing
+  std::vector<Eigen::Vector3d> normal_;  // #V  unit surface normal under each vertex where it is now
 };
 
 }  // namespace

@@ -1,6 +1,7 @@
 #include "quad_neighbourhood.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 
@@ -30,6 +31,20 @@ double worst_jacobian(const QuadMesh& mesh, const std::vector<int>& quads) {
   double worst = 1.0;
   for (int q : quads) worst = std::min(worst, quad_min_scaled_jacobian(mesh, q));
   return worst;
+}
+
+bool turned_over(const QuadMesh& mesh, int q, const std::vector<Eigen::Vector3d>& normal) {
+  std::array<Eigen::Vector3d, 4> p;
+  Eigen::Vector3d under = Eigen::Vector3d::Zero();
+  for (int k = 0; k < 4; ++k) {
+    p[k] = mesh.V.row(mesh.Q(q, k)).transpose();
+    under += normal[mesh.Q(q, k)];
+  }
+  return quad_facing_cosine(p, under) < 0;
+}
+
+int count_turned_over(const QuadMesh& mesh, const std::vector<int>& quads, const std::vector<Eigen::Vector3d>& normal) {
+  return static_cast<int>(std::count_if(quads.begin(), quads.end(), [&](int q) { return turned_over(mesh, q, normal); }));
 }
 
 double distance_to_quads(const QuadMesh& mesh, const std::vector<int>& quads, const Eigen::Vector3d& p) {

@@ -46,9 +46,12 @@ struct Score {
 
 // A move must not invert more quads nor lower the worst one, and must raise
 // the worst one or, failing that, the others below the target: two poor
-// quads side by side tie on the worst, and neither would move first.
-bool better(const Score& a, const Score& b) {
-  return a.inverted <= b.inverted && a.turned_over <= b.turned_over && a.worst >= b.worst &&
+// quads side by side tie on the worst, and neither would move first. Nor may
+// it turn more quads over; with `trade`, it may, for as many fewer inverted
+// (Untangler::trade_turning).
+bool better(const Score& a, const Score& b, bool trade) {
+  const bool facing = trade ? a.inverted + a.turned_over <= b.inverted + b.turned_over : a.turned_over <= b.turned_over;
+  return a.inverted <= b.inverted && facing && a.worst >= b.worst &&
          (a.worst > b.worst + kMinGain || a.shortfall < b.shortfall - kMinGain);
 }
 
@@ -86,15 +89,7 @@ class Untangler {
   // slivers along a pleat's folds by turning them over (bunny00 at 9000
   // quads, former skeleton: 10 turned over after fairing, 36 after
   // untangling, 7 with this rule).
-  bool turned_over(int q) const {
-    std::array<Eigen::Vector3d, 4> p;
-    Eigen::Vector3d under = Eigen::Vector3d::Zero();
-    for (int k = 0; k < 4; ++k) {
-      p[k] = mesh_.V.row(mesh_.Q(q, k)).transpose();
-      under += normal_[mesh_.Q(q, k)];
-    }
-    return quad_facing_cosine(p, under) < 0;
-  }
+  bool turned_over(int q) const { return detail::turned_over(mesh_, q, normal_); }
 
   // Quads still inverted after the sweeps are slivers folded across a ridge
   // or a finger narrower than a quad (a Z in the surface's tangent plane):
@@ -145,6 +140,20 @@ class Untangler {
       std::fill(settled_quad_.begin(), settled_quad_.end(), -1);
     }
     return released;
+  }
+
+  // The last resort, once the released corners have stalled too: a quad
+  // still inverted that opens only the wrong way round may be turned over
+  // (each move as many fewer inverted as more turned over). Fairing and the
+  // sweeps before no longer turn quads over, so they leave a few slivers
+  // along pleats' folds inverted that used to open that way (camel at
+  // 10,000 quads: 4 inverted without this). Whether it was off before.
+  bool trade_turning() {
+    if (trade_) return false;
+    trade_ = true;
+    std::fill(settled_vertex_.begin(), settled_vertex_.end(), -1);
+    std::fill(settled_quad_.begin(), settled_quad_.end(), -1);
+    return true;
   }
 
   // Accepted moves in one Gauss-Seidel sweep: each vertex of a poor quad on
@@ -267,14 +276,16 @@ class Untangler {
     const double gap = deviation(quads, quad_edges);
     double edge = 0;
     for (int v : inside) edge += detail::mean_edge_length(mesh_, v, quads_[v]) / inside.size();
-    RowMatrix3d saved(n, 3);
-    for (size_t i = 0; i < n; ++i) saved.row(i) = mesh_.V.row(vertices[i]);
+    std::vector<SurfacePoint> saved(n);
+    for (size_t i = 0; i < n; ++i) {
+      saved[i].position = mesh_.V.row(vertices[i]).transpose();
+      saved[i].face = face_of(vertices[i]);
+    }
     ++clock_;
     for (size_t i = 0; i < n; ++i) {
       if (pinned[i]) continue;
       const Eigen::Vector2d d = uv[i] - flat[i];
-      const Eigen::Vector3d x = saved.row(i).transpose() + d.x() * e1 + d.y() * e2;
-      mesh_.V.row(vertices[i]) = closest_near(x, {vertices[i]}).position.transpose();
+      put(vertices[i], closest_near(saved[i].position + d.x() * e1 + d.y() * e2, {vertices[i]}));
       moved_at_[vertices[i]] = clock_;
     }
     long moves = 1;
@@ -293,7 +304,7 @@ class Untangler {
       return moves;
     ++clock_;
     for (size_t i = 0; i < n; ++i) {
-      mesh_.V.row(vertices[i]) = saved.row(i);
+      put(vertices[i], saved[i]);
       moved_at_[vertices[i]] = clock_;
     }
     return 0;
@@ -330,7 +341,8 @@ class Untangler {
     for (int v : vertices) {
       if (corner_[v] ? slid_too_far(v)
                      : detail::distance_to_quads(mesh_, quads_[v], anchors_.row(v)) >
-                           options_.sample_drift * detail::mean_edge_length(mesh_, v, quads_[v]))
+                           (trade_ ? options_.turn_drift : options_.sample_drift) *
+                               detail::mean_edge_length(mesh_, v, quads_[v]))
         return false;
     }
     return true;
@@ -338,6 +350,12 @@ class Untangler {
 
   bool slid_too_far(int v) const {
     return (mesh_.V.row(v) - anchors_.row(v)).norm() > options_.corner_slide * anchor_edge_[v];
+  }
+
+  // Puts vertex v at surface point p, its normal (turned_over) with it.
+  void put(int v, const SurfacePoint& p) {
+    mesh_.V.row(v) = p.position.transpose();
+    normal_[v] = surface_.face_normal(p.face);
   }
 
   // The triangle closest to vertex v: its tangent plane, and where the
@@ -436,9 +454,9 @@ class Untangler {
     if (current.worst >= options_.target) return 0;
     double edge = 0;
     for (int v : vertices) edge += detail::mean_edge_length(mesh_, v, quads_[v]) / vertices.size();
-    std::vector<Eigen::Vector3d> x(vertices.size()), trial(vertices.size()), best_positions;
-    const auto place = [&](const std::vector<Eigen::Vector3d>& p) {
-      for (size_t i = 0; i < vertices.size(); ++i) mesh_.V.row(vertices[i]) = p[i].transpose();
+    std::vector<SurfacePoint> x(vertices.size()), trial(vertices.size()), best_positions;
+    const auto place = [&](const std::vector<SurfacePoint>& p) {
+      for (size_t i = 0; i < vertices.size(); ++i) put(vertices[i], p[i]);
     };
     // Fidelity: the quads may not pass further from the surface than they
     // did, or than a small fraction of an edge. The midpoints of the edges
@@ -449,7 +467,7 @@ class Untangler {
     const auto try_positions = [&] {
       place(trial);
       const Score s = score(quads);
-      if (better(s, best) && near_anchors(vertices) && deviation(quads, moved_edges, allowed) <= allowed) {
+      if (better(s, best, trade_) && near_anchors(vertices) && deviation(quads, moved_edges, allowed) <= allowed) {
         best = s;
         best_positions = trial;
       }
@@ -461,8 +479,9 @@ class Untangler {
       for (int tries = 0; tries < kMovesPerLevel && current.worst < options_.target; ++tries) {
         Eigen::Vector3d n = Eigen::Vector3d::Zero();
         for (size_t i = 0; i < vertices.size(); ++i) {
-          x[i] = mesh_.V.row(vertices[i]).transpose();
-          n += surface_.face_normal(face_of(vertices[i]));
+          x[i].position = mesh_.V.row(vertices[i]).transpose();
+          x[i].face = face_of(vertices[i]);
+          n += surface_.face_normal(x[i].face);
         }
         if (n.norm() == 0) return moves;
         n.normalize();
@@ -472,20 +491,23 @@ class Untangler {
         for (int k = 0; k < options_.directions; ++k) {
           const double a = 2 * EIGEN_PI * k / options_.directions;
           const Eigen::Vector3d d = step * (std::cos(a) * e1 + std::sin(a) * e2);
-          for (size_t i = 0; i < x.size(); ++i) trial[i] = closest_near(x[i] + d, {vertices[i]}).position;
+          for (size_t i = 0; i < x.size(); ++i) trial[i] = closest_near(x[i].position + d, {vertices[i]});
           try_positions();
         }
         place(x);
         for (size_t i = 0; i < x.size(); ++i)
-          trial[i] = closest_near(x[i] + fraction * (neighbour_mean(vertices[i]) - x[i]), {vertices[i]}).position;
+          trial[i] = closest_near(x[i].position + fraction * (neighbour_mean(vertices[i]) - x[i].position),
+                                  {vertices[i]});
         try_positions();
         place(x);
         for (size_t i = 0; i < x.size(); ++i)
-          trial[i] =
-              closest_near(x[i] + fraction * (parallelogram_corner(vertices[i]) - x[i]), {vertices[i]}).position;
+          trial[i] = closest_near(x[i].position + fraction * (parallelogram_corner(vertices[i]) - x[i].position),
+                                  {vertices[i]});
         try_positions();
         place(best_positions);
-        if (best_positions == x) break;
+        if (std::equal(x.begin(), x.end(), best_positions.begin(),
+                       [](const SurfacePoint& a, const SurfacePoint& b) { return a.position == b.position; }))
+          break;
         ++clock_;
         for (int v : vertices) moved_at_[v] = clock_;
         current = best;
@@ -504,9 +526,11 @@ class Untangler {
   const std::vector<std::vector<int>> quads_;
   const RowMatrix3d anchors_;  // #V  positions before untangling
   std::vector<double> anchor_edge_;  // #V  mean edge length there
-  // #V  unit surface normal there: a vertex moves a fraction of an edge, so
-  // it is still the normal under it
+  // #V  unit surface normal under each vertex where it is now (put): one
+  // taken where it stood before untangling misjudges quads moved across a
+  // crease (man at 10,000 quads: 23 turned over after fairing, 38 after)
   std::vector<Eigen::Vector3d> normal_;
+  bool trade_ = false;              // trade_turning()
   long clock_ = 0;                  // accepted moves so far
   std::vector<long> moved_at_;      // #V  clock_ at each vertex's last move
   std::vector<long> settled_vertex_;  // #V  clock_ when its own search last found nothing
@@ -530,9 +554,10 @@ void tally(const Untangler& u, const QuadMesh& mesh, double target, int& poor, d
 
 void check_options(const UntangleOptions& o) {
   if (o.iterations < 0 || o.unfold_rings < 0 || o.directions < 3 || o.step_levels < 1 ||
-      !(o.sample_drift >= 0) || !(o.surface_gap >= 0) || !(o.corner_slide >= 0) || !(o.target <= 1))
+      !(o.sample_drift >= 0) || !(o.surface_gap >= 0) || !(o.corner_slide >= 0) || !(o.turn_drift >= 0) ||
+      !(o.target <= 1))
     throw Error("untangling: iterations >= 0, unfold_rings >= 0, directions >= 3, step_levels >= 1, "
-                "sample_drift >= 0, surface_gap >= 0, corner_slide >= 0 and target <= 1 are needed");
+                "sample_drift >= 0, surface_gap >= 0, corner_slide >= 0, turn_drift >= 0 and target <= 1 are needed");
 }
 
 // Points of `mesh` under the 4x4 similarity M.
@@ -574,6 +599,7 @@ UntangleResult untangle_quad_mesh(const SurfaceQuery& surface, QuadMesh& mesh, c
       const long unfolded = untangler.unfold();
       if (unfolded == 0) {
         if (options.corner_slide > 0 && untangler.release_corners() > 0) continue;
+        if (untangler.trade_turning()) continue;
         break;
       }
       r.moves += unfolded;

@@ -38,8 +38,10 @@ struct FairingResult {
 // area-weighted centroid of their quads, along the surface's tangent plane,
 // then onto the closest point of `surface`. A move is kept only if the
 // smallest scaled Jacobian of the vertex's quads stays at least
-// min(its value before, 0.5): fairing never inverts a quad and never makes a
-// poor one worse. Reports stage "fair" per sweep.
+// min(its value before, 0.5) and it turns no more of them over on the
+// surface (metrics.h, surface_facing): fairing never inverts a quad, never
+// makes a poor one worse and never turns one over. Reports stage "fair" per
+// sweep.
 FairingResult fair_quad_mesh(const SurfaceQuery& surface, QuadMesh& mesh, const std::vector<char>& fixed,
                              const FairingOptions& options = {}, const Progress& progress = {});
 

@@ -19,7 +19,9 @@
 // only if fewer of its quads are inverted and the worst did not fall. When
 // that stalls too, the poly-pipe corners of the quads still inverted may
 // slide a little (a sliver at a valence-3 corner whose patch boundaries leave
-// it in nearly one direction opens no other way), and the search goes on.
+// it in nearly one direction opens no other way), and the search goes on;
+// last, a quad still inverted may open turned over. Otherwise no move turns
+// a quad over on the surface (metrics.h, surface_facing).
 //
 // For a compatible group the same search runs on each model with its half-way
 // blends with the others in the objective (each model brought onto the
@@ -56,6 +58,13 @@ struct UntangleOptions {
   // (poly-pipe corners at a sliver) may move after all, this many of their
   // mean edge lengths at most (0: never).
   double corner_slide = 2.0;
+  // Last of all, a quad still inverted may open turned over, one more turned
+  // over for each fewer inverted (fairing and the sweeps before turn no quad
+  // over); meanwhile a vertex's quads may pass this many of its mean edge
+  // lengths from where it was, as far as fairing lets them
+  // (FairingOptions::sample_drift), where those slivers used to open (man at
+  // 10,000 quads: 1 inverted with sample_drift).
+  double turn_drift = 0.25;
   int directions = 8;    // compass directions in the tangent plane
   int step_levels = 6;   // trial steps 1/2, 1/4, ... of the vertex's mean edge length
 };
