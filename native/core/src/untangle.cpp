@@ -85,10 +85,10 @@ class Untangler {
   // Whether quad q faces against the surface under it (metrics.h,
   // surface_facing): well shaped about its own normal, it may still lie
   // turned over, the grid folded back along its edges. No move may turn one
-  // over: the max-min of the scaled Jacobian is blind to it, and "opened" the
-  // slivers along a pleat's folds by turning them over (bunny00 at 9000
-  // quads, former skeleton: 10 turned over after fairing, 36 after
-  // untangling, 7 with this rule).
+  // over (but as trade_turning allows): the max-min of the scaled Jacobian
+  // is blind to it, and "opened" the slivers along a pleat's folds by
+  // turning them over (bunny00 at 9000 quads, former skeleton: 10 turned
+  // over after fairing, 36 after untangling, 7 with this rule).
   bool turned_over(int q) const { return detail::turned_over(mesh_, q, normal_); }
 
   // Quads still inverted after the sweeps are slivers folded across a ridge
