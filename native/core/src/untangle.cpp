@@ -155,6 +155,7 @@ class Untangler {
     std::fill(settled_quad_.begin(), settled_quad_.end(), -1);
     return true;
   }
+  bool trading() const { return trade_; }
 
   // Accepted moves in one Gauss-Seidel sweep: each vertex of a poor quad on
   // its own, then each quad still poor as a whole (a quad folded over a
@@ -594,6 +595,9 @@ UntangleResult untangle_quad_mesh(const SurfaceQuery& surface, QuadMesh& mesh, c
     const int poor_before = r.poor_after;
     const double worst_before = r.worst_after;
     tally(untangler, mesh, options.target, r.poor_after, r.worst_after, r.turned_over_after);
+    // Once the last resort has opened the last inverted quad, more sweeps
+    // would only shave the shortfall (man at 10,000 quads: 7 more sweeps).
+    if (untangler.trading() && r.worst_after >= 0) break;
     if (r.poor_after >= poor_before && r.worst_after <= worst_before + kMinGain) {
       if (r.worst_after >= 0) break;
       const long unfolded = untangler.unfold();
