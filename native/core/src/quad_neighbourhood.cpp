@@ -44,7 +44,8 @@ bool turned_over(const QuadMesh& mesh, int q, const std::vector<Eigen::Vector3d>
 }
 
 int count_turned_over(const QuadMesh& mesh, const std::vector<int>& quads, const std::vector<Eigen::Vector3d>& normal) {
-  return static_cast<int>(std::count_if(quads.begin(), quads.end(), [&](int q) { return turned_over(mesh, q, normal); }));
+  return static_cast<int>(
+      std::count_if(quads.begin(), quads.end(), [&](int q) { return turned_over(mesh, q, normal); }));
 }
 
 double distance_to_quads(const QuadMesh& mesh, const std::vector<int>& quads, const Eigen::Vector3d& p) {
