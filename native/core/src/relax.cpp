@@ -317,9 +317,9 @@ struct CornerPoint {
 // mesh, so made once per vertex.
 struct RingFace {
   int t = -1;
-  std::array<int, 3> at{};           // its corners as entries of the ring (0: the vertex), the vertex first
-  std::array<Eigen::Vector3d, 3> x;  // 3D corners in the same order
-  double weight = 0;                 // 3D area times energy weight
+  int first = 0;            // the vertex's corner in row t of F
+  std::array<int, 3> at{};  // its corners as entries of the ring (0: the vertex), the vertex first
+  double weight = 0;        // 3D area times energy weight
 };
 
 // The ring faces of one vertex, in vertex_faces_ order.
@@ -381,6 +381,7 @@ struct Ring {
   std::vector<int> ids;        // the vertex, then neighbours_ order
   Chart chart;
   std::vector<Vec2> uv;        // per entry of ids, in chart
+  std::vector<Eigen::Vector3d> x;  // per entry of ids, its 3D point
   RingFaces faces;
   std::vector<double> energy;  // per face: its energy at the last evaluation
   PolarMemo memo;
@@ -430,13 +431,12 @@ class Relaxer {
   Chart triangle_chart(const std::array<int, 3>& tri) const;
   template <class Ids>
   int shared_square(const Ids& ids) const;
-  double triangle_energy(int t, PolarMemo* memo = nullptr) const;
+  double triangle_energy(Ring& ring, const RingFace& face) const;
   double ring_energy(Ring& ring, bool reuse);
-  std::array<Eigen::Vector3d, 3> corners_3d(int t, int first) const;
 
   bool build_ring(int v, Ring& ring) const;
   static Triangle2 local_triangle(const Ring& ring, const RingFace& face);
-  void make_ring_faces();
+  void make_rings();
   static Vec2 stretch_step(const Ring& ring);
   Vec2 mean_value_step(const Ring& ring) const;
   double try_step(Ring& ring, const Vec2& step, double energy_before, const RelaxOptions& options,
@@ -456,10 +456,22 @@ class Relaxer {
   // until one of them moves (and then the move's evaluation is stored).
   std::vector<double> face_energy_;
   std::vector<char> active_;  // #V  visited in the next sweep
-  std::vector<RingFace> ring_faces_;      // each vertex's ring faces, one after the other
-  std::vector<size_t> ring_face_start_;  // #V+1  where each vertex's begin
   // The free vertices by colour: no two of one colour are neighbours.
   std::vector<std::vector<int>> colours_;
+  // Each free vertex's ring as the sweeps read it, laid out colour by colour
+  // in sweep order (a sweep then streams through memory rather than
+  // hopping across the mesh, which is what its time went into):
+  // ring_ids_ the vertex and its neighbours (neighbours_ order),
+  // ring_weights_ their mean-value weights (0 for the vertex itself),
+  // ring_faces_ its triangles (vertex_faces_ order).
+  struct RingSpan {
+    size_t ids = 0, faces = 0;     // first entries in ring_ids_ and ring_faces_
+    int num_ids = 0, num_faces = 0;
+  };
+  std::vector<RingSpan> ring_span_;  // #V  (empty for layout corners and unplaced vertices)
+  std::vector<int> ring_ids_;
+  std::vector<double> ring_weights_;
+  std::vector<RingFace> ring_faces_;
   tbb::enumerable_thread_specific<Ring> rings_;  // scratch of relax_vertex
 };
 
@@ -481,8 +493,8 @@ Relaxer::Relaxer(const SurfacePartition& partition, const Parameterization& per_
   compute_mean_value_weights();
   compute_energy_weights(area_blend_rings);
   face_energy_.assign(F.rows(), std::numeric_limits<double>::quiet_NaN());
-  make_ring_faces();
   colour_vertices();
+  make_rings();
 }
 
 // Triangle t's stretch counts with weight (mean patch area / area of its
@@ -849,13 +861,21 @@ Chart Relaxer::triangle_chart(const std::array<int, 3>& tri) const {
 // chart shows a rigid copy of that representative (round an irregular
 // corner too: each is laid out about the wedge of its centroid), so this
 // one test keeps the triangle unflipped everywhere.
-double Relaxer::triangle_energy(int t, PolarMemo* memo) const {
-  const std::array<int, 3> tri = triangle(t);
+// Of a triangle of the ring: its corners and 3D points are taken from the
+// ring, in the triangle's own order (row of F), not from the mesh.
+double Relaxer::triangle_energy(Ring& ring, const RingFace& face) const {
+  std::array<int, 3> tri;
+  std::array<Eigen::Vector3d, 3> x;
+  for (int c = 0; c < 3; ++c) {
+    const int k = (c + 3 - face.first) % 3;
+    tri[c] = ring.ids[face.at[k]];
+    x[c] = ring.x[face.at[k]];
+  }
   const int q = shared_square(tri);
   const auto uv = q >= 0 ? Triangle2{place_[tri[0]].uv, place_[tri[1]].uv, place_[tri[2]].uv}
-                         : representative_uv(tri, triangle_chart(tri), memo);
+                         : representative_uv(tri, triangle_chart(tri), &ring.memo);
   if (!uv || !(signed_area(*uv) > kMinArea)) return std::numeric_limits<double>::infinity();
-  return stretch_energy(*uv, corners_3d(t, tri[0]), area_3d_[t] * energy_weight_[t]);
+  return stretch_energy(*uv, x, face.weight);
 }
 
 // The square every vertex of ids is homed in, or -1 (several, or a layout
@@ -880,19 +900,11 @@ double Relaxer::ring_energy(Ring& ring, bool reuse) {
     const RingFace& face = ring.faces[i];
     if (!(signed_area(local_triangle(ring, face)) > kMinArea)) return std::numeric_limits<double>::infinity();
     double& known = face_energy_[face.t];
-    ring.energy[i] = reuse && !std::isnan(known) ? known : triangle_energy(face.t, &ring.memo);
+    ring.energy[i] = reuse && !std::isnan(known) ? known : triangle_energy(ring, face);
     if (reuse) known = ring.energy[i];
     sum += ring.energy[i];
   }
   return sum;
-}
-
-std::array<Eigen::Vector3d, 3> Relaxer::corners_3d(int t, int first) const {
-  std::array<Eigen::Vector3d, 3> x;
-  int c0 = 0;
-  while (partition_.mesh.F(t, c0) != first) ++c0;
-  for (int k = 0; k < 3; ++k) x[k] = partition_.mesh.V.row(partition_.mesh.F(t, (c0 + k) % 3)).transpose();
-  return x;
 }
 
 // A triangle of the ring in the local chart, the vertex first.
@@ -907,7 +919,7 @@ Vec2 Relaxer::stretch_step(const Ring& ring) {
   Vec2 gradient = Vec2::Zero();
   Eigen::Matrix2d hessian = Eigen::Matrix2d::Zero();
   for (const RingFace& face : ring.faces) {
-    const StretchTerm term = stretch_term(local_triangle(ring, face), face.x, face.weight);
+    const StretchTerm term = stretch_term(local_triangle(ring, face), {ring.x[face.at[0]], ring.x[face.at[1]], ring.x[face.at[2]]}, face.weight);
     gradient += term.gradient;
     hessian += term.hessian;
   }
@@ -923,12 +935,12 @@ Vec2 Relaxer::stretch_step(const Ring& ring) {
 
 // Towards the mean-value average of the neighbours (a convex combination).
 Vec2 Relaxer::mean_value_step(const Ring& ring) const {
-  const auto& weights = neighbours_[ring.ids[0]];
+  const double* weights = ring_weights_.data() + ring_span_[ring.ids[0]].ids;
   Vec2 sum = Vec2::Zero();
   double total = 0.0;
   for (size_t i = 1; i < ring.ids.size(); ++i) {
-    sum += weights[i - 1].second * ring.uv[i];
-    total += weights[i - 1].second;
+    sum += weights[i] * ring.uv[i];
+    total += weights[i];
   }
   return total > 0 ? Vec2(sum / total - ring.uv[0]) : Vec2::Zero();
 }
@@ -978,9 +990,9 @@ double Relaxer::relax_vertex(int v, Ring& ring, const RelaxOptions& options, Rel
 
 // v's ring in its local chart; false where no chart holds it all.
 bool Relaxer::build_ring(int v, Ring& ring) const {
-  ring.ids.assign(1, v);
+  const RingSpan& span = ring_span_[v];
+  ring.ids.assign(ring_ids_.begin() + span.ids, ring_ids_.begin() + span.ids + span.num_ids);
   ring.memo.clear();  // the neighbours may have moved since the memo was filled
-  for (const auto& [w, weight] : neighbours_[v]) ring.ids.push_back(w);
   const int q = shared_square(ring.ids);
   ring.chart = q >= 0 ? Chart{Chart::Kind::kStar, q, -1}
                        : choose_chart(ring.ids, gather(ring.ids), place_[v].home);
@@ -992,34 +1004,54 @@ bool Relaxer::build_ring(int v, Ring& ring) const {
     if (!p) return false;
     ring.uv[i] = *p;
   }
-  ring.faces = {ring_faces_.data() + ring_face_start_[v], ring_faces_.data() + ring_face_start_[v + 1]};
+  ring.x.resize(ring.ids.size());
+  for (size_t i = 0; i < ring.ids.size(); ++i) ring.x[i] = partition_.mesh.V.row(ring.ids[i]).transpose();
+  ring.faces = {ring_faces_.data() + span.faces, ring_faces_.data() + span.faces + span.num_faces};
   ring.energy.resize(ring.faces.size());
   return true;
 }
 
-void Relaxer::make_ring_faces() {
+// Spans colour by colour in sweep order, then each vertex's entries (in
+// parallel: every vertex writes only its own).
+void Relaxer::make_rings() {
   const auto& F = partition_.mesh.F;
-  ring_faces_.reserve(3 * static_cast<size_t>(F.rows()));
-  ring_face_start_.reserve(vertex_faces_.size() + 1);
-  ring_face_start_.assign(1, 0);
-  for (size_t v = 0; v < vertex_faces_.size(); ++v) {
-    for (int t : vertex_faces_[v]) {
-      RingFace face;
-      face.t = t;
-      face.x = corners_3d(t, static_cast<int>(v));
-      face.weight = area_3d_[t] * energy_weight_[t];
-      int c0 = 0;
-      while (F(t, c0) != static_cast<int>(v)) ++c0;
-      for (int k = 1; k < 3; ++k) {  // neighbour i is entry i + 1 of the ring
-        const int w = F(t, (c0 + k) % 3);
-        const auto& n = neighbours_[v];
-        const auto entry = std::find_if(n.begin(), n.end(), [w](const auto& e) { return e.first == w; });
-        face.at[k] = 1 + static_cast<int>(entry - n.begin());
-      }
-      ring_faces_.push_back(face);
+  ring_span_.assign(place_.size(), RingSpan{});
+  size_t num_ids = 0, num_faces = 0;
+  for (const std::vector<int>& colour : colours_)
+    for (int v : colour) {
+      ring_span_[v] = {num_ids, num_faces, static_cast<int>(1 + neighbours_[v].size()),
+                       static_cast<int>(vertex_faces_[v].size())};
+      num_ids += ring_span_[v].num_ids;
+      num_faces += ring_span_[v].num_faces;
     }
-    ring_face_start_.push_back(ring_faces_.size());
-  }
+  ring_ids_.resize(num_ids);
+  ring_weights_.resize(num_ids);
+  ring_faces_.resize(num_faces);
+  tbb::parallel_for(tbb::blocked_range<int>(0, static_cast<int>(place_.size())), [&](const tbb::blocked_range<int>& r) {
+    for (int v = r.begin(); v < r.end(); ++v) {
+      const RingSpan& span = ring_span_[v];
+      if (span.num_ids == 0) continue;  // not free
+      const auto& n = neighbours_[v];
+      ring_ids_[span.ids] = v;
+      ring_weights_[span.ids] = 0.0;
+      for (size_t i = 0; i < n.size(); ++i) {
+        ring_ids_[span.ids + 1 + i] = n[i].first;
+        ring_weights_[span.ids + 1 + i] = n[i].second;
+      }
+      RingFace* face = ring_faces_.data() + span.faces;
+      for (int t : vertex_faces_[v]) {
+        face->t = t;
+        face->weight = area_3d_[t] * energy_weight_[t];
+        while (F(t, face->first) != v) ++face->first;
+        for (int k = 1; k < 3; ++k) {  // neighbour i is entry i + 1 of the ring
+          const int w = F(t, (face->first + k) % 3);
+          const auto entry = std::find_if(n.begin(), n.end(), [w](const auto& e) { return e.first == w; });
+          face->at[k] = 1 + static_cast<int>(entry - n.begin());
+        }
+        ++face;
+      }
+    }
+  });
 }
 
 // Only vertices that moved, or whose neighbour moved, by more than
