@@ -28,6 +28,8 @@ constexpr double kPi = 3.14159265358979323846;
 // Rounding slack: a point this far outside a square is still in it (and is
 // clamped onto it), an overlap this thin is no overlap.
 constexpr double kSquareTolerance = 1e-12;
+// Vertices a sweep looks ahead to fetch the data of their moves.
+constexpr size_t kPrefetchAhead = 4;
 // Smallest signed uv area a kept triangle may have: far below any real
 // triangle, far above rounding noise of the rigid maps.
 constexpr double kMinArea = 1e-15;
@@ -152,6 +154,15 @@ StretchTerm stretch_term(const Triangle2& uv, const std::array<Eigen::Vector3d, 
                       2 * (dQ * dD.transpose() + dD * dQ.transpose()) / (D * D * D) +
                       6 * Q * dD * dD.transpose() / (D * D * D * D));
   return term;
+}
+
+// f(i) for i in [0, n), in parallel: for loops whose iterations write only
+// their own entries, so the result does not depend on the threads.
+template <class Index, class F>
+void for_each_index(Index n, const F& f) {
+  tbb::parallel_for(tbb::blocked_range<Index>(0, n), [&](const tbb::blocked_range<Index>& r) {
+    for (Index i = r.begin(); i < r.end(); ++i) f(i);
+  });
 }
 
 // ---------------------------------------------------------- quad layout --
@@ -485,10 +496,11 @@ Relaxer::Relaxer(const SurfacePartition& partition, const Parameterization& per_
   for (Eigen::Index t = 0; t < F.rows(); ++t)
     for (int c = 0; c < 3; ++c) vertex_faces_.at(F(t, c)).push_back(static_cast<int>(t));
   area_3d_.resize(F.rows());
-  for (Eigen::Index t = 0; t < F.rows(); ++t)
+  for_each_index(F.rows(), [&](Eigen::Index t) {
     area_3d_[t] = 0.5 * (partition_.mesh.V.row(F(t, 1)) - partition_.mesh.V.row(F(t, 0)))
                             .cross(partition_.mesh.V.row(F(t, 2)) - partition_.mesh.V.row(F(t, 0)))
                             .norm();
+  });
   place_from_charts(per_patch);
   compute_mean_value_weights();
   compute_energy_weights(area_blend_rings);
@@ -511,20 +523,21 @@ void Relaxer::compute_energy_weights(int blend_rings) {
   for (double a : patch_area) mean_area += a / patch_area.size();
   // Per vertex: mean log scale of its triangles, then Jacobi-smoothed.
   std::vector<double> log_scale(place_.size(), 0.0), next(place_.size());
-  for (size_t v = 0; v < place_.size(); ++v) {
+  for_each_index(place_.size(), [&](size_t v) {
     for (int t : vertex_faces_[v]) log_scale[v] += std::log(mean_area / patch_area[partition_.face_patch[t]]);
     if (!vertex_faces_[v].empty()) log_scale[v] /= vertex_faces_[v].size();
-  }
+  });
   for (int round = 0; round < blend_rings; ++round) {
-    for (size_t v = 0; v < place_.size(); ++v) {
+    for_each_index(place_.size(), [&](size_t v) {
       double sum = log_scale[v];
       for (const auto& [w, weight] : neighbours_[v]) sum += log_scale[w];
       next[v] = sum / (1 + neighbours_[v].size());
-    }
+    });
     log_scale.swap(next);
   }
-  for (Eigen::Index t = 0; t < F.rows(); ++t)
+  for_each_index(F.rows(), [&](Eigen::Index t) {
     energy_weight_[t] = std::exp(2 * (log_scale[F(t, 0)] + log_scale[F(t, 1)] + log_scale[F(t, 2)]) / 3);
+  });
 }
 
 // Every vertex starts where phase 1 put it: in the first square that holds it.
@@ -544,27 +557,37 @@ void Relaxer::place_from_charts(const Parameterization& per_patch) {
 
 // Floater's mean-value weights from the 3D angles: positive, so the target
 // of every move is a convex combination of the neighbours.
+// Each vertex's from its triangles in index order (vertex_faces_), in
+// parallel over the vertices.
 void Relaxer::compute_mean_value_weights() {
   const auto& V = partition_.mesh.V;
   const auto& F = partition_.mesh.F;
   neighbours_.assign(V.rows(), {});
-  const auto add = [this](int i, int j, double w) {
-    for (auto& [n, weight] : neighbours_[i])
-      if (n == j) {
-        weight += w;
-        return;
+  for_each_index(V.rows(), [&](Eigen::Index i) {
+    auto& n = neighbours_[i];
+    const auto add = [&n](int j, double w) {
+      for (auto& [m, weight] : n)
+        if (m == j) {
+          weight += w;
+          return;
+        }
+      n.emplace_back(j, w);
+    };
+    const std::vector<int>& faces = vertex_faces_[i];
+    for (size_t f = 0; f < faces.size(); ++f) {
+      const int t = faces[f];
+      if (f > 0 && faces[f - 1] == t) continue;  // a triangle listed twice (i twice in it): done
+      for (int c = 0; c < 3; ++c) {
+        if (F(t, c) != i) continue;
+        const int j = F(t, (c + 1) % 3), k = F(t, (c + 2) % 3);
+        const Eigen::Vector3d x = V.row(j) - V.row(i), y = V.row(k) - V.row(i);
+        const double denominator = x.norm() * y.norm() + x.dot(y);
+        const double half_tangent = denominator > 0 ? x.cross(y).norm() / denominator : 0.0;
+        add(j, half_tangent / std::max(x.norm(), 1e-300));
+        add(k, half_tangent / std::max(y.norm(), 1e-300));
       }
-    neighbours_[i].emplace_back(j, w);
-  };
-  for (Eigen::Index t = 0; t < F.rows(); ++t)
-    for (int c = 0; c < 3; ++c) {
-      const int i = F(t, c), j = F(t, (c + 1) % 3), k = F(t, (c + 2) % 3);
-      const Eigen::Vector3d x = V.row(j) - V.row(i), y = V.row(k) - V.row(i);
-      const double denominator = x.norm() * y.norm() + x.dot(y);
-      const double half_tangent = denominator > 0 ? x.cross(y).norm() / denominator : 0.0;
-      add(i, j, half_tangent / std::max(x.norm(), 1e-300));
-      add(i, k, half_tangent / std::max(y.norm(), 1e-300));
     }
+  });
 }
 
 std::array<int, 3> Relaxer::triangle(int t) const {
@@ -1071,8 +1094,23 @@ double Relaxer::sweep(const RelaxOptions& options, RelaxStats& stats) {
     tbb::parallel_for(tbb::blocked_range<size_t>(0, colour.size()), [&](const tbb::blocked_range<size_t>& r) {
       Ring& ring = rings_.local();
       RelaxStats& local = counts.local();
-      for (size_t i = r.begin(); i < r.end(); ++i)
+      for (size_t i = r.begin(); i < r.end(); ++i) {
+        // What the move of a vertex a few ahead reads that lies scattered
+        // over the mesh (its neighbours' placements and points, its
+        // triangles' energies), asked for now so it is in cache by then:
+        // the sweeps otherwise wait on memory most of their time. (Here in
+        // the loop: GCC drops a function made only of prefetches.)
+        if (i + kPrefetchAhead < r.end()) {
+          const RingSpan& span = ring_span_[colour[i + kPrefetchAhead]];
+          for (int k = 0; k < span.num_ids; ++k) {
+            const int w = ring_ids_[span.ids + k];
+            __builtin_prefetch(&place_[w]);
+            __builtin_prefetch(&partition_.mesh.V(w, 0));
+          }
+          for (int k = 0; k < span.num_faces; ++k) __builtin_prefetch(&face_energy_[ring_faces_[span.faces + k].t]);
+        }
         if (active_[colour[i]]) moved[colour[i]] = relax_vertex(colour[i], ring, options, local);
+      }
     });
   for (const RelaxStats& local : counts) {
     stats.moves += local.moves;
@@ -1128,7 +1166,10 @@ Parameterization Relaxer::charts() const {
   for (int q = 0; q < num_quads; ++q) nearby[q] = nearby_quads(q);
 
   // Per triangle, the charts that show it, found in parallel, then gathered
-  // in triangle order so the result does not depend on scheduling.
+  // in triangle order so the result does not depend on scheduling: the one
+  // square of a triangle inside it (inside, -1 for the others), or the list
+  // of charts and images (shown).
+  std::vector<int> inside(num_triangles, -1);
   std::vector<std::vector<std::pair<int, Triangle2>>> shown(num_triangles);
   // A triangle inside one square shows in that chart only: every other
   // chart lays the square out beside its own, turned by fewer than four
@@ -1141,7 +1182,7 @@ Parameterization Relaxer::charts() const {
       const std::array<int, 3> tri = triangle(t);
       const int home = shared_square(tri);
       if (home >= 0 && alone_inside[home]) {
-        shown[t].emplace_back(home, Triangle2{place_[tri[0]].uv, place_[tri[1]].uv, place_[tri[2]].uv});
+        inside[t] = home;
         continue;
       }
       std::vector<int> candidates;
@@ -1162,8 +1203,10 @@ Parameterization Relaxer::charts() const {
   });
 
   std::vector<int> rows(num_quads, 0);
-  for (const auto& list : shown)
-    for (const auto& entry : list) ++rows[entry.first];
+  for (int t = 0; t < num_triangles; ++t) {
+    if (inside[t] >= 0) ++rows[inside[t]];
+    for (const auto& entry : shown[t]) ++rows[entry.first];
+  }
   Parameterization result;
   result.charts.resize(num_quads);
   for (int q = 0; q < num_quads; ++q) {
@@ -1171,16 +1214,22 @@ Parameterization Relaxer::charts() const {
     result.charts[q].UV.resize(rows[q], 6);
     rows[q] = 0;
   }
-  for (int t = 0; t < num_triangles; ++t)
-    for (const auto& [q, uv] : shown[t]) {
-      PatchChart& chart = result.charts[q];
-      const int r = rows[q]++;
-      for (int c = 0; c < 3; ++c) {
-        chart.F(r, c) = partition_.mesh.F(t, c);
-        chart.UV(r, 2 * c) = uv[c].x();
-        chart.UV(r, 2 * c + 1) = uv[c].y();
-      }
+  const auto add = [&](int t, int q, const Triangle2& uv) {
+    PatchChart& chart = result.charts[q];
+    const int r = rows[q]++;
+    for (int c = 0; c < 3; ++c) {
+      chart.F(r, c) = partition_.mesh.F(t, c);
+      chart.UV(r, 2 * c) = uv[c].x();
+      chart.UV(r, 2 * c + 1) = uv[c].y();
     }
+  };
+  for (int t = 0; t < num_triangles; ++t) {
+    if (inside[t] >= 0) {
+      const std::array<int, 3> tri = triangle(t);
+      add(t, inside[t], {place_[tri[0]].uv, place_[tri[1]].uv, place_[tri[2]].uv});
+    }
+    for (const auto& [q, uv] : shown[t]) add(t, q, uv);
+  }
   return result;
 }
 
