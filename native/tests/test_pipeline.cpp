@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
+#include <tbb/task_arena.h>
 
 #include "polypipe/errors.h"
 #include "polypipe/pipeline.h"
@@ -73,6 +74,22 @@ INSTANTIATE_TEST_SUITE_P(CgalModels, Quadrangulate,
                                            ModelCase{"armadillo", "armadillo.json", 0},
                                            ModelCase{"eight", "eight.json", 2}),
                          testing::case_name);
+
+// The parallel stages (patch maps in batches sized by the thread count, the
+// relaxation's set-up and its coloured sweeps, which prefetch ahead within
+// each thread's range) give the very same quads on one thread as on all.
+TEST(Quadrangulate, SameQuadsOnOneThreadAsOnAll) {
+  const ModelInput model = testing::fixture_model("man", "man.json");
+  QuadrangulateOptions options;
+  options.resample.target_quads = 3000;
+  options.compute_metrics = false;
+  const QuadrangulationResult all = quadrangulate(model, options);
+  QuadrangulationResult one;
+  tbb::task_arena(1).execute([&] { one = quadrangulate(model, options); });
+  ASSERT_GT(all.quads.mesh.Q.rows(), 0);
+  EXPECT_TRUE(one.quads.mesh.Q == all.quads.mesh.Q);
+  EXPECT_TRUE(one.quads.mesh.V == all.quads.mesh.V);  // bit for bit
+}
 
 // Models whose thin parts have bones down to near their tips: the quads must
 // reach them.
