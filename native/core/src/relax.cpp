@@ -655,10 +655,15 @@ int Relaxer::wrapping_corner(const Ids& ids, const VertexSet& set, int q) const 
   SmallSet squares = set.homes;
   if (q >= 0) squares.insert(q);
   if (squares.size < 2) return -1;
+  std::array<int, 4> fitting{};
+  int num_fitting = 0;
+  for (int c : layout_.corners[squares.items[0]])
+    if (layout_.valence[c] != 4 && corner_fits(c, set, q)) fitting[num_fitting++] = c;
+  if (num_fitting == 1) return fitting[0];  // nothing to choose: skip the scores' square roots
   int best = -1;
   double best_score = std::numeric_limits<double>::infinity();
-  for (int c : layout_.corners[squares.items[0]]) {
-    if (layout_.valence[c] == 4 || !corner_fits(c, set, q)) continue;
+  for (int i = 0; i < num_fitting; ++i) {
+    const int c = fitting[i];
     double score = set.corners.contains(c) ? -1.0 : 0.0;  // a set holding the corner is round it
     if (score == 0)
       for (int w : ids)
