@@ -947,7 +947,8 @@ Vec2 Relaxer::stretch_step(const Ring& ring) {
   Vec2 gradient = Vec2::Zero();
   Eigen::Matrix2d hessian = Eigen::Matrix2d::Zero();
   for (const RingFace& face : ring.faces) {
-    const StretchTerm term = stretch_term(local_triangle(ring, face), {ring.x[face.at[0]], ring.x[face.at[1]], ring.x[face.at[2]]}, face.weight);
+    const std::array<Eigen::Vector3d, 3> x{ring.x[face.at[0]], ring.x[face.at[1]], ring.x[face.at[2]]};
+    const StretchTerm term = stretch_term(local_triangle(ring, face), x, face.weight);
     gradient += term.gradient;
     hessian += term.hessian;
   }
@@ -1055,29 +1056,27 @@ void Relaxer::make_rings() {
   ring_ids_.resize(num_ids);
   ring_weights_.resize(num_ids);
   ring_faces_.resize(num_faces);
-  tbb::parallel_for(tbb::blocked_range<int>(0, static_cast<int>(place_.size())), [&](const tbb::blocked_range<int>& r) {
-    for (int v = r.begin(); v < r.end(); ++v) {
-      const RingSpan& span = ring_span_[v];
-      if (span.num_ids == 0) continue;  // not free
-      const auto& n = neighbours_[v];
-      ring_ids_[span.ids] = v;
-      ring_weights_[span.ids] = 0.0;
-      for (size_t i = 0; i < n.size(); ++i) {
-        ring_ids_[span.ids + 1 + i] = n[i].first;
-        ring_weights_[span.ids + 1 + i] = n[i].second;
+  for_each_index(static_cast<int>(place_.size()), [&](int v) {
+    const RingSpan& span = ring_span_[v];
+    if (span.num_ids == 0) return;  // not free
+    const auto& n = neighbours_[v];
+    ring_ids_[span.ids] = v;
+    ring_weights_[span.ids] = 0.0;
+    for (size_t i = 0; i < n.size(); ++i) {
+      ring_ids_[span.ids + 1 + i] = n[i].first;
+      ring_weights_[span.ids + 1 + i] = n[i].second;
+    }
+    RingFace* face = ring_faces_.data() + span.faces;
+    for (int t : vertex_faces_[v]) {
+      face->t = t;
+      face->weight = area_3d_[t] * energy_weight_[t];
+      while (F(t, face->first) != v) ++face->first;
+      for (int k = 1; k < 3; ++k) {  // neighbour i is entry i + 1 of the ring
+        const int w = F(t, (face->first + k) % 3);
+        const auto entry = std::find_if(n.begin(), n.end(), [w](const auto& e) { return e.first == w; });
+        face->at[k] = 1 + static_cast<int>(entry - n.begin());
       }
-      RingFace* face = ring_faces_.data() + span.faces;
-      for (int t : vertex_faces_[v]) {
-        face->t = t;
-        face->weight = area_3d_[t] * energy_weight_[t];
-        while (F(t, face->first) != v) ++face->first;
-        for (int k = 1; k < 3; ++k) {  // neighbour i is entry i + 1 of the ring
-          const int w = F(t, (face->first + k) % 3);
-          const auto entry = std::find_if(n.begin(), n.end(), [w](const auto& e) { return e.first == w; });
-          face->at[k] = 1 + static_cast<int>(entry - n.begin());
-        }
-        ++face;
-      }
+      ++face;
     }
   });
 }
@@ -1112,7 +1111,8 @@ double Relaxer::sweep(const RelaxOptions& options, RelaxStats& stats) {
             __builtin_prefetch(&place_[w]);
             __builtin_prefetch(&partition_.mesh.V(w, 0));
           }
-          for (int k = 0; k < span.num_faces; ++k) __builtin_prefetch(&face_energy_[ring_faces_[span.faces + k].t]);
+          for (int k = 0; k < span.num_faces; ++k)
+            __builtin_prefetch(&face_energy_[ring_faces_[span.faces + k].t]);
         }
         if (active_[colour[i]]) moved[colour[i]] = relax_vertex(colour[i], ring, options, local);
       }
