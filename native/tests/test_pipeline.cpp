@@ -209,5 +209,33 @@ TEST(QuadrangulateCompatible, AFailingStageNamesTheModel) {
   }
 }
 
+// bear_bis in the camel's poly-pipe structure (the quadruped group with the
+// camel as reference) finds no room for some paths; refining round their
+// corners again and again grew it from 10,096 to 5.4 million vertices and
+// exhausted memory. The partition now stops at PartitionOptions::max_growth
+// with an error naming the model and the poly-pipe edge, within seconds.
+TEST(QuadrangulateCompatible, APolyPipeThatDoesNotFitStopsWithinTheGrowthBound) {
+  const std::vector<ModelInput> models = {testing::fixture_model("camel", "quadruped/camel.json"),
+                                          testing::fixture_model("bear_bis", "quadruped/bear_bis.json")};
+  QuadrangulateOptions options;
+  options.resample.target_quads = 2000;
+  options.untangle.iterations = 0;
+  options.compute_metrics = false;
+  try {
+    quadrangulate_compatible(models, 0, options);
+    FAIL() << "expected an Error";
+  } catch (const Error& e) {
+    const std::string what = e.what();
+    EXPECT_EQ(what.rfind("model 'bear_bis': cannot trace poly-pipe edge ", 0), 0u) << what;
+    const std::string from = "refined the surface from 10096 to ";
+    const size_t at = what.find(from);
+    ASSERT_NE(at, std::string::npos) << what;
+    // One refinement round past the budget at most: no large allocation.
+    const long reached = std::stol(what.substr(at + from.size()));
+    EXPECT_GT(reached, options.partition.max_growth * 10096);
+    EXPECT_LT(reached, 2 * options.partition.max_growth * 10096);
+  }
+}
+
 }  // namespace
 }  // namespace polypipe

@@ -29,6 +29,12 @@ struct PartitionOptions {
   double guide_weight = 4.0;
   // Rounds of splitting edges between adjacent paths when a path finds no room.
   int max_refinements = 6;
+  // The refined surface may grow to this many times max(input vertices,
+  // 10,000); beyond, tracing stops with an error rather than exhausting
+  // memory (each round can double the vertices round a corner: a bear in a
+  // camel's poly-pipe structure grew from 10,096 to 5.4 million vertices).
+  // The fixtures grow 1.0-4.5 times.
+  double max_growth = 40.0;
 };
 
 struct SurfacePartition {
@@ -45,8 +51,8 @@ struct SurfacePartition {
   Eigen::VectorXi source_face;    // #F
 };
 
-// Throws Error (naming the poly-pipe edge) if a path cannot be traced or a
-// patch is not a disk. `surface` indexes `mesh` (PolyPipeResult::surface).
+// Throws Error (naming the poly-pipe edge) if a path cannot be traced within
+// options.max_growth or a patch is not a disk. `surface` indexes `mesh` (PolyPipeResult::surface).
 SurfacePartition partition_surface(const TriMesh& mesh, const SurfaceQuery& surface,
                                    const PolyPipe& polypipe, const PartitionOptions& options = {},
                                    const Progress& progress = {});
