@@ -84,6 +84,38 @@ TEST(Untangle, HalfWayBlendIsUntangledAsWell) {
   EXPECT_EQ(untangle_quad_mesh(plane, alone, g.fixed, o).moves, 0);
 }
 
+// In the group pass a model's blend folds at one vertex while the model
+// itself is a perfect grid: the blend's fold may not open by folding the
+// model (it did, one quad of a inverted, before moves were held to the
+// mesh's own count too), and both end with no inverted quad, nor has their
+// half-way blend.
+TEST(Untangle, CompatibleGroupOpensTheBlendNotByFoldingAModel) {
+  PlanarGrid a = planar_grid(8);
+  QuadMesh b = a.quads;
+  b.V.row(a.id(2, 2)) << 4.6, 4.5, 0;
+  const SurfaceQuery plane(a.plane);
+  const auto inverted = [&](const RowMatrix3d& V) {
+    QuadMesh m = a.quads;
+    m.V = V;
+    return quad_quality(m).inverted_quads;
+  };
+  ASSERT_GT(inverted(0.5 * (a.quads.V + b.V)), 0);
+  ASSERT_EQ(inverted(a.quads.V), 0);
+  const QuadMesh start = a.quads;
+  UntangleOptions o;
+  o.sample_drift = 10;
+  std::vector<QuadMesh*> meshes = {&a.quads, &b};
+  const std::vector<UntangleResult> r = untangle_compatible({&plane, &plane}, meshes, 0, a.fixed, o);
+  ASSERT_EQ(r.size(), 2u);
+  EXPECT_LT(r[0].worst_before, 0);
+  EXPECT_GE(r[0].worst_after, r[0].worst_before);
+  EXPECT_GT(r[1].worst_after, 0);
+  EXPECT_EQ(inverted(a.quads.V), 0);
+  EXPECT_EQ(inverted(b.V), 0);
+  EXPECT_EQ(inverted(0.5 * (a.quads.V + b.V)), 0);
+  expect_moved_within_plane(a, start);
+}
+
 TEST(Untangle, RejectsBadArguments) {
   PlanarGrid g = planar_grid(2);
   const SurfaceQuery plane(g.plane);

@@ -36,10 +36,12 @@ constexpr double kFlatRegion = 0.5;
 constexpr double kRegionGap = 2.0;
 
 // The worst scaled Jacobian about the moved vertices, how many of their
-// quads are inverted, and by how much in all they fall short of the target.
+// quads are inverted (in the mesh or a blend; in the mesh itself), and by
+// how much in all they fall short of the target.
 struct Score {
   double worst = 1.0;
   int inverted = 0;
+  int own_inverted = 0;
   int turned_over = 0;  // facing against the surface (Untangler::turned_over)
   double shortfall = 0.0;
 };
@@ -48,10 +50,13 @@ struct Score {
 // the worst one or, failing that, the others below the target: two poor
 // quads side by side tie on the worst, and neither would move first. Nor may
 // it turn more quads over; with `trade`, it may, for as many fewer inverted
-// (Untangler::trade_turning).
+// (Untangler::trade_turning). Nor may it invert more in the mesh itself: a
+// quad inverted in a blend would else open there by folding in the mesh
+// (quadruped group at 2000 quads: camel 2 -> 14 inverted of its own, the
+// six models 34 -> 90; 34 -> 27 with this rule).
 bool better(const Score& a, const Score& b, bool trade) {
   const bool facing = trade ? a.inverted + a.turned_over <= b.inverted + b.turned_over : a.turned_over <= b.turned_over;
-  return a.inverted <= b.inverted && facing && a.worst >= b.worst &&
+  return a.inverted <= b.inverted && a.own_inverted <= b.own_inverted && facing && a.worst >= b.worst &&
          (a.worst > b.worst + kMinGain || a.shortfall < b.shortfall - kMinGain);
 }
 
@@ -70,11 +75,12 @@ class Untangler {
   }
 
   // Scaled Jacobian of quad q (what metrics.h counts): the worst of the
-  // mesh's and its blends'.
-  double quality(int q) const {
+  // mesh's and its blends'; the mesh's own in `own` if given.
+  double quality(int q, double* own = nullptr) const {
     std::array<Eigen::Vector3d, 4> p, blend;
     for (int k = 0; k < 4; ++k) p[k] = mesh_.V.row(mesh_.Q(q, k)).transpose();
     double worst = quad_min_scaled_jacobian(p);
+    if (own) *own = worst;
     for (const RowMatrix3d& other : blend_with_) {
       for (int k = 0; k < 4; ++k) blend[k] = 0.5 * (p[k] + other.row(mesh_.Q(q, k)).transpose());
       worst = std::min(worst, quad_min_scaled_jacobian(blend));
@@ -298,8 +304,9 @@ class Untangler {
     }
     const Score after = score(quads);
     const bool corners_near = std::none_of(inside.begin(), inside.end(), [&](int v) { return corner_[v] && slid_too_far(v); });
-    const bool fewer = (after.inverted < before.inverted && after.turned_over <= before.turned_over) ||
-                       (after.turned_over < before.turned_over && after.inverted <= before.inverted);
+    const bool fewer = after.own_inverted <= before.own_inverted &&
+                       ((after.inverted < before.inverted && after.turned_over <= before.turned_over) ||
+                        (after.turned_over < before.turned_over && after.inverted <= before.inverted));
     if (corners_near && fewer && after.worst >= before.worst &&
         deviation(quads, quad_edges) <= std::max(gap, kRegionGap * options_.surface_gap * edge))
       return moves;
@@ -326,9 +333,11 @@ class Untangler {
   Score score(const std::vector<int>& quads) const {
     Score s;
     for (int q : quads) {
-      const double j = quality(q);
+      double own = 0;
+      const double j = quality(q, &own);
       s.worst = std::min(s.worst, j);
       s.inverted += j < 0;
+      s.own_inverted += own < 0;
       s.turned_over += turned_over(q);
       s.shortfall += std::max(0.0, options_.target - j);
     }

@@ -26,7 +26,8 @@
 // For a compatible group the same search runs on each model with its half-way
 // blends with the others in the objective (each model brought onto the
 // reference by its best similarity, as the add-on's morph object does), so the
-// linear morph at 0.5 gets no inverted quad either.
+// linear morph at 0.5 gets no inverted quad either, and no move there inverts
+// more of the model's own quads.
 #pragma once
 
 #include <vector>
@@ -87,7 +88,8 @@ struct UntangleResult {
 // quads and does not invert more of them: the mesh's minimum never decreases
 // and neither does the number of quads that are not inverted. Quads of `blend_with` (meshes
 // of the same quads, in this mesh's frame) count through the half-way blend
-// 0.5 (mesh + other) as well. Connectivity is unchanged; deterministic.
+// 0.5 (mesh + other) as well; a move may then not invert more of the mesh's
+// own quads either. Connectivity is unchanged; deterministic.
 UntangleResult untangle_quad_mesh(const SurfaceQuery& surface, QuadMesh& mesh, const std::vector<char>& fixed,
                                   const UntangleOptions& options = {},
                                   const std::vector<RowMatrix3d>& blend_with = {});
