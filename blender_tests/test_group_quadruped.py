@@ -32,7 +32,11 @@ ISSUE_BOUNDS = {"hausdorff": 0.01, "rms": 0.001, "inverted": 0}
 # diplodocus 5.48 %, the bear 3.83 %; at 8000 quads about half of that, docs/fixtures.md). Since
 # untangling turns no quad over (it had opened slivers by turning them), more slivers stay inverted:
 # camel 4.41 % / 0.325 % / 20, cow 8.28 % / 0.447 % / 16, diplodocus 6.07 % / 0.734 % / 40,
-# triceratops 2.88 % / 0.186 % / 12, bear 2.78 % / 0.289 % / 24, bear_bis 2.77 % / 0.268 % / 29.  Asserted:
+# triceratops 2.88 % / 0.186 % / 12, bear 2.78 % / 0.289 % / 24, bear_bis 2.77 % / 0.268 % / 29.  The group
+# pass had opened folds of the half-way blends by folding the models themselves; since no move may invert
+# more of a model's own quads (2026-12-14): camel 3.92 % / 1 inverted, cow 8.83 % / 0, diplodocus 6.37 % / 5,
+# triceratops 2.88 % / 0, bear 4.37 % / 2, bear_bis 2.57 % / 12 (the cow's and bear's Hausdorff rose,
+# not yet explained; docs/quadrangulation.md).  Asserted:
 # the larger of the two plus about 10-20 %, so a regression shows; the issue's bounds (ISSUE_BOUNDS) are not met yet.
 MEASURED = {
     "camel": {"hausdorff": 0.05, "rms": 0.004},
@@ -42,7 +46,7 @@ MEASURED = {
     "bear": {"hausdorff": 0.05, "rms": 0.0038},
     "bear_bis": {"hausdorff": 0.033, "rms": 0.0031},
 }
-MAX_INVERTED_FRACTION = 0.025  # measured up to 40 of 1950 (2.1 %); untangling is worked on separately
+MAX_INVERTED_FRACTION = 0.01  # measured up to 12 of 1950 (0.6 %; 40 before the group pass kept each model's own)
 
 
 def _rows():
