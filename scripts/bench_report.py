@@ -9,7 +9,7 @@ A row is a dict: ``model``, ``tool``, ``target``, ``result`` ("yes" or "no: ..."
 import statistics
 
 from benchlib import fmt, growth_exponent, markdown_table
-from results_table import topology_problems
+from results_table import split_stretch, topology_problems
 
 OURS, QUADRIFLOW = "PolyPipe", "QuadriFlow"
 # Issue #5's targets.
@@ -46,8 +46,7 @@ def figures(row):
     m = row.get("metrics")
     if not m:
         return {}
-    s = m["quad_mesh_stretch"]
-    return {"stretch": "%.3f (%.3f x %.3f)" % (s["l2_normalized"], s.get("within_patches", 0), s.get("patch_areas", 0)),
+    return {"stretch": split_stretch(m["quad_mesh_stretch"]),
             "hausdorff": m["distance"]["hausdorff_relative"], "rms": m["distance"]["rms_relative"],
             "irregular": m["quads"]["irregular_vertices"], "inverted": m["quads"]["inverted_quads"],
             "turned_over": m["quads"].get("turned_over_quads")}

@@ -174,13 +174,6 @@ void check_disk(int q, const PatchDisk& disk) {
   if (n - edges + disk.F.rows() != 1) throw Error(patch_name(q) + " is not a disk");
 }
 
-// tan(angle at p between p->a and p->b, halved), robust near 0 and 180 degrees.
-double half_angle_tangent(const Eigen::Vector3d& p, const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
-  const Eigen::Vector3d x = a - p, y = b - p;
-  const double denominator = x.norm() * y.norm() + x.dot(y);
-  return denominator > 0 ? x.cross(y).norm() / denominator : 0.0;
-}
-
 // Floater's mean-value weights, one entry per directed edge (i, j):
 // (tan(alpha/2) + tan(beta/2)) / |x_j - x_i|, alpha and beta the angles at
 // i on either side of the edge. Positive on every non-degenerate triangle,
@@ -196,7 +189,7 @@ std::vector<Eigen::Triplet<double>> mean_value_weights(const SurfacePartition& p
       const Eigen::Vector3d xi = partition.mesh.V.row(disk.vertices[i]);
       const Eigen::Vector3d xj = partition.mesh.V.row(disk.vertices[j]);
       const Eigen::Vector3d xk = partition.mesh.V.row(disk.vertices[k]);
-      const double tangent = half_angle_tangent(xi, xj, xk);
+      const double tangent = detail::half_angle_tangent(xi, xj, xk);
       w.emplace_back(i, j, tangent / std::max((xj - xi).norm(), 1e-300));
       w.emplace_back(i, k, tangent / std::max((xk - xi).norm(), 1e-300));
     }

@@ -130,7 +130,6 @@ class Tracer {
     paths_.resize(layout_.num_edges());
     traced_.assign(layout_.num_edges(), 0);
     diagonal_ = bounding_box_diagonal(input.V);
-    vertex_budget_ = options.max_growth * static_cast<double>(std::max<size_t>(nv, 10000));
   }
 
   SurfacePartition run(const Progress& progress) {
@@ -400,7 +399,8 @@ class Tracer {
         commit(e, std::move(path));
         return;
       }
-      if (static_cast<double>(mesh_.n_vertices()) > vertex_budget_)
+      const double budget = options_.max_growth * std::max<double>(input_.V.rows(), 10000);
+      if (static_cast<double>(mesh_.n_vertices()) > budget)
         throw Error("cannot trace poly-pipe edge " + std::to_string(a) + "-" + std::to_string(b) +
                     " on the surface: making room for it refined the surface from " +
                     std::to_string(input_.V.rows()) + " to " + std::to_string(mesh_.n_vertices()) +
@@ -621,7 +621,6 @@ class Tracer {
   const PolyPipe& pp_;
   QuadLayout layout_;
   const PartitionOptions& options_;
-  double vertex_budget_ = 0;  // vertices the refined surface may have (options_.max_growth)
   const SurfaceQuery& surface_;
   double diagonal_ = 1.0;
   OMesh mesh_;

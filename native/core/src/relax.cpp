@@ -580,11 +580,10 @@ void Relaxer::compute_mean_value_weights() {
       for (int c = 0; c < 3; ++c) {
         if (F(t, c) != i) continue;
         const int j = F(t, (c + 1) % 3), k = F(t, (c + 2) % 3);
-        const Eigen::Vector3d x = V.row(j) - V.row(i), y = V.row(k) - V.row(i);
-        const double denominator = x.norm() * y.norm() + x.dot(y);
-        const double half_tangent = denominator > 0 ? x.cross(y).norm() / denominator : 0.0;
-        add(j, half_tangent / std::max(x.norm(), 1e-300));
-        add(k, half_tangent / std::max(y.norm(), 1e-300));
+        const Eigen::Vector3d xi = V.row(i), xj = V.row(j), xk = V.row(k);
+        const double half_tangent = half_angle_tangent(xi, xj, xk);
+        add(j, half_tangent / std::max((xj - xi).norm(), 1e-300));
+        add(k, half_tangent / std::max((xk - xi).norm(), 1e-300));
       }
     }
   });

@@ -7,11 +7,22 @@
 // boundaries stop being kinks and vertices may cross them.
 #pragma once
 
+#include <Eigen/Core>
+
 #include "polypipe/parameterize.h"
 #include "polypipe/partition.h"
 #include "polypipe/progress.h"
 
 namespace polypipe::detail {
+
+// tan(angle at p between p->a and p->b, halved), robust near 0 and 180
+// degrees: the factor of Floater's mean-value weights, for the per-patch
+// maps and the relaxation alike.
+inline double half_angle_tangent(const Eigen::Vector3d& p, const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+  const Eigen::Vector3d x = a - p, y = b - p;
+  const double denominator = x.norm() * y.norm() + x.dot(y);
+  return denominator > 0 ? x.cross(y).norm() / denominator : 0.0;
+}
 
 struct RelaxOptions {
   int iterations = 20;       // Gauss-Seidel sweeps (0: only rebuild the charts)
