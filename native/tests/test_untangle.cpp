@@ -236,13 +236,13 @@ TEST(Untangle, RefinedElephantAt8000QuadsKeepsNoInvertedQuad) {
   EXPECT_LE(after.distance.rms_relative, 1.01 * faired.distance.rms_relative);
 }
 
-// CGAL's elephant at 9000 quads: after sweeps and unfolding, one sliver
+// CGAL's elephant at 10,000 quads: after sweeps and unfolding, one sliver
 // stays folded at a valence-3 poly-pipe corner whose two patch boundaries
 // leave it in nearly one direction; with the corner fixed nothing opens it.
 // Released, the corner gives way by a small part of an edge and the sliver
 // opens; every other corner stays put.
-TEST(Untangle, ElephantAt9000QuadsReleasesACornerToOpenASliver) {
-  Faired f = without_untangling("elephant", 9000, 100000);
+TEST(Untangle, ElephantAt10000QuadsReleasesACornerToOpenASliver) {
+  Faired f = without_untangling("elephant", 10000, 100000);
   QuadrangulationResult& r = f.result;
   const QualityReport faired = r.metrics;
   const QuadMesh start = r.quads.mesh;
