@@ -151,15 +151,25 @@ def targets(comparison, scaling):
                     "yes" if all(r["wall_seconds"] < FAST_SECONDS for r in fast) else "no"))
     else:
         out.append(("40k vertices -> 10k quads in under 1 s", "no such run", "not measured"))
+    # The issue's sentence ties the 10x to the 40k -> 10k case ("... in under 1 s ..., at least 10 times
+    # faster than QuadriFlow in the same run"); the ratio over every pair of runs is shown beside it.
+    fast_pairs = [(a, b) for a, b in pairs(comparison)
+                  if a["target"] == FAST_QUADS and lo <= a.get("vertices_in", 0) <= hi]
+    if fast_pairs:
+        out.append(("%d-%dk input vertices -> %d quads at least %gx faster than QuadriFlow (wall, same run)"
+                    % (lo // 1000, hi // 1000, FAST_QUADS, SPEEDUP),
+                    ", ".join("%s %.1fx" % (a["model"], b["wall_seconds"] / a["wall_seconds"]) for a, b in fast_pairs),
+                    "yes" if all(b["wall_seconds"] >= SPEEDUP * a["wall_seconds"] for a, b in fast_pairs) else "no"))
+    else:
+        out.append(("40k vertices -> 10k quads at least 10x faster than QuadriFlow", "no pair of runs",
+                    "not measured"))
     ratios = [b["wall_seconds"] / a["wall_seconds"] for a, b in pairs(comparison)]
     if ratios:
-        out.append(("at least %gx faster than QuadriFlow (wall, same run, where both made quads)" % SPEEDUP,
+        out.append(("(for information) %gx faster than QuadriFlow in every run where both made quads" % SPEEDUP,
                     "QuadriFlow / PolyPipe: min %.1fx, median %.1fx, max %.1fx over %d runs"
                     % (min(ratios), statistics.median(ratios), max(ratios), len(ratios)),
                     "yes" if min(ratios) >= SPEEDUP else
                     "no (%d of %d runs)" % (sum(x >= SPEEDUP for x in ratios), len(ratios))))
-    else:
-        out.append(("at least 10x faster than QuadriFlow", "no pair of runs", "not measured"))
     large = [r for r in scaling if r.get("triangles", 0) >= LARGE_TRIANGLES and r.get("wall_seconds")]
     if large:
         r = large[-1]
