@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cerrno>
+#include <charconv>
 #include <climits>
 #include <cmath>
 #include <cstdlib>
@@ -50,34 +51,44 @@ std::vector<Line> content_lines(const std::string& text) {
   return out;
 }
 
-// Reads whitespace-separated numbers from one line. strtod also reads "nan"
-// and "inf", so such coordinates reach validation, which names the vertex.
+// Reads whitespace-separated numbers from one line. std::from_chars reads the
+// plain decimal tokens (correctly rounded, as strtod); anything else ("+1",
+// hex, out of range) goes to strtod/strtoll, which also read "nan" and "inf",
+// so such coordinates reach validation, which names the vertex.
 class Fields {
  public:
   explicit Fields(std::string_view line) : text_(line) {}
   bool number(double& out) {
-    const std::string token = next();
+    const std::string_view token = next_view();
     if (token.empty()) return false;
-    char* end = nullptr;
-    out = std::strtod(token.c_str(), &end);
-    return *end == '\0';
+    const auto [end, error] = std::from_chars(token.data(), token.data() + token.size(), out);
+    if (error == std::errc() && end == token.data() + token.size()) return true;
+    const std::string copy(token);
+    char* stop = nullptr;
+    out = std::strtod(copy.c_str(), &stop);
+    return *stop == '\0';
   }
   bool integer(long long& out) {
-    const std::string token = next();
+    const std::string_view token = next_view();
     if (token.empty()) return false;
-    char* end = nullptr;
+    const auto [end, error] = std::from_chars(token.data(), token.data() + token.size(), out);
+    if (error == std::errc() && end == token.data() + token.size()) return true;
+    const std::string copy(token);
+    char* stop = nullptr;
     errno = 0;
-    out = std::strtoll(token.c_str(), &end, 10);
-    return *end == '\0' && errno == 0;
+    out = std::strtoll(copy.c_str(), &stop, 10);
+    return *stop == '\0' && errno == 0;
   }
-  std::string next() {
+  std::string next() { return std::string(next_view()); }
+
+ private:
+  std::string_view next_view() {
     while (pos_ < text_.size() && std::isspace(static_cast<unsigned char>(text_[pos_]))) ++pos_;
     const size_t start = pos_;
     while (pos_ < text_.size() && !std::isspace(static_cast<unsigned char>(text_[pos_]))) ++pos_;
-    return std::string(text_.substr(start, pos_ - start));
+    return text_.substr(start, pos_ - start);
   }
 
- private:
   std::string_view text_;
   size_t pos_ = 0;
 };
@@ -227,6 +238,10 @@ std::vector<std::vector<int>> remapped(std::vector<std::vector<int>> faces, cons
 std::vector<int> welds(const std::vector<Eigen::Vector3d>& V,
                        const std::vector<std::vector<int>>& faces) {
   std::vector<int> map = coincident_open_vertices(V, faces);
+  // Nothing to join (a closed mesh has no open edges): no fans to check.
+  bool any = false;
+  for (size_t v = 0; v < map.size() && !any; ++v) any = map[v] != static_cast<int>(v);
+  if (!any) return map;
   std::vector<char> pinched(V.size(), 0);
   for (int v : nonmanifold_vertex_list(remapped(faces, map), static_cast<int>(V.size())))
     pinched[v] = 1;
@@ -286,7 +301,7 @@ double enclosed_volume(const TriMesh& mesh) {
 
 // A closed, connected, consistently oriented mesh whose faces point inwards.
 bool faces_inwards(const TriMesh& mesh) {
-  const TopologyReport t = analyze_topology(mesh.F, static_cast<int>(mesh.V.rows()));
+  const TopologyReport t = analyze_edges(face_lists(mesh.F), static_cast<int>(mesh.V.rows()));
   return t.closed() && t.oriented() && t.components == 1 && enclosed_volume(mesh) < 0;
 }
 

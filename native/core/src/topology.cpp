@@ -35,24 +35,33 @@ struct HalfEdge {
   bool forward;
 };
 
-// Half-edges of all faces, sorted so that the uses of one edge are adjacent.
-// Sorting (rather than a map of edges) keeps a million-triangle mesh at a few
-// tens of megabytes.
+// Half-edges of all faces, sorted by (lo, hi, face) so that the uses of one
+// edge are adjacent. Sorting (rather than a map of edges) keeps a
+// million-triangle mesh at a few tens of megabytes; a counting pass on `lo`
+// first leaves only each vertex's few edges to sort (a full sort of a
+// 40k-vertex mesh's half-edges took a sixth of reading and validating it).
 std::vector<HalfEdge> sorted_half_edges(const std::vector<std::vector<int>>& faces) {
-  size_t total = 0;
-  for (const auto& face : faces) total += face.size();
-  std::vector<HalfEdge> out;
-  out.reserve(total);
-  for (int f = 0; f < static_cast<int>(faces.size()); ++f) {
-    const auto& face = faces[f];
-    for (size_t k = 0; k < face.size(); ++k) {
-      const int a = face[k], b = face[(k + 1) % face.size()];
-      if (a != b) out.push_back({std::min(a, b), std::max(a, b), f, a < b});
+  // Calls f(lo, hi, face, forward) for each half-edge.
+  const auto each = [&](auto&& f) {
+    for (int face = 0; face < static_cast<int>(faces.size()); ++face) {
+      const auto& corners = faces[face];
+      for (size_t k = 0; k < corners.size(); ++k) {
+        const int a = corners[k], b = corners[(k + 1) % corners.size()];
+        if (a != b) f(std::min(a, b), std::max(a, b), face, a < b);
+      }
     }
-  }
-  std::sort(out.begin(), out.end(), [](const HalfEdge& x, const HalfEdge& y) {
-    return std::tie(x.lo, x.hi, x.face) < std::tie(y.lo, y.hi, y.face);
-  });
+  };
+  int largest = -1;
+  each([&](int lo, int, int, bool) { largest = std::max(largest, lo); });
+  std::vector<size_t> start(static_cast<size_t>(largest) + 2, 0);
+  each([&](int lo, int, int, bool) { ++start[lo + 1]; });
+  std::partial_sum(start.begin(), start.end(), start.begin());
+  std::vector<HalfEdge> out(start.back());
+  std::vector<size_t> fill(start.begin(), start.end() - 1);
+  each([&](int lo, int hi, int face, bool forward) { out[fill[lo]++] = {lo, hi, face, forward}; });
+  for (size_t lo = 0; lo + 1 < start.size(); ++lo)
+    std::sort(out.begin() + start[lo], out.begin() + start[lo + 1],
+              [](const HalfEdge& x, const HalfEdge& y) { return std::tie(x.hi, x.face) < std::tie(y.hi, y.face); });
   return out;
 }
 
@@ -135,7 +144,7 @@ std::vector<int> multi_fan_vertices(const std::vector<std::vector<int>>& faces, 
 
 }  // namespace
 
-TopologyReport analyze_topology(const std::vector<std::vector<int>>& faces, int num_vertices) {
+TopologyReport analyze_edges(const std::vector<std::vector<int>>& faces, int num_vertices) {
   TopologyReport r;
   r.num_faces = static_cast<int>(faces.size());
   std::vector<char> used(num_vertices, 0);
@@ -151,6 +160,11 @@ TopologyReport analyze_topology(const std::vector<std::vector<int>>& faces, int 
   r.num_vertices = static_cast<int>(std::count(used.begin(), used.end(), 1));
   count_edges(sorted_half_edges(faces), r.num_faces, num_vertices, r);
   r.euler = r.num_vertices - r.num_edges + r.num_faces;
+  return r;
+}
+
+TopologyReport analyze_topology(const std::vector<std::vector<int>>& faces, int num_vertices) {
+  TopologyReport r = analyze_edges(faces, num_vertices);
   const std::vector<int> fans = multi_fan_vertices(faces, num_vertices);
   r.nonmanifold_vertices = static_cast<int>(fans.size());
   if (!fans.empty()) r.first_nonmanifold_vertex = fans[0];

@@ -54,12 +54,22 @@ std::vector<int> nonmanifold_vertex_list(const std::vector<std::vector<int>>& fa
 // surface such as a Moebius strip).
 std::vector<char> faces_to_flip_for_orientation(const std::vector<std::vector<int>>& faces);
 
+// analyze_topology without the vertex fans (nonmanifold_vertices stays 0):
+// edges, orientation and components, for what needs only those.
+TopologyReport analyze_edges(const std::vector<std::vector<int>>& faces, int num_vertices);
+
+// Rows of a face matrix as index lists.
 template <typename Derived>
-TopologyReport analyze_topology(const Eigen::MatrixBase<Derived>& faces, int num_vertices) {
+std::vector<std::vector<int>> face_lists(const Eigen::MatrixBase<Derived>& faces) {
   std::vector<std::vector<int>> list(faces.rows());
   for (Eigen::Index f = 0; f < faces.rows(); ++f)
     for (Eigen::Index k = 0; k < faces.cols(); ++k) list[f].push_back(faces(f, k));
-  return analyze_topology(list, num_vertices);
+  return list;
+}
+
+template <typename Derived>
+TopologyReport analyze_topology(const Eigen::MatrixBase<Derived>& faces, int num_vertices) {
+  return analyze_topology(face_lists(faces), num_vertices);
 }
 
 }  // namespace polypipe
