@@ -504,7 +504,7 @@ std::vector<std::string> surface_problems(const TriMesh& mesh, const TopologyRep
 // Squared and cubed lengths of such coordinates stay finite in doubles.
 constexpr double kMaxCoordinate = 1e100;
 
-int validate_input_mesh(const TriMesh& mesh, const std::string& model) {
+void validate_mesh_values(const TriMesh& mesh, const std::string& model) {
   const std::string who = "mesh '" + model + "'";
   if (mesh.V.rows() == 0 || mesh.F.rows() == 0) throw MeshError(who + " is empty");
   for (Eigen::Index v = 0; v < mesh.V.rows(); ++v) {
@@ -523,6 +523,11 @@ int validate_input_mesh(const TriMesh& mesh, const std::string& model) {
       if (mesh.F(f, k) < 0 || mesh.F(f, k) >= mesh.V.rows())
         throw MeshError(who + " has face indices out of range: " + face_text(mesh, f) +
                         " but there are " + std::to_string(mesh.V.rows()) + " vertices");
+}
+
+int validate_input_mesh(const TriMesh& mesh, const std::string& model) {
+  validate_mesh_values(mesh, model);
+  const std::string who = "mesh '" + model + "'";
   const TopologyReport t = analyze_topology(mesh.F, static_cast<int>(mesh.V.rows()));
   std::vector<std::string> problems = surface_problems(mesh, t);
   if (problems.empty() && enclosed_volume(mesh) < 0)

@@ -5,6 +5,8 @@
 #include <memory>
 #include <optional>
 
+#include <tbb/parallel_invoke.h>
+
 #include "polypipe/errors.h"
 #include "polypipe/frame.h"
 #include "polypipe/projection.h"
@@ -437,10 +439,24 @@ struct PreparedModel {
 PreparedModel prepare(const ModelInput& model, const PolyPipeOptions& options,
                       std::map<std::string, double>& timings) {
   PreparedModel p;
+  validate_mesh_values(model.mesh, model.name);
+  // The surface index needs only those checks: it is built while the
+  // topology is checked (their timings overlap).
+  double validate_seconds = 0, index_seconds = 0;
+  tbb::parallel_invoke(
+      [&] {
+        const auto start = Clock::now();
+        p.genus = validate_input_mesh(model.mesh, model.name);
+        validate_seconds = seconds_since(start);
+      },
+      [&] {
+        const auto start = Clock::now();
+        p.surface = std::make_shared<const SurfaceQuery>(model.mesh);
+        index_seconds = seconds_since(start);
+      });
+  timings["validate"] = validate_seconds;
+  timings["surface_index"] = index_seconds;
   auto start = Clock::now();
-  p.genus = validate_input_mesh(model.mesh, model.name);
-  timings["validate"] = seconds_since(start);
-  start = Clock::now();
   SkeletonOptions so;
   so.merge_distance = options.merge_tolerance * bounding_box_diagonal(model.mesh.V);
   try {
@@ -454,9 +470,6 @@ PreparedModel prepare(const ModelInput& model, const PolyPipeOptions& options,
                         std::to_string(p.genus) +
                         ": draw one closed ring of bones through each handle");
   timings["skeleton"] = seconds_since(start);
-  start = Clock::now();
-  p.surface = std::make_shared<const SurfaceQuery>(model.mesh);
-  timings["surface_index"] = seconds_since(start);
   start = Clock::now();
   check_skeleton_inside(p.skeleton, *p.surface, model.name);
   timings["skeleton"] += seconds_since(start);

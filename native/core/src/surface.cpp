@@ -6,6 +6,8 @@
 #include <tuple>
 #include <vector>
 
+#include <tbb/parallel_invoke.h>
+
 #include <CGAL/AABB_traits.h>
 #include <CGAL/AABB_tree.h>
 #include <CGAL/AABB_triangle_primitive.h>
@@ -115,6 +117,33 @@ class BoundedSearch {
   double slack_;
   double reach_ = 0;  // squared distance beyond which nothing is projected
 };
+
+// Per triangle, the triangles across its edges (-1 on a border; round an
+// edge of more than two, each the next).
+std::vector<std::array<int, 3>> triangles_across(const RowMatrix3i& F) {
+  std::vector<std::tuple<int, int, int>> edges;  // (smaller end, larger end, 3 * face + side)
+  edges.reserve(3 * F.rows());
+  for (Eigen::Index f = 0; f < F.rows(); ++f)
+    for (int k = 0; k < 3; ++k) {
+      const int a = F(f, k), b = F(f, (k + 1) % 3);
+      edges.emplace_back(std::min(a, b), std::max(a, b), static_cast<int>(3 * f + k));
+    }
+  std::sort(edges.begin(), edges.end());
+  std::vector<std::array<int, 3>> across(F.rows(), {-1, -1, -1});
+  for (size_t i = 0; i < edges.size();) {
+    size_t j = i + 1;
+    while (j < edges.size() && std::get<0>(edges[j]) == std::get<0>(edges[i]) &&
+           std::get<1>(edges[j]) == std::get<1>(edges[i]))
+      ++j;
+    for (size_t k = i; j - i > 1 && k < j; ++k) {
+      const int side = std::get<2>(edges[k]), next = std::get<2>(edges[k + 1 < j ? k + 1 : i]);
+      across[side / 3][side % 3] = next / 3;
+    }
+    i = j;
+  }
+  return across;
+}
+
 }  // namespace
 
 struct SurfaceQuery::Tree {
@@ -132,30 +161,14 @@ SurfaceQuery::SurfaceQuery(const TriMesh& mesh) : tree_(std::make_unique<Tree>()
     tree_->triangles.emplace_back(to_cgal(mesh.V.row(mesh.F(f, 0))),
                                   to_cgal(mesh.V.row(mesh.F(f, 1))),
                                   to_cgal(mesh.V.row(mesh.F(f, 2))));
-  std::vector<std::tuple<int, int, int>> edges;  // (smaller end, larger end, 3 * face + side)
-  edges.reserve(3 * mesh.F.rows());
-  for (Eigen::Index f = 0; f < mesh.F.rows(); ++f)
-    for (int k = 0; k < 3; ++k) {
-      const int a = mesh.F(f, k), b = mesh.F(f, (k + 1) % 3);
-      edges.emplace_back(std::min(a, b), std::max(a, b), static_cast<int>(3 * f + k));
-    }
-  std::sort(edges.begin(), edges.end());
-  tree_->across.assign(mesh.F.rows(), {-1, -1, -1});
-  for (size_t i = 0; i < edges.size();) {
-    size_t j = i + 1;
-    while (j < edges.size() && std::get<0>(edges[j]) == std::get<0>(edges[i]) &&
-           std::get<1>(edges[j]) == std::get<1>(edges[i]))
-      ++j;
-    for (size_t k = i; j - i > 1 && k < j; ++k) {
-      const int side = std::get<2>(edges[k]), next = std::get<2>(edges[k + 1 < j ? k + 1 : i]);
-      tree_->across[side / 3][side % 3] = next / 3;
-    }
-    i = j;
-  }
   tree_->slack = kBoundSlack * bounding_box_diagonal(mesh.V);
-  tree_->tree.insert(tree_->triangles.begin(), tree_->triangles.end());
-  tree_->tree.build();
-  tree_->tree.accelerate_distance_queries();
+  // The neighbour table and the tree are independent: built side by side.
+  tbb::parallel_invoke([&] { tree_->across = triangles_across(mesh.F); },
+                       [&] {
+                         tree_->tree.insert(tree_->triangles.begin(), tree_->triangles.end());
+                         tree_->tree.build();
+                         tree_->tree.accelerate_distance_queries();
+                       });
 }
 
 SurfaceQuery::~SurfaceQuery() = default;

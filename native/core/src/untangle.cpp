@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdint>
+#include <cstring>
 #include <initializer_list>
 #include <limits>
 #include <string>
@@ -34,6 +36,8 @@ constexpr double kFlatRegion = 0.5;
 // the surface (or as far as before): flattening a region on a curved
 // surface takes its quads a little off it.
 constexpr double kRegionGap = 2.0;
+// Closest-point answers kept (Untangler::closest_near): 2^this.
+constexpr int kRememberedBits = 13;
 
 // The worst scaled Jacobian about the moved vertices, how many of their
 // quads are inverted (in the mesh or a blend; in the mesh itself), and by
@@ -381,11 +385,28 @@ class Untangler {
 
   // The closest surface point to p, which lies about the vertices `near`:
   // the search starts from the first of their triangles known (where the
-  // vertex was when last asked, which is close enough).
+  // vertex was when last asked, which is close enough). The answer depends on
+  // p alone (SurfaceQuery::closest_point), and a quarter of the queries repeat
+  // one asked shortly before (refined_elephant at 10,000 quads: 108,000 of
+  // 440,000), so recent answers are kept by the query's bits.
   SurfacePoint closest_near(const Eigen::Vector3d& p, std::initializer_list<int> near) const {
+    Remembered& slot = remembered_[remembered_slot(p)];
+    if (slot.known && std::memcmp(slot.query.data(), p.data(), sizeof(double) * 3) == 0) return slot.answer;
+    slot.known = true;
+    slot.query = p;
     for (int v : near)
-      if (face_[v] >= 0) return surface_.closest_point(p, face_[v]);
-    return surface_.closest_point(p);
+      if (face_[v] >= 0) return slot.answer = surface_.closest_point(p, face_[v]);
+    return slot.answer = surface_.closest_point(p);
+  }
+
+  static size_t remembered_slot(const Eigen::Vector3d& p) {
+    uint64_t h = 0;
+    for (int k = 0; k < 3; ++k) {
+      uint64_t bits;
+      std::memcpy(&bits, &p[k], sizeof bits);
+      h = (h ^ bits) * 0x9E3779B97F4A7C15ull;
+    }
+    return static_cast<size_t>(h >> (64 - kRememberedBits));
   }
 
   // The edges of `quads`, each once (smaller end first); only those with an
@@ -545,6 +566,13 @@ class Untangler {
   std::vector<long> moved_at_;      // #V  clock_ at each vertex's last move
   std::vector<long> settled_vertex_;  // #V  clock_ when its own search last found nothing
   std::vector<long> settled_quad_;    // #Q  clock_ when its corners' searches last found nothing
+  struct Remembered {
+    bool known = false;
+    Eigen::Vector3d query;
+    SurfacePoint answer;
+  };
+  // 2^kRememberedBits recent answers of closest_near, by a hash of the query
+  mutable std::vector<Remembered> remembered_ = std::vector<Remembered>(size_t{1} << kRememberedBits);
   std::vector<int> face_;             // #V  face_of(v) where v stood at face_at_ (-1: not asked yet)
   RowMatrix3d face_at_;               // #V
 };

@@ -75,5 +75,9 @@ double bounding_box_diagonal(const RowMatrix3d& V);
 // 2-manifold, oriented, one connected component, no loose vertices. Returns
 // the genus.
 int validate_input_mesh(const TriMesh& mesh, const std::string& model);
+// Its first checks alone (non-empty, finite coordinates within 1e100, valid
+// indices): what a SurfaceQuery needs, so the index can be built while the
+// rest of the checks run.
+void validate_mesh_values(const TriMesh& mesh, const std::string& model);
 
 }  // namespace polypipe
