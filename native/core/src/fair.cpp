@@ -98,7 +98,10 @@ class Fairer {
   Fairer(const SurfaceQuery& surface, QuadMesh& mesh, const std::vector<char>& fixed, const FairingOptions& o)
       : surface_(surface), mesh_(mesh), fixed_(fixed), options_(o), quads_(quads_of_vertices(mesh)),
         samples_(mesh.V) {
-    for (Eigen::Index v = 0; v < mesh.V.rows(); ++v) normal_.push_back(normal_at(mesh.V.row(v)));
+    for (Eigen::Index v = 0; v < mesh.V.rows(); ++v) {
+      face_.push_back(surface.closest_point(mesh.V.row(v).transpose()).face);
+      normal_.push_back(surface.face_normal(face_.back()));
+    }
   }
 
   void sweep(FairingResult& result) {
@@ -113,10 +116,6 @@ class Fairer {
   }
 
  private:
-  Eigen::Vector3d normal_at(const Eigen::Vector3d& x) const {
-    return surface_.face_normal(surface_.closest_point(x).face);
-  }
-
   void balance_fan(int c, FairingResult& result) {
     const std::vector<int> fan = fan_of(mesh_, c, quads_[c]);
     if (fan.size() < 3) return;
@@ -143,13 +142,14 @@ class Fairer {
     const double before = worst_jacobian(mesh_, quads_[v]);
     const int turned_before = count_turned_over(mesh_, quads_[v], normal_);
     const double reach = options_.sample_drift * mean_edge_length(mesh_, v, quads_[v]);
-    const SurfacePoint to = surface_.closest_point(x + d);
+    const SurfacePoint to = surface_.closest_point(x + d, face_[v]);
     mesh_.V.row(v) = to.position.transpose();
     normal_[v] = surface_.face_normal(to.face);
     if (worst_jacobian(mesh_, quads_[v]) >= std::min(before, kGoodEnough) &&
         count_turned_over(mesh_, quads_[v], normal_) <= turned_before &&
         distance_to_quads(mesh_, quads_[v], samples_.row(v)) <= reach) {
       ++result.moves;
+      face_[v] = to.face;
     } else {
       mesh_.V.row(v) = x.transpose();
       normal_[v] = n;
@@ -164,6 +164,10 @@ class Fairer {
   const std::vector<std::vector<int>> quads_;
   const RowMatrix3d samples_;  // #V  positions before fairing
   std::vector<Eigen::Vector3d> normal_;  // #V  unit surface normal under each vertex where it is now
+  // #V  the triangle under each vertex: where the search for its next
+  // position starts (SurfaceQuery::closest_point gives the same answer
+  // from any start, sooner from a near one)
+  std::vector<int> face_;
 };
 
 }  // namespace

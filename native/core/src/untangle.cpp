@@ -58,10 +58,15 @@ struct Score {
 // quad inverted in a blend would else open there by folding in the mesh
 // (quadruped group at 2000 quads: camel 2 -> 14 inverted of its own, the
 // six models 34 -> 90; 34 -> 27 with this rule).
+// better() but for the turned-over quads, which cost the most to count.
+bool better_but_facing(const Score& a, const Score& b) {
+  return a.inverted <= b.inverted && a.own_inverted <= b.own_inverted && a.worst >= b.worst &&
+         (a.worst > b.worst + kMinGain || a.shortfall < b.shortfall - kMinGain);
+}
+
 bool better(const Score& a, const Score& b, bool trade) {
   const bool facing = trade ? a.inverted + a.turned_over <= b.inverted + b.turned_over : a.turned_over <= b.turned_over;
-  return a.inverted <= b.inverted && a.own_inverted <= b.own_inverted && facing && a.worst >= b.worst &&
-         (a.worst > b.worst + kMinGain || a.shortfall < b.shortfall - kMinGain);
+  return facing && better_but_facing(a, b);
 }
 
 class Untangler {
@@ -185,7 +190,7 @@ class Untangler {
     }
     for (Eigen::Index q = 0; q < mesh_.Q.rows(); ++q) {
       const int i = static_cast<int>(q);
-      if (!changed_since(ring_of_quad(i), settled_quad_[q])) continue;
+      if (!ring_changed_since(i, settled_quad_[q])) continue;
       long m = 0;
       if (quality(i) < options_.target) {
         std::vector<int> free;
@@ -210,6 +215,16 @@ class Untangler {
     for (int q : quads)
       for (int k = 0; k < 4; ++k)
         if (moved_at_[mesh_.Q(q, k)] > since) return true;
+    return false;
+  }
+
+  // Whether a vertex of the quads round the corners of quad q (what its
+  // searches read) has moved after time `since` (a quad at two of the
+  // corners is looked at twice, which costs less than listing each once).
+  bool ring_changed_since(int q, long since) const {
+    if (since < 0) return true;
+    for (int k = 0; k < 4; ++k)
+      if (changed_since(quads_[mesh_.Q(q, k)], since)) return true;
     return false;
   }
 
@@ -322,8 +337,6 @@ class Untangler {
     return 0;
   }
 
-  // The quads round the corners of quad q: what its searches read.
-  std::vector<int> ring_of_quad(int q) const { return quads_of(corners_of({q})); }
 
   // The quads that use any of `vertices`, each once.
   std::vector<int> quads_of(const std::vector<int>& vertices) const {
@@ -334,7 +347,8 @@ class Untangler {
     return quads;
   }
 
-  Score score(const std::vector<int>& quads) const {
+  // The score of `quads`; without `facing`, turned_over is left at 0.
+  Score score(const std::vector<int>& quads, bool facing = true) const {
     Score s;
     for (int q : quads) {
       double own = 0;
@@ -342,7 +356,7 @@ class Untangler {
       s.worst = std::min(s.worst, j);
       s.inverted += j < 0;
       s.own_inverted += own < 0;
-      s.turned_over += turned_over(q);
+      if (facing) s.turned_over += turned_over(q);
       s.shortfall += std::max(0.0, options_.target - j);
     }
     return s;
@@ -497,7 +511,10 @@ class Untangler {
     Score best;
     const auto try_positions = [&] {
       place(trial);
-      const Score s = score(quads);
+      // The turned-over quads are counted only for a trial better otherwise.
+      Score s = score(quads, false);
+      if (!better_but_facing(s, best)) return;
+      for (int q : quads) s.turned_over += turned_over(q);
       if (better(s, best, trade_) && near_anchors(vertices) && deviation(quads, moved_edges, allowed) <= allowed) {
         best = s;
         best_positions = trial;
