@@ -139,6 +139,7 @@ PolygonSoup parse_off_soup(const std::string& text, const std::string& name) {
     long long n = 0;
     if (!f.integer(n) || n < 0) bad_line(name, line, "face " + std::to_string(k) + " needs a corner count");
     std::vector<int> face;
+    face.reserve(std::min(static_cast<size_t>(n), line.text.size()));  // a corner takes two characters at least
     for (long long c = 0; c < n; ++c) {
       long long id = 0;
       if (!f.integer(id))
@@ -286,6 +287,7 @@ size_t fan_apex(const std::vector<int>& face, const std::vector<Eigen::Vector3d>
 // adds nothing to the surface.
 std::vector<int> without_repeated_corners(const std::vector<int>& face) {
   std::vector<int> out;
+  out.reserve(face.size());
   for (size_t k = 0; k < face.size(); ++k)
     if (face[k] != face[(k + face.size() - 1) % face.size()]) out.push_back(face[k]);
   return out;

@@ -192,20 +192,31 @@ std::vector<int> nonmanifold_vertex_list(const std::vector<std::vector<int>>& fa
 
 std::vector<char> faces_to_flip_for_orientation(const std::vector<std::vector<int>>& faces) {
   const std::vector<HalfEdge> he = sorted_half_edges(faces);
-  // Neighbours across each two-face edge, and whether both use it the same
-  // way (then exactly one of them must flip).
-  std::vector<std::vector<std::pair<int, bool>>> across(faces.size());
-  for (size_t i = 0; i < he.size();) {
-    size_t j = i;
-    while (j < he.size() && he[j].lo == he[i].lo && he[j].hi == he[i].hi) ++j;
-    if (j - i > 2) return {};
-    if (j - i == 2) {
-      const bool same = he[i].forward == he[i + 1].forward;
-      across[he[i].face].emplace_back(he[i + 1].face, same);
-      across[he[i + 1].face].emplace_back(he[i].face, same);
+  // Calls f(face, neighbour, same) for both sides of each two-face edge, same
+  // telling whether both use it the same way (then exactly one of them must
+  // flip); false if an edge has more than two faces.
+  const auto each_pair = [&](auto&& f) {
+    for (size_t i = 0; i < he.size();) {
+      size_t j = i;
+      while (j < he.size() && he[j].lo == he[i].lo && he[j].hi == he[i].hi) ++j;
+      if (j - i > 2) return false;
+      if (j - i == 2) {
+        const bool same = he[i].forward == he[i + 1].forward;
+        f(he[i].face, he[i + 1].face, same);
+        f(he[i + 1].face, he[i].face, same);
+      }
+      i = j;
     }
-    i = j;
-  }
+    return true;
+  };
+  // Face f's neighbours are across[first[f]..first[f + 1]), in the order of
+  // the sorted half-edges.
+  std::vector<size_t> first(faces.size() + 1, 0);
+  if (!each_pair([&](int f, int, bool) { ++first[f + 1]; })) return {};
+  std::partial_sum(first.begin(), first.end(), first.begin());
+  std::vector<std::pair<int, bool>> across(first.back());
+  std::vector<size_t> fill(first.begin(), first.end() - 1);
+  each_pair([&](int f, int g, bool same) { across[fill[f]++] = {g, same}; });
   std::vector<char> flip(faces.size(), 0), seen(faces.size(), 0);
   for (size_t start = 0; start < faces.size(); ++start) {
     if (seen[start]) continue;
@@ -215,7 +226,8 @@ std::vector<char> faces_to_flip_for_orientation(const std::vector<std::vector<in
       const int f = stack.back();
       stack.pop_back();
       component.push_back(f);
-      for (const auto& [g, same] : across[f]) {
+      for (size_t k = first[f]; k < first[f + 1]; ++k) {
+        const auto [g, same] = across[k];
         const char want = static_cast<char>(flip[f] ^ same);
         if (!seen[g]) {
           seen[g] = 1;
