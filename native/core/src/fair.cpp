@@ -8,6 +8,8 @@
 
 #include <Eigen/Geometry>
 
+#include <tbb/parallel_for.h>
+
 #include "polypipe/errors.h"
 #include "quad_neighbourhood.h"
 
@@ -98,10 +100,13 @@ class Fairer {
   Fairer(const SurfaceQuery& surface, QuadMesh& mesh, const std::vector<char>& fixed, const FairingOptions& o)
       : surface_(surface), mesh_(mesh), fixed_(fixed), options_(o), quads_(quads_of_vertices(mesh)),
         samples_(mesh.V) {
-    for (Eigen::Index v = 0; v < mesh.V.rows(); ++v) {
-      face_.push_back(surface.closest_point(mesh.V.row(v).transpose()).face);
-      normal_.push_back(surface.face_normal(face_.back()));
-    }
+    face_.resize(mesh.V.rows());
+    normal_.resize(mesh.V.rows());
+    // Independent queries, each vertex's own slots: in parallel.
+    tbb::parallel_for(Eigen::Index{0}, mesh.V.rows(), [&](Eigen::Index v) {
+      face_[v] = surface.closest_point(mesh.V.row(v).transpose()).face;
+      normal_[v] = surface.face_normal(face_[v]);
+    });
   }
 
   void sweep(FairingResult& result) {

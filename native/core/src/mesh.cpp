@@ -6,10 +6,13 @@
 #include <climits>
 #include <cmath>
 #include <cstdlib>
+#include <exception>
 #include <fstream>
 #include <sstream>
 #include <string_view>
 #include <tuple>
+
+#include <tbb/parallel_invoke.h>
 
 #include <OpenMesh/Core/IO/MeshIO.hh>
 #include <OpenMesh/Core/Mesh/PolyMesh_ArrayKernelT.hh>
@@ -123,35 +126,60 @@ PolygonSoup parse_off_soup(const std::string& text, const std::string& name) {
                     " faces, but it has only " + std::to_string(lines.size() - next) +
                     " lines of data");
   PolygonSoup soup;
-  soup.vertices.reserve(static_cast<size_t>(nv));
-  for (long long v = 0; v < nv; ++v) {
-    const Line& line = lines[next++];
-    Fields f(line.text);
-    Eigen::Vector3d p;
-    if (!f.number(p.x()) || !f.number(p.y()) || !f.number(p.z()))
-      bad_line(name, line, "vertex " + std::to_string(v) + " needs three numbers");
-    soup.vertices.push_back(p);
-  }
-  soup.faces.reserve(static_cast<size_t>(nf));
-  for (long long k = 0; k < nf; ++k) {
-    const Line& line = lines[next++];
-    Fields f(line.text);
-    long long n = 0;
-    if (!f.integer(n) || n < 0) bad_line(name, line, "face " + std::to_string(k) + " needs a corner count");
-    std::vector<int> face;
-    face.reserve(std::min(static_cast<size_t>(n), line.text.size()));  // a corner takes two characters at least
-    for (long long c = 0; c < n; ++c) {
-      long long id = 0;
-      if (!f.integer(id))
-        bad_line(name, line, "face " + std::to_string(k) + " announces " + std::to_string(n) +
-                                 " corners but lists " + std::to_string(c));
-      if (id < 0 || id >= nv)
-        bad_line(name, line, "face " + std::to_string(k) + " uses vertex " + std::to_string(id) +
-                                 ", but there are only " + std::to_string(nv) + " vertices");
-      face.push_back(static_cast<int>(id));
+  // The vertex lines and the face lines are read side by side (a face's
+  // indices are checked against the header's count, not the vertices read);
+  // an error in the vertices is the first in the file, so it wins.
+  const auto read_vertices = [&, first = next] {
+    soup.vertices.reserve(static_cast<size_t>(nv));
+    for (long long v = 0; v < nv; ++v) {
+      const Line& line = lines[first + static_cast<size_t>(v)];
+      Fields f(line.text);
+      Eigen::Vector3d p;
+      if (!f.number(p.x()) || !f.number(p.y()) || !f.number(p.z()))
+        bad_line(name, line, "vertex " + std::to_string(v) + " needs three numbers");
+      soup.vertices.push_back(p);
     }
-    soup.faces.push_back(std::move(face));
-  }
+  };
+  const auto read_faces = [&, first = next + static_cast<size_t>(nv)] {
+    soup.faces.reserve(static_cast<size_t>(nf));
+    for (long long k = 0; k < nf; ++k) {
+      const Line& line = lines[first + static_cast<size_t>(k)];
+      Fields f(line.text);
+      long long n = 0;
+      if (!f.integer(n) || n < 0) bad_line(name, line, "face " + std::to_string(k) + " needs a corner count");
+      std::vector<int> face;
+      face.reserve(std::min(static_cast<size_t>(n), line.text.size()));  // a corner takes two characters at least
+      for (long long c = 0; c < n; ++c) {
+        long long id = 0;
+        if (!f.integer(id))
+          bad_line(name, line, "face " + std::to_string(k) + " announces " + std::to_string(n) +
+                                   " corners but lists " + std::to_string(c));
+        if (id < 0 || id >= nv)
+          bad_line(name, line, "face " + std::to_string(k) + " uses vertex " + std::to_string(id) +
+                                   ", but there are only " + std::to_string(nv) + " vertices");
+        face.push_back(static_cast<int>(id));
+      }
+      soup.faces.push_back(std::move(face));
+    }
+  };
+  std::exception_ptr vertex_error, face_error;
+  tbb::parallel_invoke(
+      [&] {
+        try {
+          read_vertices();
+        } catch (...) {
+          vertex_error = std::current_exception();
+        }
+      },
+      [&] {
+        try {
+          read_faces();
+        } catch (...) {
+          face_error = std::current_exception();
+        }
+      });
+  if (vertex_error) std::rethrow_exception(vertex_error);
+  if (face_error) std::rethrow_exception(face_error);
   return soup;
 }
 
