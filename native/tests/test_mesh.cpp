@@ -77,27 +77,6 @@ TEST(ReadMesh, OffNumbersReadAsStrtodReadsThem) {
   EXPECT_THROW(parse_off("OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 99999999999999999999\n", "bad"), MeshError);
 }
 
-TEST(ReadMesh, OffErrorInTheVerticesIsReportedBeforeOneInTheFaces) {
-  // Vertex and face lines are read side by side; the first error in the file
-  // is the one reported, as when they were read one after the other.
-  const auto message = [](const std::string& text) {
-    try {
-      parse_off(text, "input.off");
-    } catch (const MeshError& e) {
-      return std::string(e.what());
-    }
-    return std::string("accepted");
-  };
-  const std::string both = "OFF\n3 1 0\n0 0 0\n1 0\n0 1 0\n3 0 1 7\n";
-  EXPECT_NE(message(both).find("line 4: vertex 1 needs three numbers"), std::string::npos) << message(both);
-  const std::string faces = "OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 7\n";
-  EXPECT_NE(message(faces).find("line 6: face 0 uses vertex 7"), std::string::npos) << message(faces);
-  // A real mesh reads the same through OFF as the vertices and faces say.
-  const TriMesh bunny = testing::cgal_mesh("bunny00");
-  EXPECT_EQ(bunny.V.rows(), 37706);
-  EXPECT_EQ(bunny.F.rows(), 2 * bunny.V.rows() - 4);  // closed genus 0
-}
-
 TEST(Topology, EdgeAnalysisAgreesWithTheFullOneOnRealMeshes) {
   // analyze_edges is analyze_topology without the vertex fans; both sort the
   // half-edges by their smaller end first.

@@ -332,6 +332,10 @@ TEST(RobustMesh, EmptyAndTruncatedFilesAreNamed) {
                   "line 6: face 0 uses vertex 7, but there are only 3 vertices");
   EXPECT_MENTIONS(read_error("OFF\n3 1 0\n0 0 0\n1 zero 0\n0 1 0\n3 0 1 2\n"),
                   "line 4: vertex 1 needs three numbers");
+  // Vertex and face lines are read side by side: the first error in the file
+  // is still the one reported.
+  EXPECT_MENTIONS(read_error("OFF\n3 1 0\n0 0 0\n1 0\n0 1 0\n3 0 1 7\n"),
+                  "line 4: vertex 1 needs three numbers");
   EXPECT_MENTIONS(read_error("OFF BINARY\n"), "binary OFF");
   EXPECT_MENTIONS(refusal(TriMesh{}, "nothing"), "mesh 'nothing' is empty");
 }
