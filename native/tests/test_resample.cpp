@@ -1,5 +1,6 @@
 // Chords, segment counts and sampling of parameterized patches into one
 // welded quad mesh, on exact synthetic partitions.
+#include <cmath>
 #include <cstdio>
 #include <set>
 #include <vector>
@@ -184,7 +185,7 @@ TEST(ChordWidths, FallBackOnTheEdgeLengthsWhereNothingWasMeasured) {
 // A model 200 times the size of the others (CGAL's armadillo beside the man)
 // must not set the group's proportions: only shapes count, in the
 // reference's units.
-TEST(GroupChordWidths, AreScaleFreeGeometricMeansInTheReferencesUnits) {
+TEST(GroupChordWidths, AreScaleFreeQuadraticMeansInTheReferencesUnits) {
   Eigen::VectorXd small(3), big(3), other(3);
   small << 1, 2, 4;
   big = 200 * small;
@@ -192,9 +193,12 @@ TEST(GroupChordWidths, AreScaleFreeGeometricMeansInTheReferencesUnits) {
   const Eigen::VectorXd same = group_chord_widths({small, big}, 0);
   for (int e = 0; e < 3; ++e) EXPECT_NEAR(same[e], small[e], 1e-12);
   EXPECT_NEAR(group_chord_widths({small, big}, 1)[2], 800.0, 1e-9);
-  // Mirrored proportions meet in the middle: all chords equal, sqrt(1 * 4) wide.
+  // Mirrored proportions: the chords where either model is wide stay wider
+  // than the geometric mean (2) would make them, sqrt((1 + 16) / 2).
   const Eigen::VectorXd mixed = group_chord_widths({small, 100 * other}, 0);
-  for (int e = 0; e < 3; ++e) EXPECT_NEAR(mixed[e], 2.0, 1e-12);
+  EXPECT_NEAR(mixed[0], std::sqrt(8.5), 1e-12);
+  EXPECT_NEAR(mixed[1], 2.0, 1e-12);
+  EXPECT_NEAR(mixed[2], std::sqrt(8.5), 1e-12);
   EXPECT_THROW(group_chord_widths({small, Eigen::VectorXd::Ones(2)}, 0), Error);
   EXPECT_THROW(group_chord_widths({small, -small}, 0), Error);
   EXPECT_THROW(group_chord_widths({small}, 1), Error);

@@ -267,17 +267,17 @@ Eigen::VectorXd group_chord_widths(const std::vector<Eigen::VectorXd>& widths, i
     throw Error("group_chord_widths: reference " + std::to_string(reference) + " of " +
                 std::to_string(widths.size()) + " models");
   const Eigen::Index num_edges = widths[reference].size();
-  Eigen::VectorXd log_mean = Eigen::VectorXd::Zero(num_edges);
+  Eigen::VectorXd mean_square = Eigen::VectorXd::Zero(num_edges);
   for (const Eigen::VectorXd& w : widths) {
     if (w.size() != num_edges)
       throw Error("group_chord_widths: " + std::to_string(w.size()) + " widths, the reference has " +
                   std::to_string(num_edges));
     if (!(w.minCoeff() > 0) || !w.allFinite())
       throw Error("group_chord_widths: a chord width is not positive and finite");
-    log_mean += (w / w.mean()).array().log().matrix();
+    mean_square += (w / w.mean()).cwiseAbs2();
   }
-  log_mean /= static_cast<double>(widths.size());
-  return widths[reference].mean() * log_mean.array().exp().matrix();
+  mean_square /= static_cast<double>(widths.size());
+  return widths[reference].mean() * mean_square.cwiseSqrt();
 }
 
 Eigen::VectorXi chord_segment_counts(const RowMatrix4i& quad_edges, const Eigen::VectorXd& edge_lengths,

@@ -37,9 +37,11 @@ Eigen::VectorXd chord_widths(const RowMatrix4i& quad_edges, const PatchExtent& e
 
 // The widths a compatible group is sampled by: each model's chord widths
 // (#E, chord_widths) over their mean, so no model's units outweigh the
-// others' (CGAL's armadillo is 200 times the man's size), geometric mean over
+// others' (CGAL's armadillo is 200 times the man's size), quadratic mean over
 // the models, back in the reference's units (a target edge length means the
-// reference's).
+// reference's). Quadratic, not geometric: a chord that is wide on one model
+// only (the camel's legs, the bears' thighs) keeps more of its samples, which
+// at the same total lowered every quadruped's RMS distance (docs/fixtures.md).
 Eigen::VectorXd group_chord_widths(const std::vector<Eigen::VectorXd>& widths, int reference);
 
 // Segments per edge (equal along a chord) from edge lengths (#E; for a group
