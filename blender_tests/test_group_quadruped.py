@@ -36,15 +36,18 @@ ISSUE_BOUNDS = {"hausdorff": 0.01, "rms": 0.001, "inverted": 0}
 # pass had opened folds of the half-way blends by folding the models themselves; since no move may invert
 # more of a model's own quads (2026-12-14): camel 3.92 % / 1 inverted, cow 8.83 % / 0, diplodocus 6.37 % / 5,
 # triceratops 2.88 % / 0, bear 4.37 % / 2, bear_bis 2.57 % / 12 (the cow's and bear's Hausdorff rose,
-# not yet explained; docs/quadrangulation.md).  Asserted:
-# the larger of the two plus about 10-20 %, so a regression shows; the issue's bounds (ISSUE_BOUNDS) are not met yet.
+# not yet explained; docs/quadrangulation.md).  With the cow's and the diplodocus' spine joints half way
+# between hip and chest and the group's chord widths a quadratic mean (branch gfid, 1998 quads): camel
+# 3.67 % / 0.303 % / 1, cow 5.18 % / 0.329 % / 0, diplodocus 5.14 % / 0.521 % / 9, triceratops 3.32 % /
+# 0.196 % / 0, bear 2.69 % / 0.301 % / 1, bear_bis 2.22 % / 0.251 % / 11.  Asserted: these plus about
+# 10-20 %, so a regression shows; the issue's bounds (ISSUE_BOUNDS) are not met yet.
 MEASURED = {
-    "camel": {"hausdorff": 0.05, "rms": 0.004},
-    "cow": {"hausdorff": 0.10, "rms": 0.0056},
-    "diplodocus": {"hausdorff": 0.075, "rms": 0.0092},
-    "triceratops": {"hausdorff": 0.035, "rms": 0.0023},
-    "bear": {"hausdorff": 0.05, "rms": 0.0038},
-    "bear_bis": {"hausdorff": 0.033, "rms": 0.0031},
+    "camel": {"hausdorff": 0.042, "rms": 0.0035},
+    "cow": {"hausdorff": 0.06, "rms": 0.0038},
+    "diplodocus": {"hausdorff": 0.06, "rms": 0.006},
+    "triceratops": {"hausdorff": 0.038, "rms": 0.0023},
+    "bear": {"hausdorff": 0.031, "rms": 0.0035},
+    "bear_bis": {"hausdorff": 0.026, "rms": 0.0029},
 }
 MAX_INVERTED_FRACTION = 0.01  # measured up to 12 of 1950 (0.6 %; 40 before the group pass kept each model's own)
 
