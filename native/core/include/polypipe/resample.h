@@ -40,8 +40,8 @@ Eigen::VectorXd chord_widths(const RowMatrix4i& quad_edges, const PatchExtent& e
 // others' (CGAL's armadillo is 200 times the man's size), quadratic mean over
 // the models, back in the reference's units (a target edge length means the
 // reference's). Quadratic, not geometric: a chord that is wide on one model
-// only (the camel's legs, the bears' thighs) keeps more of its samples, which
-// at the same total lowered every quadruped's RMS distance (docs/fixtures.md).
+// only (the camel's legs, the bears' thighs) keeps more of its samples; at the
+// same total the quadruped group's summed RMS distance went down (docs/fixtures.md).
 Eigen::VectorXd group_chord_widths(const std::vector<Eigen::VectorXd>& widths, int reference);
 
 // Segments per edge (equal along a chord) from edge lengths (#E; for a group
