@@ -8,6 +8,7 @@
 #include <initializer_list>
 #include <limits>
 #include <string>
+#include <unordered_map>
 #include <utility>
 
 #include <Eigen/Geometry>
@@ -48,6 +49,7 @@ struct Score {
   int own_inverted = 0;
   int turned_over = 0;  // facing against the surface (Untangler::turned_over)
   double shortfall = 0.0;
+  int worst_quad = -1;  // where the worst is in the list scored (Untangler::score)
 };
 
 // A move must not invert more quads nor lower the worst one, and must raise
@@ -85,12 +87,15 @@ class Untangler {
 
   // Scaled Jacobian of quad q (what metrics.h counts): the worst of the
   // mesh's and its blends'; the mesh's own in `own` if given.
-  double quality(int q, double* own = nullptr) const {
+  // Past the mesh's own, the blends stop as soon as one falls below `floor`
+  // (the answer is then that one's, below `floor` too).
+  double quality(int q, double* own = nullptr, double floor = -std::numeric_limits<double>::infinity()) const {
     std::array<Eigen::Vector3d, 4> p, blend;
     for (int k = 0; k < 4; ++k) p[k] = mesh_.V.row(mesh_.Q(q, k)).transpose();
     double worst = quad_min_scaled_jacobian(p);
     if (own) *own = worst;
     for (const RowMatrix3d& other : blend_with_) {
+      if (worst < floor) break;
       for (int k = 0; k < 4; ++k) blend[k] = 0.5 * (p[k] + other.row(mesh_.Q(q, k)).transpose());
       worst = std::min(worst, quad_min_scaled_jacobian(blend));
     }
@@ -299,7 +304,7 @@ class Untangler {
       }
     const Score before = score(quads);
     const std::vector<std::pair<int, int>> quad_edges = edges_of(quads);
-    const double gap = deviation(quads, quad_edges);
+    const double gap = deviation(quads, quad_edges, std::numeric_limits<double>::infinity(), true);
     double edge = 0;
     for (int v : inside) edge += detail::mean_edge_length(mesh_, v, quads_[v]) / inside.size();
     std::vector<SurfacePoint> saved(n);
@@ -327,7 +332,8 @@ class Untangler {
                        ((after.inverted < before.inverted && after.turned_over <= before.turned_over) ||
                         (after.turned_over < before.turned_over && after.inverted <= before.inverted));
     if (corners_near && fewer && after.worst >= before.worst &&
-        deviation(quads, quad_edges) <= std::max(gap, kRegionGap * options_.surface_gap * edge))
+        deviation(quads, quad_edges, std::numeric_limits<double>::infinity(), true) <=
+            std::max(gap, kRegionGap * options_.surface_gap * edge))
       return moves;
     ++clock_;
     for (size_t i = 0; i < n; ++i) {
@@ -347,18 +353,40 @@ class Untangler {
     return quads;
   }
 
-  // The score of `quads`; without `facing`, turned_over is left at 0.
-  Score score(const std::vector<int>& quads, bool facing = true) const {
+  // The score of `quads`; with a `rival`, as soon as it is clear that it is
+  // not better() than that (a quad below the rival's worst, or more inverted
+  // in all or in the mesh), a score that is not, and the turned-over quads,
+  // which cost the most to count, only if it is better but for them. A trial
+  // point is mostly worse, and the quality of the quads (each with its
+  // blends) was half of the group pass's time: the quad worst at the last
+  // full score (its `worst_quad`) is asked first. The full score is summed in
+  // list order, so it is the same whatever the order asked.
+  Score score(const std::vector<int>& quads, const Score* rival = nullptr) const {
     Score s;
-    for (int q : quads) {
+    const double floor = rival ? rival->worst : -std::numeric_limits<double>::infinity();
+    const size_t n = quads.size();
+    const size_t first =
+        rival && rival->worst_quad >= 0 && static_cast<size_t>(rival->worst_quad) < n ? rival->worst_quad : 0;
+    quality_.resize(n);
+    for (size_t i = 0; i < n; ++i) {
+      const size_t at = i == 0 ? first : (i <= first ? i - 1 : i);
       double own = 0;
-      const double j = quality(q, &own);
-      s.worst = std::min(s.worst, j);
+      const double j = quality(quads[at], &own, floor);
+      quality_[at] = j;
       s.inverted += j < 0;
       s.own_inverted += own < 0;
-      if (facing) s.turned_over += turned_over(q);
+      if (rival && (j < floor || s.inverted > rival->inverted || s.own_inverted > rival->own_inverted)) {
+        s.worst = std::min(j, floor);
+        return s;
+      }
+    }
+    for (size_t i = 0; i < n; ++i) {
+      const double j = quality_[i];
+      if (j < s.worst) s.worst = j, s.worst_quad = static_cast<int>(i);
       s.shortfall += std::max(0.0, options_.target - j);
     }
+    if (!rival || better_but_facing(s, *rival))
+      for (int q : quads) s.turned_over += turned_over(q);
     return s;
   }
 
@@ -440,22 +468,43 @@ class Untangler {
 
   // How far `quads` pass from the surface: the largest distance of a quad's
   // centre or the midpoint of one of `edges` (of those quads) to its closest
-  // surface point; as soon as one passes `limit`, that one's.
+  // surface point; as soon as one passes `limit`, that one's. With
+  // `accepted` (the vertices are where the last accepted moves put them, not
+  // at trial points) each distance is remembered until one of its vertices
+  // moves: every search starts by measuring its whole neighbourhood, which
+  // the searches of the quads round it measured already.
   double deviation(const std::vector<int>& quads, const std::vector<std::pair<int, int>>& edges,
-                   double limit = std::numeric_limits<double>::infinity()) const {
+                   double limit = std::numeric_limits<double>::infinity(), bool accepted = false) const {
     double worst = 0;
     for (const auto& [a, b] : edges) {
-      worst = std::max(worst, closest_near(0.5 * (mesh_.V.row(a) + mesh_.V.row(b)).transpose(), {a, b}).distance);
+      const auto measure = [&] {
+        return closest_near(0.5 * (mesh_.V.row(a) + mesh_.V.row(b)).transpose(), {a, b}).distance;
+      };
+      worst = std::max(worst, accepted ? remembered(static_cast<long long>(a) * mesh_.V.rows() + b, {a, b}, measure)
+                                       : measure());
       if (worst > limit) return worst;
     }
     for (int q : quads) {
-      Eigen::Vector3d centre = Eigen::Vector3d::Zero();
-      for (int k = 0; k < 4; ++k) centre += mesh_.V.row(mesh_.Q(q, k)).transpose() / 4;
       const Eigen::Vector4i c = mesh_.Q.row(q).transpose();
-      worst = std::max(worst, closest_near(centre, {c[0], c[1], c[2], c[3]}).distance);
+      const auto measure = [&] {
+        Eigen::Vector3d centre = Eigen::Vector3d::Zero();
+        for (int k = 0; k < 4; ++k) centre += mesh_.V.row(c[k]).transpose() / 4;
+        return closest_near(centre, {c[0], c[1], c[2], c[3]}).distance;
+      };
+      worst = std::max(worst, accepted ? remembered(-1 - q, {c[0], c[1], c[2], c[3]}, measure) : measure());
       if (worst > limit) return worst;
     }
     return worst;
+  }
+
+  // The distance under `key` (an edge's or a quad's) if none of `vertices`
+  // has moved since it was measured, else measure() again.
+  template <class Measure>
+  double remembered(long long key, std::initializer_list<int> vertices, const Measure& measure) const {
+    auto [it, fresh] = distance_.try_emplace(key);
+    if (fresh || std::any_of(vertices.begin(), vertices.end(), [&](int v) { return moved_at_[v] > it->second.second; }))
+      it->second = {measure(), clock_};
+    return it->second.first;
   }
 
   // Mean of v's edge neighbours: where smoothing would put it. Over a fold
@@ -506,15 +555,14 @@ class Untangler {
     // Fidelity: the quads may not pass further from the surface than they
     // did, or than a small fraction of an edge. The midpoints of the edges
     // between unmoved vertices stay within that, so they are not asked again.
-    const double allowed = std::max(deviation(quads, edges_of(quads)), options_.surface_gap * edge);
+    const double allowed =
+        std::max(deviation(quads, edges_of(quads), std::numeric_limits<double>::infinity(), true),
+                 options_.surface_gap * edge);
     const std::vector<std::pair<int, int>> moved_edges = edges_of(quads, vertices);
     Score best;
     const auto try_positions = [&] {
       place(trial);
-      // The turned-over quads are counted only for a trial better otherwise.
-      Score s = score(quads, false);
-      if (!better_but_facing(s, best)) return;
-      for (int q : quads) s.turned_over += turned_over(q);
+      const Score s = score(quads, &best);
       if (better(s, best, trade_) && near_anchors(vertices) && deviation(quads, moved_edges, allowed) <= allowed) {
         best = s;
         best_positions = trial;
@@ -592,6 +640,9 @@ class Untangler {
   mutable std::vector<Remembered> remembered_ = std::vector<Remembered>(size_t{1} << kRememberedBits);
   std::vector<int> face_;             // #V  face_of(v) where v stood at face_at_ (-1: not asked yet)
   RowMatrix3d face_at_;               // #V
+  // deviation()'s distances by edge (a * #V + b) and quad (-1 - q), with the clock_ when measured
+  mutable std::unordered_map<long long, std::pair<double, long>> distance_;
+  mutable std::vector<double> quality_;  // score()'s per quad, kept to save allocations
 };
 
 // Quads below the target, the worst quality over all quads and the quads
