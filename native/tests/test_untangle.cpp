@@ -4,6 +4,8 @@
 #include <string>
 #include <vector>
 
+#include <Eigen/Geometry>
+
 #include "polypipe/errors.h"
 #include "polypipe/metrics.h"
 #include "polypipe/pipeline.h"
@@ -114,6 +116,81 @@ TEST(Untangle, CompatibleGroupOpensTheBlendNotByFoldingAModel) {
   EXPECT_EQ(inverted(b.V), 0);
   EXPECT_EQ(inverted(0.5 * (a.quads.V + b.V)), 0);
   expect_moved_within_plane(a, start);
+}
+
+// Two humanoids, faired only: the group pass on real surfaces opens quads of
+// their half-way blend without inverting more of either model's own, keeps
+// the moved vertices on their own surfaces and takes no quad further off it
+// than the quads were or than the guards allow (the searches remember the
+// surface distances about each vertex until one of its vertices moves).
+TEST(Untangle, CompatibleHumanoidsOpenTheBlendOnTheirSurfaces) {
+  std::vector<ModelInput> models;
+  for (const std::string name : {"armadillo", "homer"})
+    models.push_back(testing::fixture_model(name, "humanoid/" + name + ".json"));
+  QuadrangulateOptions options;
+  options.resample.target_quads = 2000;
+  options.parameterize.smoothing_iterations = 5;
+  options.untangle.iterations = 0;  // the group pass runs below
+  options.compute_metrics = false;
+  std::vector<QuadrangulationResult> results = quadrangulate_compatible(models, 1, options);
+  std::vector<const SurfaceQuery*> surfaces;
+  std::vector<QuadMesh*> meshes;
+  for (QuadrangulationResult& r : results) {
+    surfaces.push_back(r.polypipe.surface.get());
+    meshes.push_back(&r.quads.mesh);
+  }
+  std::vector<char> fixed(meshes[1]->V.rows(), 0);
+  std::fill_n(fixed.begin(), results[1].partition.corner_vertex.size(), 1);
+  const auto inverted = [&](const RowMatrix3d& V) {
+    QuadMesh m = *meshes[1];
+    m.V = V;
+    return quad_quality(m).inverted_quads;
+  };
+  const auto onto_reference = [&](const RowMatrix3d& V) {
+    const Eigen::Matrix4d M = Eigen::umeyama(V.transpose(), meshes[1]->V.transpose(), true);
+    return RowMatrix3d((V * M.topLeftCorner<3, 3>().transpose()).rowwise() + M.topRightCorner<3, 1>().transpose());
+  };
+  const auto blend_inverted = [&] {
+    return inverted(0.5 * (onto_reference(meshes[0]->V) + onto_reference(meshes[1]->V)));
+  };
+  // Farthest quad centre or edge midpoint from the surface, and the longest edge.
+  const auto off_surface = [&](size_t i) {
+    const QuadMesh& m = *meshes[i];
+    double far = 0, longest = 0;
+    for (Eigen::Index q = 0; q < m.Q.rows(); ++q) {
+      Eigen::Vector3d centre = Eigen::Vector3d::Zero();
+      for (int k = 0; k < 4; ++k) {
+        const Eigen::Vector3d a = m.V.row(m.Q(q, k)).transpose(), b = m.V.row(m.Q(q, (k + 1) % 4)).transpose();
+        centre += a / 4;
+        longest = std::max(longest, (b - a).norm());
+        far = std::max(far, surfaces[i]->closest_point(0.5 * (a + b)).distance);
+      }
+      far = std::max(far, surfaces[i]->closest_point(centre).distance);
+    }
+    return std::make_pair(far, longest);
+  };
+  const std::vector<int> own_before = {inverted(meshes[0]->V), inverted(meshes[1]->V)};
+  const int blend_before = blend_inverted();
+  ASSERT_GT(blend_before, 0);  // else this test no longer tests anything
+  const std::vector<std::pair<double, double>> gap_before = {off_surface(0), off_surface(1)};
+  const std::vector<RowMatrix3d> faired = {meshes[0]->V, meshes[1]->V};
+
+  const UntangleOptions o;
+  const std::vector<UntangleResult> u = untangle_compatible(surfaces, meshes, 1, fixed, o);
+  ASSERT_EQ(u.size(), 2u);
+  EXPECT_LT(blend_inverted(), blend_before);
+  for (size_t i = 0; i < 2; ++i) {
+    SCOPED_TRACE(results[i].polypipe.model);
+    EXPECT_GT(u[i].moves, 0);
+    EXPECT_GE(u[i].worst_after, u[i].worst_before);
+    EXPECT_LE(inverted(meshes[i]->V), own_before[i]);
+    const auto [far, longest] = off_surface(i);
+    EXPECT_LE(far, std::max(gap_before[i].first, 2 * o.surface_gap * std::max(longest, gap_before[i].second)));
+    const double diagonal = bounding_box_diagonal(models[i].mesh.V);
+    for (Eigen::Index v = 0; v < faired[i].rows(); ++v)
+      if (faired[i].row(v) != meshes[i]->V.row(v))
+        EXPECT_LT(surfaces[i]->closest_point(meshes[i]->V.row(v).transpose()).distance, 1e-9 * diagonal) << v;
+  }
 }
 
 TEST(Untangle, RejectsBadArguments) {
