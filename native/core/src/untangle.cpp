@@ -476,7 +476,8 @@ class Untangler {
   double deviation(const std::vector<int>& quads, const std::vector<std::pair<int, int>>& edges,
                    double limit = std::numeric_limits<double>::infinity(), bool accepted = false) const {
     double worst = 0;
-    for (const auto& [a, b] : edges) {
+    for (const auto& edge : edges) {
+      const int a = edge.first, b = edge.second;  // not a structured binding: lambdas capture it only from C++20
       const auto measure = [&] {
         return closest_near(0.5 * (mesh_.V.row(a) + mesh_.V.row(b)).transpose(), {a, b}).distance;
       };
@@ -501,10 +502,11 @@ class Untangler {
   // has moved since it was measured, else measure() again.
   template <class Measure>
   double remembered(long long key, std::initializer_list<int> vertices, const Measure& measure) const {
-    auto [it, fresh] = distance_.try_emplace(key);
-    if (fresh || std::any_of(vertices.begin(), vertices.end(), [&](int v) { return moved_at_[v] > it->second.second; }))
-      it->second = {measure(), clock_};
-    return it->second.first;
+    const auto inserted = distance_.try_emplace(key);
+    auto& entry = inserted.first->second;
+    if (inserted.second || std::any_of(vertices.begin(), vertices.end(), [&](int v) { return moved_at_[v] > entry.second; }))
+      entry = {measure(), clock_};
+    return entry.first;
   }
 
   // Mean of v's edge neighbours: where smoothing would put it. Over a fold
