@@ -555,8 +555,7 @@ void validate_mesh_values(const TriMesh& mesh, const std::string& model) {
                         " but there are " + std::to_string(mesh.V.rows()) + " vertices");
 }
 
-int validate_input_mesh(const TriMesh& mesh, const std::string& model) {
-  validate_mesh_values(mesh, model);
+int validate_mesh_topology(const TriMesh& mesh, const std::string& model) {
   const std::string who = "mesh '" + model + "'";
   const TopologyReport t = analyze_topology(mesh.F, static_cast<int>(mesh.V.rows()));
   std::vector<std::string> problems = surface_problems(mesh, t);
@@ -569,6 +568,11 @@ int validate_input_mesh(const TriMesh& mesh, const std::string& model) {
     throw MeshError(msg);
   }
   return t.genus();
+}
+
+int validate_input_mesh(const TriMesh& mesh, const std::string& model) {
+  validate_mesh_values(mesh, model);
+  return validate_mesh_topology(mesh, model);
 }
 
 }  // namespace polypipe

@@ -446,7 +446,7 @@ PreparedModel prepare(const ModelInput& model, const PolyPipeOptions& options,
   tbb::parallel_invoke(
       [&] {
         const auto start = Clock::now();
-        p.genus = validate_input_mesh(model.mesh, model.name);
+        p.genus = validate_mesh_topology(model.mesh, model.name);
         validate_seconds = seconds_since(start);
       },
       [&] {

@@ -79,5 +79,8 @@ int validate_input_mesh(const TriMesh& mesh, const std::string& model);
 // indices): what a SurfaceQuery needs, so the index can be built while the
 // rest of the checks run.
 void validate_mesh_values(const TriMesh& mesh, const std::string& model);
+// The rest of the checks, on a mesh that passed validate_mesh_values.
+// Returns the genus.
+int validate_mesh_topology(const TriMesh& mesh, const std::string& model);
 
 }  // namespace polypipe
