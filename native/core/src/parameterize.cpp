@@ -338,12 +338,11 @@ class WeightedMapSolver {
   klu_numeric* numeric_ = nullptr;
 };
 
-// L2 stretch of each triangle of the patch and of the patch as a whole.
-StretchResult patch_stretch(const SurfacePartition& partition, const PatchDisk& disk,
-                            const RowMatrix2d& uv) {
+// The patch's 3D points, by local id.
+RowMatrix3d patch_points(const SurfacePartition& partition, const PatchDisk& disk) {
   RowMatrix3d V3(static_cast<Eigen::Index>(disk.vertices.size()), 3);
   for (size_t i = 0; i < disk.vertices.size(); ++i) V3.row(i) = partition.mesh.V.row(disk.vertices[i]);
-  return parameterization_stretch(V3, uv, disk.F);
+  return V3;
 }
 
 // Yoshizawa, Belyaev, Seidel 2004, "A fast and simple stretch-minimizing mesh
@@ -351,14 +350,22 @@ StretchResult patch_stretch(const SurfacePartition& partition, const PatchDisk& 
 // weighted L2 stretch and solve again. Weights stay positive, so every
 // iterate is one-to-one; it pulls uv area towards protrusions (fingers,
 // ears) that mean-value maps crowd into a corner. Keeps the best iterate.
+// The patch's points and its triangles' 3D areas are the same every round,
+// so they are made once.
 RowMatrix2d stretch_minimizing_map(const SurfacePartition& partition, int q, const PatchDisk& disk,
                                    int iterations) {
   const auto weights = mean_value_weights(partition, disk);
   WeightedMapSolver solver(q, disk, weights);
+  const RowMatrix3d V3 = patch_points(partition, disk);
+  Eigen::VectorXd area3(disk.F.rows());
+  for (Eigen::Index t = 0; t < disk.F.rows(); ++t) {
+    const Eigen::Vector3d a = V3.row(disk.F(t, 0)), b = V3.row(disk.F(t, 1)), c = V3.row(disk.F(t, 2));
+    area3[t] = 0.5 * (b - a).cross(c - a).norm();
+  }
   const Eigen::Index n = static_cast<Eigen::Index>(disk.vertices.size());
   Eigen::VectorXd divisor = Eigen::VectorXd::Ones(n);
   RowMatrix2d best = solver.solve(divisor);
-  StretchResult best_stretch = patch_stretch(partition, disk, best);
+  StretchResult best_stretch = parameterization_stretch(V3, best, disk.F);
   RowMatrix2d uv = best;
   StretchResult stretch = best_stretch;
   for (int it = 0; it < iterations; ++it) {
@@ -366,20 +373,16 @@ RowMatrix2d stretch_minimizing_map(const SurfacePartition& partition, int q, con
     for (Eigen::Index t = 0; t < disk.F.rows(); ++t) {
       const double l2 = stretch.per_face[t];
       if (!std::isfinite(l2)) continue;
-      const Eigen::Vector3d a = partition.mesh.V.row(disk.vertices[disk.F(t, 0)]);
-      const Eigen::Vector3d b = partition.mesh.V.row(disk.vertices[disk.F(t, 1)]);
-      const Eigen::Vector3d c = partition.mesh.V.row(disk.vertices[disk.F(t, 2)]);
-      const double a3 = 0.5 * (b - a).cross(c - a).norm();
       for (int k = 0; k < 3; ++k) {
-        sum[disk.F(t, k)] += a3 * l2 * l2;
-        area[disk.F(t, k)] += a3;
+        sum[disk.F(t, k)] += area3[t] * l2 * l2;
+        area[disk.F(t, k)] += area3[t];
       }
     }
     for (Eigen::Index v = 0; v < n; ++v)
       if (area[v] > 0 && sum[v] > 0) divisor[v] *= std::sqrt(sum[v] / area[v]);
     divisor /= divisor.maxCoeff();  // only ratios matter; keep numbers tame
     uv = solver.solve(divisor);
-    stretch = patch_stretch(partition, disk, uv);
+    stretch = parameterization_stretch(V3, uv, disk.F);
     if (stretch.flipped == 0 && stretch.degenerate == 0 &&
         stretch.l2_normalized < best_stretch.l2_normalized) {
       best = uv;
