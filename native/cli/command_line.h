@@ -11,6 +11,7 @@
 #include <type_traits>
 
 #if defined(__linux__) && defined(__GLIBC__)
+#include <sys/auxv.h>
 #include <unistd.h>
 #endif
 
@@ -37,12 +38,14 @@ Number number_of(const std::string& option, const std::string& text) {
 // the tunable is set already. Where THP is `madvise` only, a run otherwise
 // takes its memory 4 kB at a time, each page a fault (about 10 us in a VM):
 // bunny00 to 10,000 quads, a fresh process, 18,300 -> 6,200 page faults and
-// about 0.2 s less CPU. The outputs are the same (only where memory comes
+// 0.1-0.2 s less CPU. The outputs are the same (only where memory comes
 // from changes). Any glibc.malloc.hugetlb setting is left alone (=0 keeps the
 // run in this process), and so is a run under valgrind, which cannot follow
-// the exec. Where exec fails the program just runs on.
+// the exec, and a set-user-ID one (glibc drops the variable there, so it
+// would start again and again). Where exec fails the program just runs on.
 inline void restart_with_huge_pages(char** argv) {
 #if defined(__linux__) && defined(__GLIBC__)
+  if (getauxval(AT_SECURE)) return;
   const char* tunables = std::getenv("GLIBC_TUNABLES");
   if (tunables && std::strstr(tunables, "glibc.malloc.hugetlb")) return;
   const char* preload = std::getenv("LD_PRELOAD");
