@@ -1,6 +1,8 @@
 #!/usr/bin/env bash
 # Extracts the third-party test meshes (CGAL data set, Debian package
-# libcgal-demo) into data/meshes/. Idempotent; needs no network.
+# libcgal-demo) into data/meshes/ and converts two humanoids of Debian's
+# assimp-testmodels to OFF there (scripts/convert_assimp_models.py).
+# Idempotent; needs no network.
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 ARCHIVE=/usr/share/doc/libcgal-dev/data.tar.gz
@@ -25,4 +27,5 @@ for m in man armadillo homer bunny00 camel cow bull diplodocus triceratops \
     exit 1
   fi
 done
+/usr/bin/python3 "$ROOT/scripts/convert_assimp_models.py" "$DEST"
 echo "extract_test_data.sh: $(ls "$DEST"/*.off | wc -l) meshes in $DEST"

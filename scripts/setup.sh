@@ -16,7 +16,7 @@ PACKAGES=(
   blender python3-dev python3-numpy
   libeigen3-dev libopenmesh-dev libcgal-dev libcgal-demo libtbb-dev nlohmann-json3-dev libsuitesparse-dev libmetis-dev
   pybind11-dev libgtest-dev libgmock-dev libbenchmark-dev
-  assimp-testmodels zip xvfb xauth
+  assimp-testmodels assimp-utils zip xvfb xauth
   clang libclang-rt-14-dev
 )
 
