@@ -1,13 +1,15 @@
 """Shared helpers of the Blender tests (not a test module).
 
-Test data: meshes come from Debian's libcgal-demo/libcgal-dev data (``data/meshes/`` after
-``scripts/extract_test_data.sh``; if that folder lacks a file it is extracted from
-``/usr/share/doc/libcgal-dev/data.tar.gz`` into a temporary cache), skeletons from ``data/skeletons/*.json``.
+Test data: meshes come from Debian's libcgal-demo/libcgal-dev data and two humanoids of its assimp-testmodels
+(``data/meshes/`` after ``scripts/extract_test_data.sh``; if that folder lacks a file it is extracted from
+``/usr/share/doc/libcgal-dev/data.tar.gz`` or converted by ``scripts/convert_assimp_models.py`` into a temporary
+cache), skeletons from ``data/skeletons/*.json``.
 """
 
 import glob
 import json
 import os
+import subprocess
 import tarfile
 import tempfile
 import unittest
@@ -153,14 +155,31 @@ def _cache():
     return _cache_dir
 
 
+def _assimp_conversions():
+    """scripts/convert_assimp_models.py (the humanoids converted from Debian's assimp-testmodels)."""
+    import importlib.util
+    spec = importlib.util.spec_from_file_location("convert_assimp_models",
+                                                  os.path.join(ROOT, "scripts", "convert_assimp_models.py"))
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
 def mesh_path(name):
-    """Path of a CGAL sample mesh (e.g. "ellipsoid.off"), or None if it cannot be found."""
+    """Path of a CGAL sample mesh (e.g. "ellipsoid.off") or of a mesh that scripts/convert_assimp_models.py
+    makes (e.g. "makehuman.off"), or None if it cannot be found."""
     p = os.path.join(MESH_DIR, name)
     if os.path.isfile(p):
         return p
     cached = os.path.join(_cache(), name)
     if os.path.isfile(cached):
         return cached
+    convert = _assimp_conversions()
+    if name in convert.CONVERSIONS:
+        try:
+            return convert.convert(name, _cache())
+        except (OSError, subprocess.CalledProcessError):
+            return None  # assimp-testmodels or assimp-utils missing
     for tb in CGAL_TARBALLS:
         if not os.path.isfile(tb):
             continue
@@ -227,7 +246,8 @@ def skeleton_fixtures():
     return out
 
 
-# First one with enough models wins. The humanoids come first (test_group.py); the quadrupeds (six of
+# First one with enough models wins. The humanoids come first (test_group.py; five of them, two converted
+# from assimp-testmodels, docs/fixtures.md, "Humanoid group"); the quadrupeds (six of
 # them, without the bull) have their own test, test_group_quadruped.py (docs/fixtures.md, "Quadruped group").
 GROUP_FOLDERS = ("humanoid", "quadruped")
 

@@ -1,4 +1,5 @@
-"""Quadrangulate Group on real CGAL models of one kind (the humanoid group man/armadillo/homer; the
+"""Quadrangulate Group on real models of one kind (the humanoid group armadillo/homer/irrlicht_human/
+makehuman/man, reference homer; the
 quadrupeds have test_group_quadruped.py): identical face arrays, one shape key per
 model on the morph object, each key at 1 reproducing its model's quad mesh, the morph at 0.5 with
 no inverted quad, the keyframed sequence, skin weights transferred from the reference (Blender's automatic

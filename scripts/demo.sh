@@ -11,7 +11,7 @@
 #     viewport and saves DIR/<model>_polypipe.blend;
 #  3. unless --no-render: scripts/render_views.py renders DIR/<model>_polypipe_{front,side,back}.png;
 #  4. unless --no-morph: background Blender with scripts/demo_group.py: a compatible group of real models
-#     (the humanoid group man, armadillo, homer) quadrangulated with identical faces into a rigged morph object with a keyframed
+#     (the humanoid group man, armadillo, homer, makehuman, irrlicht_human) quadrangulated with identical faces into a rigged morph object with a keyframed
 #     sequence, saved as DIR/<group>_morph.blend; unless --no-render, scripts/render_group.py renders
 #     DIR/<group>_morph_{skeleton,polypipe,quads,morph}.png and scripts/render_alignment.py moves a
 #     poly-pipe vertex of every model onto the tip of its nose, runs the group again and renders

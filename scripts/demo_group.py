@@ -18,7 +18,7 @@ through the scripting API (``polypipe_blender.scripting``) on an empty scene:
    and quads under the morph object (which its armature binds in place), and saves
    ``OUT/<group>_morph.blend``, printing ``wrote <absolute path>``.
 
-Default group: data/skeletons/humanoid (man, armadillo, homer; see DEFAULT_GROUP).  Exit code 0 on success, 1 on failure (``demo_group.py: error: ...``).
+Default group: data/skeletons/humanoid (man, armadillo, homer, makehuman, irrlicht_human; see DEFAULT_GROUP).  Exit code 0 on success, 1 on failure (``demo_group.py: error: ...``).
 """
 
 import argparse
@@ -37,8 +37,9 @@ PREFIX = "demo_group.py: "
 # (docs/fixtures.md, "Quadruped group"); --group data/skeletons/quadruped runs those five.
 DEFAULT_GROUP = os.path.join(ROOT, "data", "skeletons", "humanoid")
 FRAMES_PER_MODEL = 24
-# else the first model; quadrupeds need the triceratops (docs/fixtures.md, "Quadruped group")
-DEFAULT_REFERENCE = {"humanoid": "man", "quadruped": "triceratops"}
+# else the first model; quadrupeds need the triceratops, humanoids the homer: irrlicht_human's surface
+# does not fit the man's structure (docs/fixtures.md, "Quadruped group", "Humanoid group")
+DEFAULT_REFERENCE = {"humanoid": "homer", "quadruped": "triceratops"}
 
 
 def _argv():
@@ -50,7 +51,7 @@ def parse_args(argv):
     p.add_argument("--out", required=True, help="output folder")
     p.add_argument("--group", default="", help="folder of skeleton JSON files (default: %s)" % DEFAULT_GROUP)
     p.add_argument("--meshes", default=os.path.join(ROOT, "data", "meshes"), help="folder of the meshes")
-    p.add_argument("--reference", default="", help="reference model name (default: man for the humanoid "
+    p.add_argument("--reference", default="", help="reference model name (default: homer for the humanoid "
                    "group, else the first)")
     p.add_argument("--quads", type=int, default=4000, help="target quads per model")
     p.add_argument("--zip", default=os.path.join(ROOT, "build", "polypipe_blender.zip"),

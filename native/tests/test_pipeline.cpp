@@ -141,6 +141,46 @@ INSTANTIATE_TEST_SUITE_P(
         ThinPartsCase{"armadillo", 9000, 0.01, 0.001, 1, 11}),
     [](const ::testing::TestParamInfo<ThinPartsCase>& info) { return std::string(info.param.model); });
 
+// The humanoids that scripts/convert_assimp_models.py makes from Debian's
+// assimp-testmodels (docs/fixtures.md, "Humanoid group"), each alone with its
+// group skeleton: within the single-model bounds (Hausdorff 1 %, RMS 0.1 %, no
+// inverted quad) at 8000 quads. Measured: makehuman 0.891 %, 0.051 %, 6
+// turned over (toes and fingers); irrlicht_human 0.388 %, 0.029 %, 1.
+struct AssimpHumanoidCase {
+  const char* model;
+  int max_turned_over;  // as measured
+};
+
+class QuadrangulateAssimpHumanoid : public ::testing::TestWithParam<AssimpHumanoidCase> {};
+
+TEST_P(QuadrangulateAssimpHumanoid, WithinTheFidelityBoundsAt8000Quads) {
+  const AssimpHumanoidCase& c = GetParam();
+  // Skipped, not failed, without the file: the conversion needs assimp-utils.
+  if (!std::filesystem::exists(testing::data_path(std::string("meshes/") + c.model + ".off")))
+    GTEST_SKIP() << c.model << ".off missing: run scripts/convert_assimp_models.py";
+  const ModelInput model = testing::fixture_model(c.model, std::string("humanoid/") + c.model + ".json");
+  QuadrangulateOptions options;
+  options.resample.target_quads = 8000;
+  const QuadrangulationResult r = quadrangulate(model, options);
+  const QuadMesh& q = r.quads.mesh;
+  const TopologyReport t = analyze_topology(q.Q, static_cast<int>(q.V.rows()));
+  EXPECT_TRUE(t.closed() && t.manifold() && t.oriented());
+  EXPECT_EQ(t.components, 1);
+  EXPECT_EQ(t.genus(), 0);
+  EXPECT_EQ(r.metrics.parameterization.flipped, 0);
+  EXPECT_EQ(r.metrics.quads.inverted_quads, 0);
+  EXPECT_LE(r.metrics.distance.hausdorff_relative, 0.01);
+  EXPECT_LE(r.metrics.distance.rms_relative, 0.001);
+  EXPECT_LE(r.metrics.facing.turned_over_quads, c.max_turned_over);
+}
+
+INSTANTIATE_TEST_SUITE_P(AssimpModels, QuadrangulateAssimpHumanoid,
+                         ::testing::Values(AssimpHumanoidCase{"makehuman", 8},
+                                           AssimpHumanoidCase{"irrlicht_human", 2}),
+                         [](const ::testing::TestParamInfo<AssimpHumanoidCase>& info) {
+                           return std::string(info.param.model);
+                         });
+
 // Compatible quadrangulation of the humanoid group (man, armadillo, homer):
 // identical quads for all, each a valid mesh on its own surface.
 TEST(QuadrangulateCompatible, HumanoidsShareQuads) {
