@@ -76,11 +76,12 @@ CONVERSIONS = {
 
 
 def write_off(path, V, F):
-    with open(path + ".tmp", "w") as fh:
+    tmp = "%s.%d.tmp" % (path, os.getpid())  # concurrent test runs may convert into one cache
+    with open(tmp, "w") as fh:
         fh.write("OFF\n%d %d 0\n" % (len(V), len(F)))
         fh.writelines("%.6f %.6f %.6f\n" % v for v in V)
         fh.writelines("3 %d %d %d\n" % f for f in F)
-    os.replace(path + ".tmp", path)
+    os.replace(tmp, path)
 
 
 def convert(name, dest):
