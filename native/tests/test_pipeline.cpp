@@ -181,6 +181,14 @@ INSTANTIATE_TEST_SUITE_P(AssimpModels, QuadrangulateAssimpHumanoid,
                            return std::string(info.param.model);
                          });
 
+// The quads' vertices of `r` under their best similarity onto `reference`'s
+// (Umeyama 1991), as the add-on's morph object aligns a group.
+RowMatrix3d onto(const QuadrangulationResult& r, const QuadrangulationResult& reference) {
+  const Eigen::Matrix4d M = Eigen::umeyama(r.quads.mesh.V.transpose(), reference.quads.mesh.V.transpose(), true);
+  return RowMatrix3d((r.quads.mesh.V * M.topLeftCorner<3, 3>().transpose()).rowwise() +
+                     M.topRightCorner<3, 1>().transpose());
+}
+
 // Compatible quadrangulation of the humanoid group (man, armadillo, homer):
 // identical quads for all, each a valid mesh on its own surface.
 TEST(QuadrangulateCompatible, HumanoidsShareQuads) {
@@ -210,11 +218,6 @@ TEST(QuadrangulateCompatible, HumanoidsShareQuads) {
   // quads, in it and in each model (the target is none; at this density the
   // humanoid fixtures' hands and feet, without finger bones, keep a few,
   // docs/quadrangulation.md), and the group's untangling raised the worst.
-  const auto onto_reference = [&](const QuadrangulationResult& r) {
-    const Eigen::Matrix4d M = Eigen::umeyama(r.quads.mesh.V.transpose(), results[2].quads.mesh.V.transpose(), true);
-    return RowMatrix3d((r.quads.mesh.V * M.topLeftCorner<3, 3>().transpose()).rowwise() +
-                       M.topRightCorner<3, 1>().transpose());
-  };
   const double few = 0.0025 * results[2].quads.mesh.Q.rows();
   for (size_t i = 0; i < results.size(); ++i) {
     const UntangleResult& u = results[i].group_untangling;
@@ -223,8 +226,29 @@ TEST(QuadrangulateCompatible, HumanoidsShareQuads) {
     EXPECT_LE(results[i].metrics.quads.inverted_quads, few) << results[i].polypipe.model;
     for (size_t j = i + 1; j < results.size(); ++j) {
       QuadMesh half = results[2].quads.mesh;
-      half.V = 0.5 * (onto_reference(results[i]) + onto_reference(results[j]));
+      half.V = 0.5 * (onto(results[i], results[2]) + onto(results[j], results[2]));
       EXPECT_LE(quad_quality(half).inverted_quads, few) << results[i].polypipe.model << " - " << results[j].polypipe.model;
+    }
+  }
+}
+
+// Issue #4's no-inverted-quads bound on the humanoid group, as the CLI runs it
+// (man, armadillo, homer, --reference homer, 8000 quads): with `fingers.L/R`
+// (docs/fixtures.md, *Humanoid group*) no model and no half-way blend keeps an
+// inverted quad; with the 20-bone hands the man kept one on a hand.
+TEST(QuadrangulateCompatible, HumanoidsAtHomersStructureKeepNoInvertedQuad) {
+  std::vector<ModelInput> models;
+  for (const std::string name : {"man", "armadillo", "homer"})
+    models.push_back(testing::fixture_model(name, "humanoid/" + name + ".json"));
+  QuadrangulateOptions options;
+  options.compute_metrics = false;
+  const std::vector<QuadrangulationResult> results = quadrangulate_compatible(models, 2, options);
+  for (size_t i = 0; i < results.size(); ++i) {
+    EXPECT_EQ(quad_quality(results[i].quads.mesh).inverted_quads, 0) << results[i].polypipe.model;
+    for (size_t j = i + 1; j < results.size(); ++j) {
+      QuadMesh half = results[2].quads.mesh;
+      half.V = 0.5 * (onto(results[i], results[2]) + onto(results[j], results[2]));
+      EXPECT_EQ(quad_quality(half).inverted_quads, 0) << results[i].polypipe.model << " - " << results[j].polypipe.model;
     }
   }
 }
