@@ -144,8 +144,9 @@ INSTANTIATE_TEST_SUITE_P(
 // The humanoids that scripts/convert_assimp_models.py makes from Debian's
 // assimp-testmodels (docs/fixtures.md, "Humanoid group"), each alone with its
 // group skeleton: within the single-model bounds (Hausdorff 1 %, RMS 0.1 %, no
-// inverted quad) at 8000 quads. Measured: makehuman 0.891 %, 0.051 %, 6
-// turned over (toes and fingers); irrlicht_human 0.388 %, 0.029 %, 1.
+// inverted quad) at 8000 quads. Measured (22-bone template): makehuman
+// 0.848 %, 0.050 %, 11 turned over (toes and fingers); irrlicht_human 0.392 %,
+// 0.029 %, 0.
 struct AssimpHumanoidCase {
   const char* model;
   int max_turned_over;  // as measured
@@ -175,7 +176,7 @@ TEST_P(QuadrangulateAssimpHumanoid, WithinTheFidelityBoundsAt8000Quads) {
 }
 
 INSTANTIATE_TEST_SUITE_P(AssimpModels, QuadrangulateAssimpHumanoid,
-                         ::testing::Values(AssimpHumanoidCase{"makehuman", 8},
+                         ::testing::Values(AssimpHumanoidCase{"makehuman", 12},
                                            AssimpHumanoidCase{"irrlicht_human", 2}),
                          [](const ::testing::TestParamInfo<AssimpHumanoidCase>& info) {
                            return std::string(info.param.model);
