@@ -185,7 +185,7 @@ std::string table(const Arguments& a, const std::vector<Row>& rows,
      << " hardware threads, load average " << load_before << " before and " << load_average()
      << " after). Median wall seconds over " << a.repeats
      << " runs per row, all in one process (so the thread pool and the allocator are warm after the first: "
-        "a fresh `polypipe quad` process takes 0.1-0.3 s more); `total` is reading the mesh and skeleton "
+        "a fresh `polypipe quad` process, which restarts itself with huge pages, takes about 0.05-0.1 s more); `total` is reading the mesh and skeleton "
         "through writing the quad OBJ";
   if (a.metrics) md << ", without the metrics";
   md << "; `cpu` is the CPU seconds of all threads over the same run";
