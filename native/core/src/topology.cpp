@@ -29,6 +29,28 @@ class DisjointSets {
   std::vector<int> parent_;
 };
 
+// Values grouped by a key in 0..num_keys-1 by a counting sort, each group in
+// the order `each` gives them: group k is values[start[k]..start[k + 1]).
+template <typename T>
+struct Grouped {
+  std::vector<size_t> start;  // num_keys + 1
+  std::vector<T> values;
+};
+
+// `each(emit)` must call emit(key, value) for every item, the same way each
+// time: it runs twice, to count and to fill.
+template <typename T, typename Each>
+Grouped<T> grouped_by_key(size_t num_keys, const Each& each) {
+  Grouped<T> g;
+  g.start.assign(num_keys + 1, 0);
+  each([&](size_t key, const T&) { ++g.start[key + 1]; });
+  std::partial_sum(g.start.begin(), g.start.end(), g.start.begin());
+  g.values.resize(g.start.back());
+  std::vector<size_t> fill(g.start.begin(), g.start.end() - 1);
+  each([&](size_t key, const T& value) { g.values[fill[key]++] = value; });
+  return g;
+}
+
 // One side of an edge: face `face` runs from lo to hi when `forward`.
 struct HalfEdge {
   int lo, hi, face;
@@ -53,16 +75,14 @@ std::vector<HalfEdge> sorted_half_edges(const std::vector<std::vector<int>>& fac
   };
   int largest = -1;
   each([&](int lo, int, int, bool) { largest = std::max(largest, lo); });
-  std::vector<size_t> start(static_cast<size_t>(largest) + 2, 0);
-  each([&](int lo, int, int, bool) { ++start[lo + 1]; });
-  std::partial_sum(start.begin(), start.end(), start.begin());
-  std::vector<HalfEdge> out(start.back());
-  std::vector<size_t> fill(start.begin(), start.end() - 1);
-  each([&](int lo, int hi, int face, bool forward) { out[fill[lo]++] = {lo, hi, face, forward}; });
-  for (size_t lo = 0; lo + 1 < start.size(); ++lo)
-    std::sort(out.begin() + start[lo], out.begin() + start[lo + 1],
+  Grouped<HalfEdge> by_lo = grouped_by_key<HalfEdge>(largest + 1, [&](auto&& emit) {
+    each([&](int lo, int hi, int face, bool forward) { emit(lo, HalfEdge{lo, hi, face, forward}); });
+  });
+  std::vector<HalfEdge>& out = by_lo.values;
+  for (int lo = 0; lo <= largest; ++lo)
+    std::sort(out.begin() + by_lo.start[lo], out.begin() + by_lo.start[lo + 1],
               [](const HalfEdge& x, const HalfEdge& y) { return std::tie(x.hi, x.face) < std::tie(y.hi, y.face); });
-  return out;
+  return std::move(out);
 }
 
 // Walks the runs of half-edges that share an edge: edge counts, boundary
@@ -106,17 +126,14 @@ void count_edges(const std::vector<HalfEdge>& he, int num_faces, int num_vertice
 // edges at that vertex. Lists vertices with more than one fan.
 std::vector<int> multi_fan_vertices(const std::vector<std::vector<int>>& faces, int num_vertices) {
   std::vector<int> out;
-  // Faces at each vertex, compressed rows.
-  std::vector<int> start(num_vertices + 1, 0);
-  for (const auto& face : faces)
-    for (int v : face) ++start[v + 1];
-  std::partial_sum(start.begin(), start.end(), start.begin());
-  std::vector<int> incident(start.back()), fill(start.begin(), start.end() - 1);
-  for (int f = 0; f < static_cast<int>(faces.size()); ++f)
-    for (int v : faces[f]) incident[fill[v]++] = f;
+  Grouped<int> incident = grouped_by_key<int>(num_vertices, [&](auto&& emit) {  // faces at each vertex
+    for (int f = 0; f < static_cast<int>(faces.size()); ++f)
+      for (int v : faces[f]) emit(v, f);
+  });
   std::vector<std::pair<int, int>> neighbor_face;  // (neighbour vertex, local face)
   for (int v = 0; v < num_vertices; ++v) {
-    auto first = incident.begin() + start[v], last = incident.begin() + start[v + 1];
+    auto first = incident.values.begin() + incident.start[v];
+    auto last = incident.values.begin() + incident.start[v + 1];
     std::sort(first, last);
     last = std::unique(first, last);
     const int count = static_cast<int>(last - first);
@@ -195,11 +212,15 @@ std::vector<char> faces_to_flip_for_orientation(const std::vector<std::vector<in
   // Calls f(face, neighbour, same) for both sides of each two-face edge, same
   // telling whether both use it the same way (then exactly one of them must
   // flip); false if an edge has more than two faces.
+  bool two_sided = true;
   const auto each_pair = [&](auto&& f) {
     for (size_t i = 0; i < he.size();) {
       size_t j = i;
       while (j < he.size() && he[j].lo == he[i].lo && he[j].hi == he[i].hi) ++j;
-      if (j - i > 2) return false;
+      if (j - i > 2) {
+        two_sided = false;
+        return;
+      }
       if (j - i == 2) {
         const bool same = he[i].forward == he[i + 1].forward;
         f(he[i].face, he[i + 1].face, same);
@@ -207,16 +228,13 @@ std::vector<char> faces_to_flip_for_orientation(const std::vector<std::vector<in
       }
       i = j;
     }
-    return true;
   };
-  // Face f's neighbours are across[first[f]..first[f + 1]), in the order of
-  // the sorted half-edges.
-  std::vector<size_t> first(faces.size() + 1, 0);
-  if (!each_pair([&](int f, int, bool) { ++first[f + 1]; })) return {};
-  std::partial_sum(first.begin(), first.end(), first.begin());
-  std::vector<std::pair<int, bool>> across(first.back());
-  std::vector<size_t> fill(first.begin(), first.end() - 1);
-  each_pair([&](int f, int g, bool same) { across[fill[f]++] = {g, same}; });
+  // Face f's neighbours, in the order of the sorted half-edges.
+  const Grouped<std::pair<int, bool>> across =
+      grouped_by_key<std::pair<int, bool>>(faces.size(), [&](auto&& emit) {
+        each_pair([&](int f, int g, bool same) { emit(f, std::make_pair(g, same)); });
+      });
+  if (!two_sided) return {};
   std::vector<char> flip(faces.size(), 0), seen(faces.size(), 0);
   for (size_t start = 0; start < faces.size(); ++start) {
     if (seen[start]) continue;
@@ -226,8 +244,8 @@ std::vector<char> faces_to_flip_for_orientation(const std::vector<std::vector<in
       const int f = stack.back();
       stack.pop_back();
       component.push_back(f);
-      for (size_t k = first[f]; k < first[f + 1]; ++k) {
-        const auto [g, same] = across[k];
+      for (size_t k = across.start[f]; k < across.start[f + 1]; ++k) {
+        const auto [g, same] = across.values[k];
         const char want = static_cast<char>(flip[f] ^ same);
         if (!seen[g]) {
           seen[g] = 1;
