@@ -61,21 +61,38 @@ def parse_args(argv):
     return p.parse_args(argv)
 
 
+def upright(arm):
+    """Rotation that stands a humanoid armature up in Blender's frame (+Z up, its left side towards
+    +X, so it faces -Y and the front view sees its face): CGAL's homer and the MakeHuman body are
+    stored Y-up.  Identity for an armature without the humanoid template's bones."""
+    from mathutils import Matrix
+    bones = arm.data.bones
+    if not all(b in bones for b in ("spine.0", "head", "hip.L", "hip.R")):
+        return Matrix.Identity(4)
+    up = (bones["head"].tail_local - bones["spine.0"].head_local).normalized()
+    left = bones["hip.L"].tail_local - bones["hip.R"].tail_local
+    left = (left - left.dot(up) * up).normalized()
+    return Matrix((left, up.cross(left), up)).to_4x4()
+
+
 def line_up(pairs, out, names, reference, group_module):
     """Show every model at the reference's size and orientation (the similarity its shape key used),
-    side by side: the objects' transforms change, their data (in the files' frames) does not."""
+    stood up (``upright``) and side by side: the objects' transforms change, their data (in the files'
+    frames) does not."""
     from mathutils import Matrix
     r = names.index(reference)
-    ref_mesh = pairs[r][0]
-    base = ref_mesh.matrix_world.copy()
+    ref_mesh, ref_arm = pairs[r]
+    stand = upright(ref_arm)
+    base = stand @ ref_mesh.matrix_world
     width = 1.3 * max(ref_mesh.dimensions)
     alignments = group_module.morph_alignments(out["morph"])
     for i, ((mesh, arm), pipe, quads) in enumerate(zip(pairs, out["polypipes"], out["quads"])):
-        if i == r:
-            continue
-        world = Matrix.Translation(((i - r) * width, 0.0, 0.0)) @ base @ Matrix(alignments[names[i]].tolist())
+        align = Matrix.Identity(4) if i == r else Matrix(alignments[names[i]].tolist())
+        world = Matrix.Translation(((i - r) * width, 0.0, 0.0)) @ base @ align
         for obj in (mesh, arm, pipe, quads):
-            obj.matrix_world = world
+            if obj.parent is None:   # the reference's mesh is parented to its armature (automatic weights)
+                obj.matrix_world = world
+    out["morph"].matrix_world = stand @ out["morph"].matrix_world
 
 
 def build_morph_demo(args):
