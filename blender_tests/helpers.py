@@ -6,6 +6,7 @@ Test data: meshes come from Debian's libcgal-demo/libcgal-dev data and two human
 cache), skeletons from ``data/skeletons/*.json``.
 """
 
+import functools
 import glob
 import json
 import os
@@ -155,8 +156,10 @@ def _cache():
     return _cache_dir
 
 
+@functools.lru_cache(maxsize=None)
 def _assimp_conversions():
-    """scripts/convert_assimp_models.py (the humanoids converted from Debian's assimp-testmodels)."""
+    """scripts/convert_assimp_models.py (the humanoids converted from Debian's assimp-testmodels), loaded
+    once."""
     import importlib.util
     spec = importlib.util.spec_from_file_location("convert_assimp_models",
                                                   os.path.join(ROOT, "scripts", "convert_assimp_models.py"))

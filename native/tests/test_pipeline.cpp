@@ -190,6 +190,14 @@ RowMatrix3d onto(const QuadrangulationResult& r, const QuadrangulationResult& re
                      M.topRightCorner<3, 1>().transpose());
 }
 
+// The morph half way between models a and b, both brought onto `reference`.
+QuadMesh half_way(const QuadrangulationResult& a, const QuadrangulationResult& b,
+                  const QuadrangulationResult& reference) {
+  QuadMesh half = reference.quads.mesh;
+  half.V = 0.5 * (onto(a, reference) + onto(b, reference));
+  return half;
+}
+
 // Compatible quadrangulation of the humanoid group (man, armadillo, homer):
 // identical quads for all, each a valid mesh on its own surface.
 TEST(QuadrangulateCompatible, HumanoidsShareQuads) {
@@ -226,8 +234,7 @@ TEST(QuadrangulateCompatible, HumanoidsShareQuads) {
     EXPECT_LE(u.poor_after, u.poor_before) << results[i].polypipe.model;
     EXPECT_LE(results[i].metrics.quads.inverted_quads, few) << results[i].polypipe.model;
     for (size_t j = i + 1; j < results.size(); ++j) {
-      QuadMesh half = results[2].quads.mesh;
-      half.V = 0.5 * (onto(results[i], results[2]) + onto(results[j], results[2]));
+      const QuadMesh half = half_way(results[i], results[j], results[2]);
       EXPECT_LE(quad_quality(half).inverted_quads, few) << results[i].polypipe.model << " - " << results[j].polypipe.model;
     }
   }
@@ -247,8 +254,7 @@ TEST(QuadrangulateCompatible, HumanoidsAtHomersStructureKeepNoInvertedQuad) {
   for (size_t i = 0; i < results.size(); ++i) {
     EXPECT_EQ(quad_quality(results[i].quads.mesh).inverted_quads, 0) << results[i].polypipe.model;
     for (size_t j = i + 1; j < results.size(); ++j) {
-      QuadMesh half = results[2].quads.mesh;
-      half.V = 0.5 * (onto(results[i], results[2]) + onto(results[j], results[2]));
+      const QuadMesh half = half_way(results[i], results[j], results[2]);
       EXPECT_EQ(quad_quality(half).inverted_quads, 0) << results[i].polypipe.model << " - " << results[j].polypipe.model;
     }
   }

@@ -304,7 +304,7 @@ class Untangler {
       }
     const Score before = score(quads);
     const std::vector<std::pair<int, int>> quad_edges = edges_of(quads);
-    const double gap = deviation(quads, quad_edges, std::numeric_limits<double>::infinity(), true);
+    const double gap = settled_deviation(quads, quad_edges);
     double edge = 0;
     for (int v : inside) edge += detail::mean_edge_length(mesh_, v, quads_[v]) / inside.size();
     std::vector<SurfacePoint> saved(n);
@@ -332,8 +332,7 @@ class Untangler {
                        ((after.inverted < before.inverted && after.turned_over <= before.turned_over) ||
                         (after.turned_over < before.turned_over && after.inverted <= before.inverted));
     if (corners_near && fewer && after.worst >= before.worst &&
-        deviation(quads, quad_edges, std::numeric_limits<double>::infinity(), true) <=
-            std::max(gap, kRegionGap * options_.surface_gap * edge))
+        settled_deviation(quads, quad_edges) <= std::max(gap, kRegionGap * options_.surface_gap * edge))
       return moves;
     ++clock_;
     for (size_t i = 0; i < n; ++i) {
@@ -468,20 +467,31 @@ class Untangler {
 
   // How far `quads` pass from the surface: the largest distance of a quad's
   // centre or the midpoint of one of `edges` (of those quads) to its closest
-  // surface point; as soon as one passes `limit`, that one's. With
-  // `accepted` (the vertices are where the last accepted moves put them, not
-  // at trial points) each distance is remembered until one of its vertices
-  // moves: every search starts by measuring its whole neighbourhood, which
-  // the searches of the quads round it measured already.
+  // surface point; as soon as one passes `limit`, that one's. For the
+  // vertices at trial points.
   double deviation(const std::vector<int>& quads, const std::vector<std::pair<int, int>>& edges,
-                   double limit = std::numeric_limits<double>::infinity(), bool accepted = false) const {
+                   double limit) const {
+    return worst_distance(quads, edges, limit, false);
+  }
+
+  // The same, all of them, for the vertices where the last accepted moves put
+  // them: each distance is remembered until one of its vertices moves, since
+  // every search starts by measuring its whole neighbourhood, which the
+  // searches of the quads round it measured already.
+  double settled_deviation(const std::vector<int>& quads, const std::vector<std::pair<int, int>>& edges) const {
+    return worst_distance(quads, edges, std::numeric_limits<double>::infinity(), true);
+  }
+
+  // deviation() and settled_deviation(); `remember` says which.
+  double worst_distance(const std::vector<int>& quads, const std::vector<std::pair<int, int>>& edges,
+                        double limit, bool remember) const {
     double worst = 0;
     for (const auto& edge : edges) {
       const int a = edge.first, b = edge.second;  // not a structured binding: lambdas capture it only from C++20
       const auto measure = [&] {
         return closest_near(0.5 * (mesh_.V.row(a) + mesh_.V.row(b)).transpose(), {a, b}).distance;
       };
-      worst = std::max(worst, accepted ? remembered(static_cast<long long>(a) * mesh_.V.rows() + b, {a, b}, measure)
+      worst = std::max(worst, remember ? remembered(static_cast<long long>(a) * mesh_.V.rows() + b, {a, b}, measure)
                                        : measure());
       if (worst > limit) return worst;
     }
@@ -492,7 +502,7 @@ class Untangler {
         for (int k = 0; k < 4; ++k) centre += mesh_.V.row(c[k]).transpose() / 4;
         return closest_near(centre, {c[0], c[1], c[2], c[3]}).distance;
       };
-      worst = std::max(worst, accepted ? remembered(-1 - q, {c[0], c[1], c[2], c[3]}, measure) : measure());
+      worst = std::max(worst, remember ? remembered(-1 - q, {c[0], c[1], c[2], c[3]}, measure) : measure());
       if (worst > limit) return worst;
     }
     return worst;
@@ -557,9 +567,7 @@ class Untangler {
     // Fidelity: the quads may not pass further from the surface than they
     // did, or than a small fraction of an edge. The midpoints of the edges
     // between unmoved vertices stay within that, so they are not asked again.
-    const double allowed =
-        std::max(deviation(quads, edges_of(quads), std::numeric_limits<double>::infinity(), true),
-                 options_.surface_gap * edge);
+    const double allowed = std::max(settled_deviation(quads, edges_of(quads)), options_.surface_gap * edge);
     const std::vector<std::pair<int, int>> moved_edges = edges_of(quads, vertices);
     Score best;
     const auto try_positions = [&] {
@@ -642,7 +650,7 @@ class Untangler {
   mutable std::vector<Remembered> remembered_ = std::vector<Remembered>(size_t{1} << kRememberedBits);
   std::vector<int> face_;             // #V  face_of(v) where v stood at face_at_ (-1: not asked yet)
   RowMatrix3d face_at_;               // #V
-  // deviation()'s distances by edge (a * #V + b) and quad (-1 - q), with the clock_ when measured
+  // settled_deviation()'s distances by edge (a * #V + b) and quad (-1 - q), with the clock_ when measured
   mutable std::unordered_map<long long, std::pair<double, long>> distance_;
   mutable std::vector<double> quality_;  // score()'s per quad, kept to save allocations
 };
