@@ -7,9 +7,9 @@ before and after, close up (background Blender, Workbench engine).
         [--size 1600] [--zip build/polypipe_blender.zip | --no-install]
 
 The .blend is one written by scripts/demo_group.py.  Per model, the feature is the mesh vertex farthest
-along ``--toward`` (the bone's direction, or a world axis) among those nearest to bone ``--bone``; the poly-pipe vertex nearest to
-the reference's feature is the one moved, on every model (its index is the same on all: the layout is
-shared).  Writes ``DIR/P_alignment.png`` (defaults: the .blend's folder and stem): top row before, bottom
+along ``--toward`` (the bone's direction, or a world axis) among those nearest to bone ``--bone``; the poly-pipe vertex moved (the same
+index on every model: the layout is shared) is the one whose farthest model has it nearest to its
+feature.  Writes ``DIR/P_alignment.png`` (defaults: the .blend's folder and stem): top row before, bottom
 row after, one column per model, quads coloured by patch, the feature as a red ball, the poly-pipe vertex
 as a blue one.  Prints per model how far the nearest quad vertex is from the feature before and after,
 then ``wrote <absolute path>``.  The .blend itself is not changed.
@@ -158,6 +158,15 @@ def close_up(quads, corner, feature, offset, radius):
             ball(obj.name + ".corner", Vector(corner) + offset, radius * 0.018, CORNER_RGBA)]
 
 
+def shared_corner(rows, features):
+    """The poly-pipe vertex (the same index on every model) whose farthest model has it nearest to its
+    feature, in units of that model's bounding-box diagonal: the reference's nearest vertex can lie on
+    the side of another model's neck, and dragging it across a face folds the patches there."""
+    gaps = [np.linalg.norm(world_vertices(pipe) - f, axis=1) / render_group.diagonal(m)
+            for (m, _a, pipe, _q), f in zip(rows, features)]
+    return int(np.argmin(np.max(gaps, axis=0)))
+
+
 def main():
     argv = sys.argv[sys.argv.index("--") + 1:] if "--" in sys.argv else []
     args = parse_args(argv)
@@ -172,8 +181,7 @@ def main():
     _morph, rows = render_group.find_group()
     reference = scene.polypipe.group_reference
     features = [feature_point(m, a, args.bone, args.direction) for m, a, _p, _q in rows]
-    ref_pipe = rows[reference][2]
-    index = int(np.argmin(np.linalg.norm(world_vertices(ref_pipe) - features[reference], axis=1)))
+    index = shared_corner(rows, features)
     radius = 0.12 * render_group.model_size(rows)
     spacing = 2.2 * radius
     # look at the reference's feature from outside, toward its bone; models side by side in the picture
