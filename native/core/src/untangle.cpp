@@ -37,6 +37,10 @@ constexpr double kFlatRegion = 0.5;
 // the surface (or as far as before): flattening a region on a curved
 // surface takes its quads a little off it.
 constexpr double kRegionGap = 2.0;
+// Polishing (Untangler::polish): the smallest gain that counts there (the
+// slivers left rise by less than kMinGain per step), and the passes at most.
+constexpr double kPolishGain = 1e-5;
+constexpr int kPolishPasses = 5;
 // Closest-point answers kept (Untangler::closest_near): 2^this.
 constexpr int kRememberedBits = 13;
 
@@ -60,15 +64,16 @@ struct Score {
 // quad inverted in a blend would else open there by folding in the mesh
 // (quadruped group at 2000 quads: camel 2 -> 14 inverted of its own, the
 // six models 34 -> 90; 34 -> 27 with this rule).
+// `gain` is the least rise that counts (kMinGain; kPolishGain when polishing).
 // better() but for the turned-over quads, which cost the most to count.
-bool better_but_facing(const Score& a, const Score& b) {
+bool better_but_facing(const Score& a, const Score& b, double gain) {
   return a.inverted <= b.inverted && a.own_inverted <= b.own_inverted && a.worst >= b.worst &&
-         (a.worst > b.worst + kMinGain || a.shortfall < b.shortfall - kMinGain);
+         (a.worst > b.worst + gain || a.shortfall < b.shortfall - gain);
 }
 
-bool better(const Score& a, const Score& b, bool trade) {
+bool better(const Score& a, const Score& b, bool trade, double gain) {
   const bool facing = trade ? a.inverted + a.turned_over <= b.inverted + b.turned_over : a.turned_over <= b.turned_over;
-  return facing && better_but_facing(a, b);
+  return facing && better_but_facing(a, b, gain);
 }
 
 class Untangler {
@@ -177,6 +182,29 @@ class Untangler {
   }
   bool trading() const { return trade_; }
 
+  // After all the above, quads below options_.polish are left at a local
+  // max-min with a scaled Jacobian near 0: slivers at valence-3 poly-pipe
+  // corners that are not inverted (so release_corners left the corner
+  // fixed), and slivers that would rise only by steps finer than 1/64 of an
+  // edge or by gains below kMinGain. Their corners are released and their
+  // vertices searched as in sweep(), with steps down to 1/2^polish_levels
+  // of an edge and gains down to kPolishGain, first without turning a quad
+  // over, then, if one is still inverted and the sweeps had come to that,
+  // trading as trade_turning allows. Only the vertices of those quads move.
+  // Accepted moves.
+  long polish() {
+    levels_ = options_.polish_levels;
+    gain_ = kPolishGain;
+    const bool trading = trade_;
+    trade_ = false;
+    long moves = polish_passes();
+    if (trading && any_inverted()) {
+      trade_ = true;
+      moves += polish_passes();
+    }
+    return moves;
+  }
+
   // Accepted moves in one Gauss-Seidel sweep: each vertex of a poor quad on
   // its own, then each quad still poor as a whole (a quad folded over a
   // crease narrower than itself is stuck for every single-vertex move, its
@@ -196,17 +224,7 @@ class Untangler {
     for (Eigen::Index q = 0; q < mesh_.Q.rows(); ++q) {
       const int i = static_cast<int>(q);
       if (!ring_changed_since(i, settled_quad_[q])) continue;
-      long m = 0;
-      if (quality(i) < options_.target) {
-        std::vector<int> free;
-        for (int k = 0; k < 4; ++k)
-          if (!fixed_[mesh_.Q(q, k)]) free.push_back(mesh_.Q(q, k));
-        if (free.size() > 1) m += improve(free);
-        for (int k = 0; k < 4; ++k) {
-          const int a = mesh_.Q(q, k), b = mesh_.Q(q, (k + 1) % 4);
-          if (!fixed_[a] && !fixed_[b]) m += improve({a, b});
-        }
-      }
+      const long m = quality(i) < options_.target ? improve_quad(i) : 0;
       moves += m;
       if (m == 0) settled_quad_[q] = clock_;
     }
@@ -214,6 +232,47 @@ class Untangler {
   }
 
  private:
+  long polish_passes() {
+    long moves = 0;
+    for (int pass = 0; pass < kPolishPasses; ++pass) {
+      long m = 0;
+      for (Eigen::Index q = 0; q < mesh_.Q.rows(); ++q) {
+        const int i = static_cast<int>(q);
+        if (quality(i) >= options_.polish) continue;
+        for (int k = 0; k < 4; ++k) {
+          const int v = mesh_.Q(q, k);
+          if (options_.corner_slide > 0) fixed_[v] = 0;
+          if (!fixed_[v]) m += improve({v});
+        }
+        m += improve_quad(i);
+      }
+      moves += m;
+      if (m == 0) break;
+    }
+    return moves;
+  }
+
+  bool any_inverted() const {
+    for (Eigen::Index q = 0; q < mesh_.Q.rows(); ++q)
+      if (quality(static_cast<int>(q)) < 0) return true;
+    return false;
+  }
+
+  // Searches quad q's free corners together, then each edge's free ends
+  // (sweep()). Accepted moves.
+  long improve_quad(int q) {
+    long m = 0;
+    std::vector<int> free;
+    for (int k = 0; k < 4; ++k)
+      if (!fixed_[mesh_.Q(q, k)]) free.push_back(mesh_.Q(q, k));
+    if (free.size() > 1) m += improve(free);
+    for (int k = 0; k < 4; ++k) {
+      const int a = mesh_.Q(q, k), b = mesh_.Q(q, (k + 1) % 4);
+      if (!fixed_[a] && !fixed_[b]) m += improve({a, b});
+    }
+    return m;
+  }
+
   // Whether a vertex of `quads` has moved after time `since` (-1: never searched).
   bool changed_since(const std::vector<int>& quads, long since) const {
     if (since < 0) return true;
@@ -384,7 +443,7 @@ class Untangler {
       if (j < s.worst) s.worst = j, s.worst_quad = static_cast<int>(i);
       s.shortfall += std::max(0.0, options_.target - j);
     }
-    if (!rival || better_but_facing(s, *rival))
+    if (!rival || better_but_facing(s, *rival, gain_))
       for (int q : quads) s.turned_over += turned_over(q);
     return s;
   }
@@ -573,14 +632,14 @@ class Untangler {
     const auto try_positions = [&] {
       place(trial);
       const Score s = score(quads, &best);
-      if (better(s, best, trade_) && near_anchors(vertices) && deviation(quads, moved_edges, allowed) <= allowed) {
+      if (better(s, best, trade_, gain_) && near_anchors(vertices) && deviation(quads, moved_edges, allowed) <= allowed) {
         best = s;
         best_positions = trial;
       }
     };
     long moves = 0;
     double step = 0.5 * edge, fraction = 1.0;
-    for (int level = 0; level < options_.step_levels && current.worst < options_.target;
+    for (int level = 0; level < levels_ && current.worst < options_.target;
          ++level, step *= 0.5, fraction *= 0.5) {
       for (int tries = 0; tries < kMovesPerLevel && current.worst < options_.target; ++tries) {
         Eigen::Vector3d n = Eigen::Vector3d::Zero();
@@ -637,6 +696,8 @@ class Untangler {
   // crease (man at 10,000 quads: 23 turned over after fairing, 38 after)
   std::vector<Eigen::Vector3d> normal_;
   bool trade_ = false;              // trade_turning()
+  int levels_ = options_.step_levels;  // step levels of a search (polish() refines them)
+  double gain_ = kMinGain;             // least rise that counts (polish() lowers it)
   long clock_ = 0;                  // accepted moves so far
   std::vector<long> moved_at_;      // #V  clock_ at each vertex's last move
   std::vector<long> settled_vertex_;  // #V  clock_ when its own search last found nothing
@@ -669,11 +730,12 @@ void tally(const Untangler& u, const QuadMesh& mesh, double target, int& poor, d
 }
 
 void check_options(const UntangleOptions& o) {
-  if (o.iterations < 0 || o.unfold_rings < 0 || o.directions < 3 || o.step_levels < 1 ||
+  if (o.iterations < 0 || o.unfold_rings < 0 || o.directions < 3 || o.step_levels < 1 || o.polish_levels < 1 ||
       !(o.sample_drift >= 0) || !(o.surface_gap >= 0) || !(o.corner_slide >= 0) || !(o.turn_drift >= 0) ||
-      !(o.target <= 1))
+      !(o.polish >= 0) || !(o.target <= 1))
     throw Error("untangling: iterations >= 0, unfold_rings >= 0, directions >= 3, step_levels >= 1, "
-                "sample_drift >= 0, surface_gap >= 0, corner_slide >= 0, turn_drift >= 0 and target <= 1 are needed");
+                "polish_levels >= 1, sample_drift >= 0, surface_gap >= 0, corner_slide >= 0, turn_drift >= 0, "
+                "polish >= 0 and target <= 1 are needed");
 }
 
 // Points of `mesh` under the 4x4 similarity M.
@@ -727,6 +789,10 @@ UntangleResult untangle_quad_mesh(const SurfaceQuery& surface, QuadMesh& mesh, c
       // shortfall of quads that are not inverted (bunny00: 9 sweeps, not 4).
       if (r.worst_after >= 0) break;
     }
+  }
+  if (options.polish > 0 && options.iterations > 0 && r.worst_after < options.polish) {
+    r.moves += untangler.polish();
+    tally(untangler, mesh, options.target, r.poor_after, r.worst_after, r.turned_over_after);
   }
   return r;
 }

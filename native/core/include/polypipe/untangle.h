@@ -21,7 +21,9 @@
 // slide a little (a sliver at a valence-3 corner whose patch boundaries leave
 // it in nearly one direction opens no other way), and the search goes on;
 // last, a quad still inverted may open turned over. Otherwise no move turns
-// a quad over on the surface (metrics.h, surface_facing).
+// a quad over on the surface (metrics.h, surface_facing). Finally the quads
+// still near 0 (UntangleOptions::polish) are searched with finer steps and
+// their poly-pipe corners released.
 //
 // For a compatible group the same search runs on each model with its half-way
 // blends with the others in the objective (each model brought onto the
@@ -66,6 +68,13 @@ struct UntangleOptions {
   // (FairingOptions::sample_drift), where those slivers used to open (man at
   // 10,000 quads: 1 inverted with sample_drift).
   double turn_drift = 0.25;
+  // Then the quads still below this scaled Jacobian (slivers stalled just
+  // above or below 0) are searched once more, their poly-pipe corners
+  // released (within corner_slide), with steps down to 1/2^polish_levels of
+  // an edge and smaller gains (man at 9000 quads: 1 inverted without this;
+  // 0: off).
+  double polish = 0.05;
+  int polish_levels = 12;
   int directions = 8;    // compass directions in the tangent plane
   int step_levels = 6;   // trial steps 1/2, 1/4, ... of the vertex's mean edge length
 };
