@@ -227,6 +227,21 @@ Faired without_untangling(const std::string& name, int quads, int samples) {
   return f;
 }
 
+// How many of the first `corners` vertices (the poly-pipe corners) moved
+// from `start` to `now`; each no further than UntangleOptions::corner_slide
+// times its mean edge length in `start`.
+int corners_slid(const QuadMesh& start, const QuadMesh& now, Eigen::Index corners) {
+  const std::vector<std::vector<int>> quads_of = detail::quads_of_vertices(start);
+  int moved = 0;
+  for (Eigen::Index c = 0; c < corners; ++c) {
+    const double edge = detail::mean_edge_length(start, static_cast<int>(c), quads_of[c]);
+    const double shift = (now.V.row(c) - start.V.row(c)).norm();
+    moved += shift > 0;
+    EXPECT_LE(shift, UntangleOptions{}.corner_slide * edge) << "corner " << c;
+  }
+  return moved;
+}
+
 // CGAL's man at 8000 quads, where fairing leaves about fifty inverted quads
 // (fingers, armpit, toes): untangling leaves at most one in 2000 (three,
 // slivers that would open only by turning over; none with the old objective,
@@ -234,7 +249,8 @@ Faired without_untangling(const std::string& name, int quads, int samples) {
 // over than it was given (judged by the surface normals where the vertices
 // are now; 36 -> 41 when they were those where the vertices had been), never
 // lowers the minimum scaled Jacobian,
-// keeps the poly-pipe corners and costs no fidelity beyond sampling noise.
+// keeps the poly-pipe corners (but a few that polishing releases at slivers
+// left near 0) and costs no fidelity beyond sampling noise.
 TEST(Untangle, ManAt8000QuadsKeepsAlmostNoInvertedQuad) {
   Faired f = without_untangling("man", 8000, 100000);
   const ModelInput& model = f.model;
@@ -255,7 +271,7 @@ TEST(Untangle, ManAt8000QuadsKeepsAlmostNoInvertedQuad) {
   EXPECT_LE(after.distance.hausdorff_relative, 1.02 * before.distance.hausdorff_relative);
   EXPECT_LE(after.distance.rms_relative, 1.02 * before.distance.rms_relative);
   EXPECT_EQ(r.quads.mesh.Q, faired.Q);
-  EXPECT_EQ(r.quads.mesh.V.topRows(corners), faired.V.topRows(corners));
+  EXPECT_LE(corners_slid(faired, r.quads.mesh, corners), 4);  // released at the slivers polished
   // Moved vertices are on the input surface (the samples themselves sit on the partition's refined copy).
   const double diagonal = bounding_box_diagonal(model.mesh.V);
   for (Eigen::Index v = 0; v < faired.V.rows(); ++v)
@@ -299,6 +315,7 @@ TEST(Untangle, RefinedElephantAt8000QuadsKeepsNoInvertedQuad) {
   UntangleOptions without;
   without.unfold_rings = 0;  // the sweeps alone
   without.corner_slide = 0;
+  without.polish = 0;
   untangle_quad_mesh(*r.polypipe.surface, r.quads.mesh, fixed, without);
   ASSERT_GE(quad_quality(r.quads.mesh).inverted_quads, 1);  // else this test no longer tests anything
 
@@ -342,20 +359,50 @@ TEST(Untangle, ElephantAt10000QuadsReleasesACornerToOpenASliver) {
   EXPECT_EQ(after.quads.inverted_quads, 0);
   EXPECT_GT(u.worst_after, 0);
   EXPECT_EQ(r.quads.mesh.Q, start.Q);
-  const std::vector<std::vector<int>> quads_of = detail::quads_of_vertices(start);
-  int moved = 0;
-  for (Eigen::Index c = 0; c < corners; ++c) {
-    // The corner's mean edge length before untangling.
-    const double edge = detail::mean_edge_length(start, static_cast<int>(c), quads_of[c]);
-    const double shift = (r.quads.mesh.V.row(c) - start.V.row(c)).norm();
-    moved += shift > 0;
-    EXPECT_LE(shift, UntangleOptions{}.corner_slide * edge) << "corner " << c;
-  }
+  const int moved = corners_slid(start, r.quads.mesh, corners);
   EXPECT_GE(moved, 1);
   EXPECT_LE(moved, 4);  // the released corners only
   EXPECT_LE(after.distance.hausdorff_relative, 1.03 * faired.distance.hausdorff_relative);
   EXPECT_LE(after.distance.rms_relative, 1.01 * faired.distance.rms_relative);
 }
+
+// At 9000 quads the sweeps, the re-embedding, the released corners and the
+// trade each left one quad of man (at a finger), armadillo and camel
+// inverted: a sliver stalled at a scaled Jacobian just below 0, which rises
+// only by steps finer than 1/64 of an edge, by gains below 1e-3 or with a
+// poly-pipe corner of a quad beside it that is not inverted. Polishing
+// (UntangleOptions::polish) opens it, turns no more quads over, leaves the
+// smallest scaled Jacobian above 0 and costs no fidelity.
+void expect_polishing_opens_the_last_sliver(const std::string& name, int quads) {
+  Faired f = without_untangling(name, quads, 100000);
+  QuadrangulationResult& r = f.result;
+  const QuadMesh start = r.quads.mesh;
+
+  UntangleOptions unpolished;
+  unpolished.polish = 0;
+  untangle_quad_mesh(*r.polypipe.surface, r.quads.mesh, f.fixed, unpolished);
+  const QualityReport before = measure(f.model.mesh, r, f.options.distance);
+  ASSERT_GE(before.quads.inverted_quads, 1);  // else this test no longer tests anything
+
+  r.quads.mesh = start;
+  const UntangleResult u = untangle_quad_mesh(*r.polypipe.surface, r.quads.mesh, f.fixed);
+  const QualityReport after = measure(f.model.mesh, r, f.options.distance);
+  EXPECT_EQ(after.quads.inverted_quads, 0);
+  EXPECT_GT(u.worst_after, 0);
+  EXPECT_GT(after.quads.min_scaled_jacobian, before.quads.min_scaled_jacobian);
+  EXPECT_LE(after.facing.turned_over_quads, before.facing.turned_over_quads);
+  EXPECT_EQ(r.quads.mesh.Q, start.Q);
+  EXPECT_LE(after.distance.hausdorff_relative, 1.01 * before.distance.hausdorff_relative);
+  EXPECT_LE(after.distance.rms_relative, 1.01 * before.distance.rms_relative);
+}
+
+TEST(Untangle, ManAt9000QuadsPolishingOpensTheLastSliver) { expect_polishing_opens_the_last_sliver("man", 9000); }
+
+TEST(Untangle, ArmadilloAt9000QuadsPolishingOpensTheLastSliver) {
+  expect_polishing_opens_the_last_sliver("armadillo", 9000);
+}
+
+TEST(Untangle, CamelAt9000QuadsPolishingOpensTheLastSliver) { expect_polishing_opens_the_last_sliver("camel", 9000); }
 
 }  // namespace
 }  // namespace polypipe
