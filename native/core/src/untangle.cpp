@@ -790,7 +790,11 @@ UntangleResult untangle_quad_mesh(const SurfaceQuery& surface, QuadMesh& mesh, c
       if (r.worst_after >= 0) break;
     }
   }
-  if (options.polish > 0 && options.iterations > 0 && r.worst_after < options.polish) {
+  // Not in a group's pass with the blends: the quads poor in some blend are
+  // many there (quadruped group at 2000 quads, polishing in each model's own
+  // untangling: 21 -> 10 inverted quads over the six, CLI user CPU 118 ->
+  // 111 s; in the pass too: 9 inverted, 154 s).
+  if (options.polish > 0 && options.iterations > 0 && blend_with.empty() && r.worst_after < options.polish) {
     r.moves += untangler.polish();
     tally(untangler, mesh, options.target, r.poor_after, r.worst_after, r.turned_over_after);
   }

@@ -72,7 +72,7 @@ struct UntangleOptions {
   // above or below 0) are searched once more, their poly-pipe corners
   // released (within corner_slide), with steps down to 1/2^polish_levels of
   // an edge and smaller gains (man at 9000 quads: 1 inverted without this;
-  // 0: off).
+  // 0: off). Not with `blend_with` (a group's pass).
   double polish = 0.05;
   int polish_levels = 12;
   int directions = 8;    // compass directions in the tangent plane
