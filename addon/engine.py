@@ -250,6 +250,7 @@ QUAD_DEFAULTS = {
     "smoothing_iterations": 20,
     "fairing_iterations": 10,
     "untangle_iterations": 20,
+    "reach_tips": True,
     "target_quads": 8000,
     "target_edge_length": 0.0,
     "compute_metrics": True,
@@ -315,6 +316,7 @@ _OPTION_CHECKS = {
                                       what="sweeps of fairing the quads on the surface"),
     "untangle_iterations": _int_option("untangle_iterations", 0, 100000,
                                        what="sweeps of untangling inverted quads on the surface"),
+    "reach_tips": _bool_option("reach_tips"),
     "target_quads": _int_option("target_quads", 1, MAX_QUADS),
     "target_edge_length": _real_option("target_edge_length", 0.0, 1e30,
                                        what="mesh units; 0 uses target_quads"),
@@ -340,6 +342,8 @@ def check_options(options=None, model="", **overrides):
       samples; see docs/quadrangulation.md);
     * ``untangle_iterations`` -- sweeps of untangling the quads still inverted after fairing (in a group
       also those inverted in a half-way morph), 0..100000 (0: off; see docs/quadrangulation.md);
+    * ``reach_tips`` -- bool, default True: move quad vertices onto the tips of protrusions narrower
+      than a quad that the samples miss (see docs/quadrangulation.md);
     * ``target_quads`` -- wanted output quad count, 1..MAX_QUADS, default 8000;
     * ``target_edge_length`` -- wanted edge length in mesh units, >= 0 (0: use ``target_quads``);
     * ``compute_metrics`` -- bool, default True;

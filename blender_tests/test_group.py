@@ -92,12 +92,12 @@ class TestGroupRun(unittest.TestCase):
         helpers.assert_identical_quad_faces(self, self.quads, self.reference)
         for q in self.quads:
             with self.subTest(q.name):
-                # the single-model run's measured fidelity (docs/results.md) at this density; the
-                # armadillo (tail, ears and claws without bones): 3.97 % with three humanoids, 4.13 %
-                # with five (the chord counts follow every model's widths, docs/fixtures.md,
-                # "Humanoid group")
-                self.assertLess(q["polypipe_hausdorff"], 0.045)
-                self.assertLess(q["polypipe_rms"], 0.004)
+                # at this density, the group of five through the CLI (200,000 samples): worst
+                # makehuman 2.63 % Hausdorff (its right thumb), the armadillo 2.33 % / 0.273 % RMS;
+                # without reaching tips (docs/quadrangulation.md, "Reaching tips") the armadillo's
+                # tail, ears and claws cost 4.13 % / 0.317 %
+                self.assertLess(q["polypipe_hausdorff"], 0.03)
+                self.assertLess(q["polypipe_rms"], 0.0032)
         self.assertGreaterEqual(len(self.quads[0].data.polygons), 1000)
 
     def test_sources_unchanged_and_poly_pipes_made(self):

@@ -62,6 +62,7 @@ TEST(Fair, ImprovesTheEightWithoutLeavingTheSurface) {
   options.distance.samples = 30000;
   options.fairing.iterations = 0;
   options.untangle.iterations = 0;  // fairing alone (test_untangle.cpp covers the stage after it)
+  options.tips.enabled = false;
   const QuadrangulationResult sampled = quadrangulate(model, options);
   options.fairing = {};
   const QuadrangulationResult faired = quadrangulate(model, options);

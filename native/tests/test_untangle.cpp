@@ -131,6 +131,7 @@ TEST(Untangle, CompatibleHumanoidsOpenTheBlendOnTheirSurfaces) {
   options.resample.target_quads = 2000;
   options.parameterize.smoothing_iterations = 5;
   options.untangle.iterations = 0;  // the group pass runs below
+  options.tips.enabled = false;
   options.compute_metrics = false;
   std::vector<QuadrangulationResult> results = quadrangulate_compatible(models, 1, options);
   std::vector<const SurfaceQuery*> surfaces;
@@ -221,6 +222,7 @@ Faired without_untangling(const std::string& name, int quads, int samples) {
   f.options.resample.target_quads = quads;
   f.options.distance.samples = samples;
   f.options.untangle.iterations = 0;
+  f.options.tips.enabled = false;  // the state untangling starts from
   f.result = quadrangulate(f.model, f.options);
   f.fixed.assign(f.result.quads.mesh.V.rows(), 0);
   std::fill_n(f.fixed.begin(), f.result.partition.corner_vertex.size(), 1);

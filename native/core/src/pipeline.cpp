@@ -81,6 +81,30 @@ void sample_and_fair(QuadrangulationResult& r, const QuadrangulateOptions& optio
   });
 }
 
+// Each model's quads reach for its tips (tips.h), last: in a group after the
+// group's untangling, which would bound its moves by where the vertices were
+// before it, and with the half-way blends in view so none is left inverted.
+// The time is shared out evenly over the models.
+void reach_group_tips(const std::vector<ModelInput>& models, std::vector<QuadrangulationResult>& results,
+                      int reference, const TipOptions& options) {
+  std::vector<const TriMesh*> inputs;
+  std::vector<const SurfaceQuery*> surfaces;
+  std::vector<QuadMesh*> meshes;
+  for (size_t i = 0; i < results.size(); ++i) {
+    inputs.push_back(&models[i].mesh);
+    surfaces.push_back(results[i].polypipe.surface.get());
+    meshes.push_back(&results[i].quads.mesh);
+  }
+  std::map<std::string, double> timing;
+  const std::vector<TipResult> reached = timed(timing, "tips", [&] {
+    return reach_tips_compatible(inputs, surfaces, meshes, reference, corner_flags(results[reference]), options);
+  });
+  for (size_t i = 0; i < results.size(); ++i) {
+    results[i].tips = reached[i];
+    results[i].timings["tips"] += timing["tips"] / results.size();
+  }
+}
+
 void measure_and_finish(const ModelInput& model, QuadrangulationResult& r, const QuadrangulateOptions& options,
                         const Progress& progress) {
   progress.report("metrics", kResampleEnd);
@@ -122,6 +146,9 @@ QuadrangulationResult quadrangulate(const ModelInput& model, const Quadrangulate
   });
   for_model(model, [&] {
     sample_and_fair(r, options, rest);
+    r.tips = timed(r.timings, "tips", [&] {
+      return reach_tips(model.mesh, *r.polypipe.surface, r.quads.mesh, corner_flags(r), options.tips);
+    });
     measure_and_finish(model, r, options, rest);
   });
   return r;
@@ -152,6 +179,7 @@ std::vector<QuadrangulationResult> quadrangulate_compatible(const std::vector<Mo
     for_model(models[i], [&] { sample_and_fair(results[i], options, share(i, kParameterizeEnd, 1.0)); });
   }
   untangle_group(results, reference, options.untangle);
+  reach_group_tips(models, results, reference, options.tips);
   for (size_t i = 0; i < n; ++i)
     for_model(models[i], [&] { measure_and_finish(models[i], results[i], options, share(i, kParameterizeEnd, 1.0)); });
   for (size_t i = 0; i < n; ++i)

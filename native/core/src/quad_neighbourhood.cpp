@@ -5,6 +5,8 @@
 #include <cmath>
 #include <limits>
 
+#include <Eigen/Geometry>
+
 #include <CGAL/Simple_cartesian.h>
 #include <CGAL/squared_distance_3.h>
 
@@ -24,6 +26,23 @@ std::vector<std::vector<int>> quads_of_vertices(const QuadMesh& mesh) {
   std::vector<std::vector<int>> quads(mesh.V.rows());
   for (Eigen::Index q = 0; q < mesh.Q.rows(); ++q)
     for (int k = 0; k < 4; ++k) quads.at(mesh.Q(q, k)).push_back(static_cast<int>(q));
+  return quads;
+}
+
+std::vector<int> corners_of(const QuadMesh& mesh, const std::vector<int>& quads) {
+  std::vector<int> corners;
+  for (int q : quads)
+    for (int k = 0; k < 4; ++k) corners.push_back(mesh.Q(q, k));
+  std::sort(corners.begin(), corners.end());
+  corners.erase(std::unique(corners.begin(), corners.end()), corners.end());
+  return corners;
+}
+
+std::vector<int> quads_of(const std::vector<std::vector<int>>& quads_of_vertex, const std::vector<int>& vertices) {
+  std::vector<int> quads;
+  for (int v : vertices) quads.insert(quads.end(), quads_of_vertex[v].begin(), quads_of_vertex[v].end());
+  std::sort(quads.begin(), quads.end());
+  quads.erase(std::unique(quads.begin(), quads.end()), quads.end());
   return quads;
 }
 
@@ -60,6 +79,18 @@ double distance_to_quads(const QuadMesh& mesh, const std::vector<int>& quads, co
   return std::sqrt(best);
 }
 
+Eigen::Vector3d neighbour_mean(const QuadMesh& mesh, const std::vector<int>& quads, int v) {
+  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+  int count = 0;
+  for (int q : quads)
+    for (int k = 0; k < 4; ++k)
+      if (mesh.Q(q, k) == v) {
+        sum += mesh.V.row(mesh.Q(q, (k + 1) % 4)).transpose() + mesh.V.row(mesh.Q(q, (k + 3) % 4)).transpose();
+        count += 2;
+      }
+  return sum / count;
+}
+
 double mean_edge_length(const QuadMesh& mesh, int v, const std::vector<int>& quads) {
   double sum = 0;
   int count = 0;
@@ -71,6 +102,21 @@ double mean_edge_length(const QuadMesh& mesh, int v, const std::vector<int>& qua
         count += 2;
       }
   return count ? sum / count : 0.0;
+}
+
+std::vector<RowMatrix3d> blend_partners(const std::vector<QuadMesh*>& meshes, int reference, size_t i) {
+  // Alignments again for each model: the moves before change them a little.
+  std::vector<Eigen::Matrix4d> onto_reference(meshes.size());
+  for (size_t k = 0; k < meshes.size(); ++k)
+    onto_reference[k] = Eigen::umeyama(meshes[k]->V.transpose(), meshes[reference]->V.transpose(), true);
+  std::vector<RowMatrix3d> partners;
+  for (size_t j = 0; j < meshes.size(); ++j) {
+    if (j == i) continue;
+    const Eigen::Matrix4d M = onto_reference[i].inverse() * onto_reference[j];
+    partners.push_back(
+        ((meshes[j]->V * M.topLeftCorner<3, 3>().transpose()).rowwise() + M.topRightCorner<3, 1>().transpose()).eval());
+  }
+  return partners;
 }
 
 }  // namespace polypipe::detail

@@ -1,7 +1,8 @@
 // What a vertex move on a quad mesh looks at: the quads around the vertex,
 // their worst shape, which way they face, their edge length and how far they
 // pass from a point.
-// Shared by fairing (fair.h) and untangling (untangle.h).
+// Shared by fairing (fair.h), untangling (untangle.h) and reaching tips
+// (tips.h).
 #pragma once
 
 #include <vector>
@@ -14,6 +15,13 @@ namespace polypipe::detail {
 
 // Per vertex, the quads that use it (#V lists of rows of mesh.Q).
 std::vector<std::vector<int>> quads_of_vertices(const QuadMesh& mesh);
+
+// The corners of `quads`, each once, in increasing order.
+std::vector<int> corners_of(const QuadMesh& mesh, const std::vector<int>& quads);
+
+// The quads that use any of `vertices` (`quads_of_vertex` from
+// quads_of_vertices), each once, in increasing order.
+std::vector<int> quads_of(const std::vector<std::vector<int>>& quads_of_vertex, const std::vector<int>& vertices);
 
 // Smallest scaled Jacobian (metrics.h) over `quads`; 1 for none.
 double worst_jacobian(const QuadMesh& mesh, const std::vector<int>& quads);
@@ -30,7 +38,19 @@ int count_turned_over(const QuadMesh& mesh, const std::vector<int>& quads, const
 // diagonal splits (so the answer does not depend on how it is split).
 double distance_to_quads(const QuadMesh& mesh, const std::vector<int>& quads, const Eigen::Vector3d& p);
 
+// Mean of v's edge neighbours in `quads` (those round v): where smoothing
+// would put it. Over a fold narrower than a quad it lies inside the surface,
+// and its closest surface point brings a vertex that slipped to the far side
+// of a thin part back.
+Eigen::Vector3d neighbour_mean(const QuadMesh& mesh, const std::vector<int>& quads, int v);
+
 // Mean length of the edges of `quads` that leave v.
 double mean_edge_length(const QuadMesh& mesh, int v, const std::vector<int>& quads);
+
+// The other meshes of a compatible group in the frame of meshes[i], each
+// brought onto meshes[reference] by its least-squares similarity (Umeyama
+// 1991), as the add-on's morph object does: the half-way blend with mesh j
+// is 0.5 (meshes[i]->V + partners[j']).
+std::vector<RowMatrix3d> blend_partners(const std::vector<QuadMesh*>& meshes, int reference, size_t i);
 
 }  // namespace polypipe::detail

@@ -83,6 +83,14 @@ json untangle_json(const UntangleResult& u) {
           {"turned_over_quads_before", u.turned_over_before},
           {"turned_over_quads_after", u.turned_over_after}};
 }
+// Distances in mean quad edge lengths (tips.h).
+json tips_json(const TipResult& t) {
+  return {{"candidates", t.candidates},
+          {"moved", t.moved},
+          {"refused", t.refused},
+          {"worst_distance_before_edges", t.worst_before},
+          {"worst_distance_after_edges", t.worst_after}};
+}
 }  // namespace
 
 std::string polypipe_report_json(const PolyPipeResult& result) {
@@ -97,6 +105,7 @@ std::string quadrangulation_report_json(const QuadrangulationResult& r) {
   j["metrics"] = quality_json(r.metrics);
   j["untangling"] = untangle_json(r.untangling);
   if (r.group_untangling.sweeps > 0) j["group_untangling"] = untangle_json(r.group_untangling);
+  j["tips"] = tips_json(r.tips);
   j["timings_seconds"] = r.timings;
   return j.dump(2);
 }

@@ -6,6 +6,8 @@
 #include <tuple>
 #include <utility>
 
+#include "grouped_by_key.h"
+
 namespace polypipe {
 
 int TopologyReport::genus() const {
@@ -28,28 +30,6 @@ class DisjointSets {
  private:
   std::vector<int> parent_;
 };
-
-// Values grouped by a key in 0..num_keys-1 by a counting sort, each group in
-// the order `each` gives them: group k is values[start[k]..start[k + 1]).
-template <typename T>
-struct Grouped {
-  std::vector<size_t> start;  // num_keys + 1
-  std::vector<T> values;
-};
-
-// `each(emit)` must call emit(key, value) for every item, the same way each
-// time: it runs twice, to count and to fill.
-template <typename T, typename Each>
-Grouped<T> grouped_by_key(size_t num_keys, const Each& each) {
-  Grouped<T> g;
-  g.start.assign(num_keys + 1, 0);
-  each([&](size_t key, const T&) { ++g.start[key + 1]; });
-  std::partial_sum(g.start.begin(), g.start.end(), g.start.begin());
-  g.values.resize(g.start.back());
-  std::vector<size_t> fill(g.start.begin(), g.start.end() - 1);
-  each([&](size_t key, const T& value) { g.values[fill[key]++] = value; });
-  return g;
-}
 
 // One side of an edge: face `face` runs from lo to hi when `forward`.
 struct HalfEdge {
@@ -75,7 +55,7 @@ std::vector<HalfEdge> sorted_half_edges(const std::vector<std::vector<int>>& fac
   };
   int largest = -1;
   each([&](int lo, int, int, bool) { largest = std::max(largest, lo); });
-  Grouped<HalfEdge> by_lo = grouped_by_key<HalfEdge>(largest + 1, [&](auto&& emit) {
+  detail::Grouped<HalfEdge> by_lo = detail::grouped_by_key<HalfEdge>(largest + 1, [&](auto&& emit) {
     each([&](int lo, int hi, int face, bool forward) { emit(lo, HalfEdge{lo, hi, face, forward}); });
   });
   std::vector<HalfEdge>& out = by_lo.values;
@@ -126,7 +106,7 @@ void count_edges(const std::vector<HalfEdge>& he, int num_faces, int num_vertice
 // edges at that vertex. Lists vertices with more than one fan.
 std::vector<int> multi_fan_vertices(const std::vector<std::vector<int>>& faces, int num_vertices) {
   std::vector<int> out;
-  Grouped<int> incident = grouped_by_key<int>(num_vertices, [&](auto&& emit) {  // faces at each vertex
+  detail::Grouped<int> incident = detail::grouped_by_key<int>(num_vertices, [&](auto&& emit) {  // faces at each vertex
     for (int f = 0; f < static_cast<int>(faces.size()); ++f)
       for (int v : faces[f]) emit(v, f);
   });
@@ -230,8 +210,8 @@ std::vector<char> faces_to_flip_for_orientation(const std::vector<std::vector<in
     }
   };
   // Face f's neighbours, in the order of the sorted half-edges.
-  const Grouped<std::pair<int, bool>> across =
-      grouped_by_key<std::pair<int, bool>>(faces.size(), [&](auto&& emit) {
+  const detail::Grouped<std::pair<int, bool>> across =
+      detail::grouped_by_key<std::pair<int, bool>>(faces.size(), [&](auto&& emit) {
         each_pair([&](int f, int g, bool same) { emit(f, std::make_pair(g, same)); });
       });
   if (!two_sided) return {};

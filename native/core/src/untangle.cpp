@@ -132,7 +132,7 @@ class Untangler {
       if (quality(i) >= 0) continue;
       std::vector<int> region = {i};
       for (int ring = 0; ring < options_.unfold_rings; ++ring) {
-        region = quads_of(corners_of(region));
+        region = detail::quads_of(quads_, detail::corners_of(mesh_, region));
         const long m = unfold_region(region);
         if (m > 0) {
           moves += m;
@@ -292,16 +292,6 @@ class Untangler {
     return false;
   }
 
-  // The corners of `quads`, each once.
-  std::vector<int> corners_of(const std::vector<int>& quads) const {
-    std::vector<int> corners;
-    for (int q : quads)
-      for (int k = 0; k < 4; ++k) corners.push_back(mesh_.Q(q, k));
-    std::sort(corners.begin(), corners.end());
-    corners.erase(std::unique(corners.begin(), corners.end()), corners.end());
-    return corners;
-  }
-
   // Re-embeds the free vertices inside `region` (unfold()): the region's
   // vertices are laid flat on its mean tangent plane, those inside moved to
   // the mean of their neighbours there (Tutte's barycentric embedding, its
@@ -310,8 +300,8 @@ class Untangler {
   // Undone unless the quads there have fewer inverted after, a worst no
   // lower, and the fidelity guards hold. Accepted moves.
   long unfold_region(const std::vector<int>& region) {
-    const std::vector<int> vertices = corners_of(region);
-    const std::vector<int> quads = quads_of(vertices);
+    const std::vector<int> vertices = detail::corners_of(mesh_, region);
+    const std::vector<int> quads = detail::quads_of(quads_, vertices);
     const auto local = [&](int v) {
       return static_cast<int>(std::lower_bound(vertices.begin(), vertices.end(), v) - vertices.begin());
     };
@@ -401,15 +391,6 @@ class Untangler {
     return 0;
   }
 
-
-  // The quads that use any of `vertices`, each once.
-  std::vector<int> quads_of(const std::vector<int>& vertices) const {
-    std::vector<int> quads;
-    for (int v : vertices) quads.insert(quads.end(), quads_[v].begin(), quads_[v].end());
-    std::sort(quads.begin(), quads.end());
-    quads.erase(std::unique(quads.begin(), quads.end()), quads.end());
-    return quads;
-  }
 
   // The score of `quads`; with a `rival`, as soon as it is clear that it is
   // not better() than that (a quad below the rival's worst, or more inverted
@@ -578,21 +559,6 @@ class Untangler {
     return entry.first;
   }
 
-  // Mean of v's edge neighbours: where smoothing would put it. Over a fold
-  // narrower than a quad it lies inside the surface, and its closest surface
-  // point brings a vertex that slipped to the far side of a thin part back.
-  Eigen::Vector3d neighbour_mean(int v) const {
-    Eigen::Vector3d sum = Eigen::Vector3d::Zero();
-    int count = 0;
-    for (int q : quads_[v])
-      for (int k = 0; k < 4; ++k)
-        if (mesh_.Q(q, k) == v) {
-          sum += mesh_.V.row(mesh_.Q(q, (k + 1) % 4)).transpose() + mesh_.V.row(mesh_.Q(q, (k + 3) % 4)).transpose();
-          count += 2;
-        }
-    return sum / count;
-  }
-
   // Where v would make its worst quad a parallelogram with the other three
   // corners: the shape a folded quad is to be opened towards.
   Eigen::Vector3d parallelogram_corner(int v) const {
@@ -614,7 +580,7 @@ class Untangler {
   // point then put onto the surface; the best is kept if it is better, else
   // the step is halved.
   long improve(const std::vector<int>& vertices) {
-    const std::vector<int> quads = quads_of(vertices);
+    const std::vector<int> quads = detail::quads_of(quads_, vertices);
     Score current = score(quads);
     if (current.worst >= options_.target) return 0;
     double edge = 0;
@@ -660,9 +626,12 @@ class Untangler {
           try_positions();
         }
         place(x);
-        for (size_t i = 0; i < x.size(); ++i)
-          trial[i] = closest_near(x[i].position + fraction * (neighbour_mean(vertices[i]) - x[i].position),
-                                  {vertices[i]});
+        for (size_t i = 0; i < x.size(); ++i) {
+          // Over a fold narrower than a quad the neighbours' mean lies inside
+          // the surface: a vertex that slipped to a thin part's far side comes back.
+          const Eigen::Vector3d mean = detail::neighbour_mean(mesh_, quads_[vertices[i]], vertices[i]);
+          trial[i] = closest_near(x[i].position + fraction * (mean - x[i].position), {vertices[i]});
+        }
         try_positions();
         place(x);
         for (size_t i = 0; i < x.size(); ++i)
@@ -738,11 +707,6 @@ void check_options(const UntangleOptions& o) {
                 "polish >= 0 and target <= 1 are needed");
 }
 
-// Points of `mesh` under the 4x4 similarity M.
-RowMatrix3d transformed(const Eigen::Matrix4d& M, const RowMatrix3d& V) {
-  return ((V * M.topLeftCorner<3, 3>().transpose()).rowwise() + M.topRightCorner<3, 1>().transpose()).eval();
-}
-
 }  // namespace
 
 UntangleResult untangle_quad_mesh(const SurfaceQuery& surface, QuadMesh& mesh, const std::vector<char>& fixed,
@@ -811,16 +775,9 @@ std::vector<UntangleResult> untangle_compatible(const std::vector<const SurfaceQ
   for (const QuadMesh* m : meshes)
     if (m->Q != meshes[reference]->Q) throw Error("untangling: the group's meshes do not share their quads");
   std::vector<UntangleResult> results(n);
-  for (size_t i = 0; i < n; ++i) {
-    // Alignments again for each model: the moves before change them a little.
-    std::vector<Eigen::Matrix4d> onto_reference(n);
-    for (size_t k = 0; k < n; ++k)
-      onto_reference[k] = Eigen::umeyama(meshes[k]->V.transpose(), meshes[reference]->V.transpose(), true);
-    std::vector<RowMatrix3d> blend_with;
-    for (size_t j = 0; j < n; ++j)
-      if (j != i) blend_with.push_back(transformed(onto_reference[i].inverse() * onto_reference[j], meshes[j]->V));
-    results[i] = untangle_quad_mesh(*surfaces[i], *meshes[i], fixed, options, blend_with);
-  }
+  for (size_t i = 0; i < n; ++i)
+    results[i] =
+        untangle_quad_mesh(*surfaces[i], *meshes[i], fixed, options, detail::blend_partners(meshes, reference, i));
   return results;
 }
 

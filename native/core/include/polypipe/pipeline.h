@@ -15,6 +15,7 @@
 #include "polypipe/polypipe.h"
 #include "polypipe/progress.h"
 #include "polypipe/resample.h"
+#include "polypipe/tips.h"
 #include "polypipe/untangle.h"
 
 namespace polypipe {
@@ -26,6 +27,7 @@ struct QuadrangulateOptions {
   ResampleOptions resample;
   FairingOptions fairing;
   UntangleOptions untangle;
+  TipOptions tips;  // after untangling (in a group, after the group's)
   bool compute_metrics = true;
   SurfaceDistanceOptions distance;
 };
@@ -50,6 +52,7 @@ struct QuadrangulationResult {
   FairingResult fairing;
   UntangleResult untangling;        // the model's own quads
   UntangleResult group_untangling;  // in a group, again with the half-way blends (untangle.h)
+  TipResult tips;                   // the tips reached last (tips.h)
   QualityReport metrics;           // filled when compute_metrics
   std::map<std::string, double> timings;  // seconds per stage
 };
@@ -61,7 +64,9 @@ QuadrangulationResult quadrangulate(const ModelInput& model,
 // All models share the reference's poly-pipe structure and one set of chord
 // segment counts (from the models' mean edge lengths), so every output has
 // the same quads. After each model's own untangling, the group is untangled
-// with the half-way blends of every pair of models (untangle_compatible).
+// with the half-way blends of every pair of models (untangle_compatible),
+// then each model's quads reach for its tips with those blends in view
+// (reach_tips_compatible).
 std::vector<QuadrangulationResult> quadrangulate_compatible(
     const std::vector<ModelInput>& models, int reference,
     const QuadrangulateOptions& options = {}, const Progress& progress = {});

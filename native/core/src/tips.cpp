@@ -1,0 +1,466 @@
+#include "polypipe/tips.h"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdint>
+#include <iterator>
+#include <limits>
+#include <string>
+
+#include <tbb/parallel_for.h>
+
+#include "polypipe/errors.h"
+#include "polypipe/metrics.h"
+#include "grouped_by_key.h"
+#include "quad_neighbourhood.h"
+
+namespace polypipe {
+
+namespace {
+
+constexpr double kInfinity = std::numeric_limits<double>::infinity();
+
+// The largest two-sided distance round a move: from the input points there
+// to the quads there, and from the moved quads' centres and edge midpoints to
+// the surface.
+struct Local {
+  double tip = 0;      // the tip's own distance to the quads
+  std::vector<double> each;  // every distance, in order
+  double squares = 0;  // sum of all the squared distances
+};
+
+class TipReacher {
+ public:
+  TipReacher(const TriMesh& input, const SurfaceQuery& surface, QuadMesh& mesh, const std::vector<char>& fixed,
+             const TipOptions& options, const std::vector<RowMatrix3d>& blend_with)
+      : input_(input), surface_(surface), mesh_(mesh), fixed_(fixed), options_(options), blend_with_(blend_with),
+        quads_(detail::quads_of_vertices(mesh)), edge_(mesh.V.rows(), 0.0), moved_(mesh.V.rows(), 0),
+        face_(mesh.V.rows(), -1), normal_(mesh.V.rows(), Eigen::Vector3d::Zero()) {
+    for (Eigen::Index v = 0; v < mesh.V.rows(); ++v)
+      if (!quads_[v].empty()) edge_[v] = detail::mean_edge_length(mesh, static_cast<int>(v), quads_[v]);
+    // Where the quads are longer than most (stretched over a claw), the
+    // whole mesh's mean is the unit: half a long edge is no small distance.
+    double mean = 0;
+    for (double e : edge_) mean += e / edge_.size();
+    for (double& e : edge_) e = std::min(e, mean);
+  }
+
+  TipResult run() {
+    TipResult result;
+    const Eigen::Index n = input_.V.rows();
+    faces_at_ = detail::grouped_by_key<int>(n, [&](auto&& emit) {
+      for (Eigen::Index f = 0; f < input_.F.rows(); ++f)
+        for (int k = 0; k < 3; ++k) emit(input_.F(f, k), static_cast<int>(f));
+    });
+    find_nearest();
+    // Per input vertex, its distance to the quads round its nearest quad
+    // vertex, in their mean edge length: an upper bound of its distance to
+    // the quads. Only past min_distance is it measured on the quads' triangles:
+    // within a quad every point lies within 0.36 of its edge (for a square)
+    // of a corner, an edge midpoint or the centre.
+    std::vector<double> ratio(n, 0.0);
+    tbb::parallel_for(Eigen::Index{0}, n, [&](Eigen::Index i) {
+      const int v = nearest_[i];
+      if (edge_[v] <= 0) return;
+      const Eigen::Vector3d p = input_.V.row(i).transpose();
+      double d = (mesh_.V.row(v).transpose() - p).norm();
+      for (int q : quads_[v]) {
+        Eigen::Vector3d centre = Eigen::Vector3d::Zero();
+        for (int k = 0; k < 4; ++k) {
+          centre += mesh_.V.row(mesh_.Q(q, k)).transpose() / 4;
+          if (mesh_.Q(q, k) == v)
+            d = std::min(d, (0.5 * (mesh_.V.row(v) + mesh_.V.row(mesh_.Q(q, (k + 1) % 4))).transpose() - p).norm());
+        }
+        d = std::min(d, (centre - p).norm());
+      }
+      if (d > options_.min_distance * edge_[v]) d = detail::distance_to_quads(mesh_, quads_[v], p);
+      ratio[i] = d / edge_[v];
+    });
+    // The input vertices nearest to each quad vertex: those a move there may
+    // bring nearer or farther.
+    bucket_ = detail::grouped_by_key<int>(mesh_.V.rows(), [&](auto&& emit) {
+      for (Eigen::Index i = 0; i < n; ++i) emit(nearest_[i], static_cast<int>(i));
+    });
+    std::vector<int> candidates;
+    for (Eigen::Index i = 0; i < n; ++i) {
+      if (!(ratio[i] > options_.min_distance)) continue;
+      bool peak = true;
+      for_input_neighbours(static_cast<int>(i), [&](int j) {
+        peak = peak && (ratio[j] < ratio[i] || (ratio[j] == ratio[i] && j >= i));
+      });
+      if (peak) candidates.push_back(static_cast<int>(i));
+    }
+    std::sort(candidates.begin(), candidates.end(),
+              [&](int a, int b) { return ratio[a] > ratio[b] || (ratio[a] == ratio[b] && a < b); });
+    std::vector<int> tips;
+    for (int c : candidates) {
+      const Eigen::Vector3d tip = input_.V.row(c).transpose();
+      // The walk may have stopped on a thin part's other side: from the
+      // nearest quad vertex of all (a few candidates, a few microseconds
+      // each) the distance is measured again, after the moves before (which
+      // may have reached this one already).
+      const int near = nearest_of_all(tip);
+      const std::vector<int> round = detail::corners_of(mesh_, quads_[near]);
+      const double d = detail::distance_to_quads(mesh_, detail::quads_of(quads_, round), tip) / edge_[near];
+      if (d <= options_.min_distance) continue;
+      tips.push_back(c);
+      result.worst_before = std::max(result.worst_before, d);
+      if (reach(c, tip, round))
+        ++result.moved;
+      else
+        ++result.refused;
+    }
+    result.candidates = static_cast<int>(tips.size());
+    for (int c : tips) {
+      const Eigen::Vector3d tip = input_.V.row(c).transpose();
+      const int near = nearest_of_all(tip);
+      const std::vector<int> round = detail::corners_of(mesh_, quads_[near]);
+      result.worst_after = std::max(
+          result.worst_after, detail::distance_to_quads(mesh_, detail::quads_of(quads_, round), tip) / edge_[near]);
+    }
+    return result;
+  }
+
+ private:
+  template <class F>
+  void for_input_neighbours(int i, const F& f) const {
+    for (size_t at = faces_at_.start[i]; at < faces_at_.start[i + 1]; ++at)
+      for (int k = 0; k < 3; ++k)
+        if (input_.F(faces_at_.values[at], k) != i) f(input_.F(faces_at_.values[at], k));
+  }
+
+  // From `start`, along the quads to nearer vertices while there is one: the
+  // quad vertex nearest to p but for a thin part's other side (which is not
+  // the side that matters).
+  int walk(const Eigen::Vector3d& p, int start) const {
+    int at = start;
+    double best = (mesh_.V.row(at).transpose() - p).squaredNorm();
+    for (int from = -1; from != at;) {
+      from = at;
+      for (int q : quads_[from])
+        for (int k = 0; k < 4; ++k) {
+          const int u = mesh_.Q(q, k);
+          const double d = (mesh_.V.row(u).transpose() - p).squaredNorm();
+          if (d < best) best = d, at = u;
+        }
+    }
+    return at;
+  }
+
+  int nearest_of_all(const Eigen::Vector3d& p) const {
+    int best = 0;
+    double best_distance = kInfinity;
+    for (Eigen::Index v = 0; v < mesh_.V.rows(); ++v) {
+      const double d = (mesh_.V.row(v).transpose() - p).squaredNorm();
+      if (d < best_distance && !quads_[v].empty()) best_distance = d, best = static_cast<int>(v);
+    }
+    return best;
+  }
+
+  // nearest_ for every input vertex: walked to from an edge neighbour's, in
+  // breadth-first order from one vertex per component found by brute force.
+  void find_nearest() {
+    const Eigen::Index n = input_.V.rows();
+    nearest_.assign(n, -1);
+    std::vector<int> queue;
+    for (Eigen::Index s = 0; s < n; ++s) {
+      if (nearest_[s] >= 0) continue;
+      nearest_[s] = nearest_of_all(input_.V.row(s).transpose());
+      queue.assign(1, static_cast<int>(s));
+      for (size_t head = 0; head < queue.size(); ++head)
+        for_input_neighbours(queue[head], [&](int j) {
+          if (nearest_[j] >= 0) return;
+          nearest_[j] = walk(input_.V.row(j).transpose(), nearest_[queue[head]]);
+          queue.push_back(j);
+        });
+    }
+  }
+
+  // Tries the free quad vertices among `round` nearest to the tip (input
+  // vertex c), each moved the fractions of the way there, alone and then
+  // with the rings round it pulled after it; keeps the first move accepted.
+  bool reach(int c, const Eigen::Vector3d& tip, std::vector<int> round) {
+    round.erase(std::remove_if(round.begin(), round.end(), [&](int v) { return fixed_[v] || moved_[v]; }),
+                round.end());
+    std::sort(round.begin(), round.end(), [&](int a, int b) {
+      const double da = (mesh_.V.row(a).transpose() - tip).norm(), db = (mesh_.V.row(b).transpose() - tip).norm();
+      return da < db || (da == db && a < b);
+    });
+    const size_t tried = std::min(round.size(), static_cast<size_t>(options_.vertices_tried));
+    for (size_t k = 0; k < tried; ++k)
+      for (double fraction : options_.fractions)
+        for (double pull : options_.pulls)
+          if (try_move(c, tip, round[k], fraction, pull)) return true;
+    return false;
+  }
+
+  // v and, with a pull, the free vertices up to pull_rings edges from it,
+  // each with the share of v's move it follows (pull^rings).
+  std::vector<std::pair<int, double>> moving_with(int v, double pull) const {
+    std::vector<std::pair<int, double>> moving = {{v, 1.0}};
+    std::vector<int> ring = {v}, seen = {v};
+    for (int r = 1; pull > 0 && r <= options_.pull_rings; ++r) {
+      std::vector<int> next;
+      for (int a : ring)
+        for (int q : quads_[a])
+          for (int k = 0; k < 4; ++k)
+            if (mesh_.Q(q, k) == a)
+              for (int side : {1, 3}) {
+                const int u = mesh_.Q(q, (k + side) % 4);
+                if (std::find(seen.begin(), seen.end(), u) != seen.end()) continue;
+                seen.push_back(u);
+                next.push_back(u);
+                if (!fixed_[u] && !moved_[u]) moving.emplace_back(u, std::pow(pull, r));
+              }
+      ring = next;
+    }
+    return moving;
+  }
+
+  // Moves v `fraction` of the way onto the tip (input vertex c), the
+  // vertices round it by their share of that (then onto the surface);
+  // undone unless the tip's distance to the quads falls by the gain, the
+  // largest and the summed squared two-sided distances round it do not grow,
+  // and no quad there (nor its blends) gets inverted, poorer than the target
+  // or turned over.
+  bool try_move(int c, const Eigen::Vector3d& tip, int v, double fraction, double pull) {
+    const std::vector<std::pair<int, double>> moving = moving_with(v, pull);
+    std::vector<int> moved;
+    for (const auto& m : moving) moved.push_back(m.first);
+    const std::vector<int> changed = detail::quads_of(quads_, moved);
+    const std::vector<double> quality_before = qualities(changed);
+    const std::vector<char> turned_before = turned(changed);
+    std::vector<Eigen::Vector3d> saved;
+    std::vector<int> saved_face;
+    for (int u : moved) {
+      saved.push_back(mesh_.V.row(u).transpose());
+      saved_face.push_back(face_of(u));
+    }
+    const auto undo = [&] {
+      for (size_t k = 0; k < moved.size(); ++k) {
+        mesh_.V.row(moved[k]) = saved[k].transpose();
+        face_[moved[k]] = saved_face[k];
+        normal_[moved[k]] = surface_.face_normal(saved_face[k]);
+      }
+    };
+    const auto place = [&] {
+      put(v, surface_.closest_point(saved[0] + fraction * (tip - saved[0]), saved_face[0]));
+      const Eigen::Vector3d step = mesh_.V.row(v).transpose() - saved[0];
+      for (size_t k = 1; k < moving.size(); ++k)
+        put(moved[k], surface_.closest_point(saved[k] + moving[k].second * step, saved_face[k]));
+      // Then the pulled ones are smoothed half-way to their neighbours' mean
+      // at a time, v held at the tip: pulled alone they crowd against it.
+      for (int sweep = 0; moving.size() > 1 && sweep < options_.relax_sweeps; ++sweep)
+        for (size_t k = 1; k < moving.size(); ++k) {
+          const Eigen::Vector3d x = mesh_.V.row(moved[k]).transpose();
+          const Eigen::Vector3d mean = detail::neighbour_mean(mesh_, quads_[moved[k]], moved[k]);
+          put(moved[k], surface_.closest_point(x + 0.5 * (mean - x), face_of(moved[k])));
+        }
+    };
+    // The shape and facing first: they refuse most trials, and cost least.
+    place();
+    bool keep = true;
+    const std::vector<double> quality_after = qualities(changed);
+    for (size_t k = 0; keep && k < quality_after.size(); ++k)
+      keep = quality_after[k] >= std::min(quality_before[k], options_.target);
+    const std::vector<char> turned_after = turned(changed);
+    for (size_t k = 0; keep && k < turned_after.size(); ++k) keep = turned_after[k] <= turned_before[k];
+    if (!keep) {
+      undo();
+      return false;
+    }
+    // The input points round the move, with their distances to the quads
+    // round it that do not move.
+    const std::vector<int> around = detail::corners_of(mesh_, changed);
+    const std::vector<int> nearby = detail::quads_of(quads_, around);
+    std::vector<int> still;
+    std::set_difference(nearby.begin(), nearby.end(), changed.begin(), changed.end(), std::back_inserter(still));
+    std::vector<int> points = {c};
+    for (int u : around)
+      points.insert(points.end(), bucket_.values.begin() + bucket_.start[u],
+                    bucket_.values.begin() + bucket_.start[u + 1]);
+    const Spheres still_spheres = spheres(still);
+    std::vector<double> fixed_distance;
+    for (int i : points)
+      fixed_distance.push_back(distance(input_.V.row(i).transpose(), still, still_spheres, kInfinity));
+    const Local after = local(points, fixed_distance, changed);
+    undo();
+    const Local before = local(points, fixed_distance, changed);
+    // Nor may another point or quad there get farther than the threshold,
+    // the tip now, and it was: a move that uncovers a nose while reaching a
+    // chin is no gain.
+    const double threshold = std::max(options_.min_distance * edge_[v], after.tip);
+    keep = after.tip < options_.gain * before.tip && after.squares <= before.squares;
+    for (size_t k = 0; keep && k < after.each.size(); ++k) keep = after.each[k] <= std::max(before.each[k], threshold);
+    if (!keep) return false;
+    place();
+    for (int u : moved) moved_[u] = 1;
+    return true;
+  }
+
+  // Each quad's bounding sphere about its centre.
+  struct Spheres {
+    std::vector<Eigen::Vector3d> centre;
+    std::vector<double> radius;
+  };
+  Spheres spheres(const std::vector<int>& quads) const {
+    Spheres s;
+    for (int q : quads) {
+      Eigen::Vector3d c = Eigen::Vector3d::Zero();
+      for (int k = 0; k < 4; ++k) c += mesh_.V.row(mesh_.Q(q, k)).transpose() / 4;
+      double r = 0;
+      for (int k = 0; k < 4; ++k) r = std::max(r, (mesh_.V.row(mesh_.Q(q, k)).transpose() - c).norm());
+      s.centre.push_back(c);
+      s.radius.push_back(r);
+    }
+    return s;
+  }
+
+  // The smaller of `bound` and p's distance to `quads` (with their spheres):
+  // a quad whose sphere is no nearer than the best so far is not measured.
+  double distance(const Eigen::Vector3d& p, const std::vector<int>& quads, const Spheres& s, double bound) const {
+    std::vector<int> one(1);
+    for (size_t j = 0; j < quads.size(); ++j) {
+      if ((p - s.centre[j]).norm() - s.radius[j] >= bound) continue;
+      one[0] = quads[j];
+      bound = std::min(bound, detail::distance_to_quads(mesh_, one, p));
+    }
+    return bound;
+  }
+
+  // The `points` (the first the tip) to the quads, each the nearer of
+  // `fixed_distance` (to the quads that stay) and the quads `changed`; those
+  // quads' centres and edge midpoints to the surface.
+  Local local(const std::vector<int>& points, const std::vector<double>& fixed_distance,
+              const std::vector<int>& changed) {
+    Local l;
+    const Spheres changed_spheres = spheres(changed);
+    for (size_t k = 0; k < points.size(); ++k) {
+      const double d = distance(input_.V.row(points[k]).transpose(), changed, changed_spheres, fixed_distance[k]);
+      if (k == 0) l.tip = d;
+      l.each.push_back(d);
+      l.squares += d * d;
+    }
+    for (size_t j = 0; j < changed.size(); ++j) {
+      const int q = changed[j];
+      for (int k = 0; k < 4; ++k) {
+        const int a = mesh_.Q(q, k), b = mesh_.Q(q, (k + 1) % 4);
+        const double d =
+            surface_.closest_point(0.5 * (mesh_.V.row(a) + mesh_.V.row(b)).transpose(), face_of(a)).distance;
+        l.each.push_back(d);
+        l.squares += d * d;
+      }
+      const double d = surface_.closest_point(changed_spheres.centre[j], face_of(mesh_.Q(q, 0))).distance;
+      l.each.push_back(d);
+      l.squares += d * d;
+    }
+    return l;
+  }
+
+  // Per quad of `quads`, its scaled Jacobian in the mesh and in each blend.
+  std::vector<double> qualities(const std::vector<int>& quads) const {
+    std::vector<double> values;
+    std::array<Eigen::Vector3d, 4> p, blend;
+    for (int q : quads) {
+      for (int k = 0; k < 4; ++k) p[k] = mesh_.V.row(mesh_.Q(q, k)).transpose();
+      values.push_back(quad_min_scaled_jacobian(p));
+      for (const RowMatrix3d& other : blend_with_) {
+        for (int k = 0; k < 4; ++k) blend[k] = 0.5 * (p[k] + other.row(mesh_.Q(q, k)).transpose());
+        values.push_back(quad_min_scaled_jacobian(blend));
+      }
+    }
+    return values;
+  }
+
+  std::vector<char> turned(const std::vector<int>& quads) {
+    std::vector<char> t;
+    for (int q : quads) {
+      for (int k = 0; k < 4; ++k) face_of(mesh_.Q(q, k));
+      t.push_back(detail::turned_over(mesh_, q, normal_));
+    }
+    return t;
+  }
+
+  // The input triangle under quad vertex v (asked once, then kept by put()).
+  int face_of(int v) {
+    if (face_[v] < 0) {
+      face_[v] = surface_.closest_point(mesh_.V.row(v).transpose()).face;
+      normal_[v] = surface_.face_normal(face_[v]);
+    }
+    return face_[v];
+  }
+
+  void put(int v, const SurfacePoint& p) {
+    mesh_.V.row(v) = p.position.transpose();
+    face_[v] = p.face;
+    normal_[v] = surface_.face_normal(p.face);
+  }
+
+  const TriMesh& input_;
+  const SurfaceQuery& surface_;
+  QuadMesh& mesh_;
+  const std::vector<char>& fixed_;
+  const TipOptions& options_;
+  const std::vector<RowMatrix3d>& blend_with_;
+  const std::vector<std::vector<int>> quads_;
+  std::vector<double> edge_;              // #V  unit of distance: mean edge length before the moves, at most the mesh's
+  std::vector<char> moved_;               // #V  moved by this stage
+  std::vector<int> face_;                 // #V  input triangle under each vertex (-1: not asked yet)
+  std::vector<Eigen::Vector3d> normal_;   // #V  its unit normal
+  detail::Grouped<int> faces_at_;         // #input V  input faces at each input vertex
+  std::vector<int> nearest_;              // #input V  nearest quad vertex before the moves (walk)
+  detail::Grouped<int> bucket_;           // #V  input vertices nearest to each
+};
+
+void check(const TipOptions& o) {
+  const auto within = [](const std::vector<double>& values, double lo, double hi, bool open) {
+    return std::all_of(values.begin(), values.end(), [&](double x) { return (open ? x > lo : x >= lo) && x <= hi; });
+  };
+  if (!(o.min_distance > 0) || !(o.gain > 0 && o.gain <= 1) || !(o.target <= 1) || o.vertices_tried < 0 ||
+      o.rounds < 0 || o.pull_rings < 0 || o.relax_sweeps < 0 || !within(o.fractions, 0, 1, true) ||
+      !within(o.pulls, 0, 1, false))
+    throw Error("reaching tips: min_distance > 0, 0 < gain <= 1, target <= 1, vertices_tried >= 0, rounds >= 0, "
+                "pull_rings >= 0, relax_sweeps >= 0, fractions in (0, 1] and pulls in [0, 1] are needed");
+}
+
+}  // namespace
+
+TipResult reach_tips(const TriMesh& input, const SurfaceQuery& surface, QuadMesh& mesh,
+                     const std::vector<char>& fixed, const TipOptions& options,
+                     const std::vector<RowMatrix3d>& blend_with) {
+  check(options);
+  if (static_cast<Eigen::Index>(fixed.size()) != mesh.V.rows())
+    throw Error("reaching tips: " + std::to_string(fixed.size()) + " fixed flags for " +
+                std::to_string(mesh.V.rows()) + " vertices");
+  if (!options.enabled || mesh.Q.rows() == 0 || input.V.rows() == 0) return {};
+  // Again from the new quads while a round moves something: a tip several
+  // edges out is reached in steps, each vertex moving once per round.
+  TipResult total;
+  for (int round = 0; round < options.rounds; ++round) {
+    const TipResult r = TipReacher(input, surface, mesh, fixed, options, blend_with).run();
+    if (round == 0) total.candidates = r.candidates, total.worst_before = r.worst_before;
+    total.moved += r.moved;
+    total.refused = r.refused;
+    total.worst_after = r.worst_after;
+    if (r.moved == 0) break;
+  }
+  return total;
+}
+
+std::vector<TipResult> reach_tips_compatible(const std::vector<const TriMesh*>& inputs,
+                                             const std::vector<const SurfaceQuery*>& surfaces,
+                                             std::vector<QuadMesh*>& meshes, int reference,
+                                             const std::vector<char>& fixed, const TipOptions& options) {
+  const size_t n = meshes.size();
+  if (inputs.size() != n || surfaces.size() != n || reference < 0 || static_cast<size_t>(reference) >= n)
+    throw Error("reaching tips: " + std::to_string(inputs.size()) + " inputs and " + std::to_string(surfaces.size()) +
+                " surfaces for " + std::to_string(n) + " meshes, reference " + std::to_string(reference));
+  std::vector<TipResult> results(n);
+  for (size_t i = 0; i < n; ++i)
+    results[i] = reach_tips(*inputs[i], *surfaces[i], *meshes[i], fixed, options,
+                            detail::blend_partners(meshes, reference, i));
+  return results;
+}
+
+}  // namespace polypipe
