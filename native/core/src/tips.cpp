@@ -21,13 +21,12 @@ namespace {
 
 constexpr double kInfinity = std::numeric_limits<double>::infinity();
 
-// The largest two-sided distance round a move: from the input points there
-// to the quads there, and from the moved quads' centres and edge midpoints to
-// the surface.
+// The two-sided distances round a move: from the input points there to the
+// quads, and from the changed quads' centres and edge midpoints to the surface.
 struct Local {
-  double tip = 0;      // the tip's own distance to the quads
+  double tip = 0;            // the tip's own distance to the quads
   std::vector<double> each;  // every distance, in order
-  double squares = 0;  // sum of all the squared distances
+  double squares = 0;        // sum of all the squared distances
 };
 
 class TipReacher {
@@ -196,7 +195,7 @@ class TipReacher {
   }
 
   // v and, with a pull, the free vertices up to pull_rings edges from it,
-  // each with the share of v's move it follows (pull^rings).
+  // each with the share of v's move it follows (pull^ring).
   std::vector<std::pair<int, double>> moving_with(int v, double pull) const {
     std::vector<std::pair<int, double>> moving = {{v, 1.0}};
     std::vector<int> ring = {v}, seen = {v};
@@ -220,10 +219,10 @@ class TipReacher {
 
   // Moves v `fraction` of the way onto the tip (input vertex c), the
   // vertices round it by their share of that (then onto the surface);
-  // undone unless the tip's distance to the quads falls by the gain, the
-  // largest and the summed squared two-sided distances round it do not grow,
-  // and no quad there (nor its blends) gets inverted, poorer than the target
-  // or turned over.
+  // undone unless no quad there (nor its blends) gets inverted, poorer than
+  // the target or turned over, the tip's distance to the quads falls by the
+  // gain, the summed squared two-sided distances round it do not grow and
+  // none of them grows past the threshold and the tip's new distance.
   bool try_move(int c, const Eigen::Vector3d& tip, int v, double fraction, double pull) {
     const std::vector<std::pair<int, double>> moving = moving_with(v, pull);
     std::vector<int> moved;
