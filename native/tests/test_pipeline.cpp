@@ -243,15 +243,20 @@ TEST(QuadrangulateCompatible, HumanoidsShareQuads) {
 // Issue #4's no-inverted-quads bound on the humanoid group, as the CLI runs it
 // (man, armadillo, homer, --reference homer, 8000 quads): with `fingers.L/R`
 // (docs/fixtures.md, *Humanoid group*) no model and no half-way blend keeps an
-// inverted quad; with the 20-bone hands the man kept one on a hand.
+// inverted quad; with the 20-bone hands the man kept one on a hand. Reaching
+// the tips (tips.h) keeps that and takes the man and homer within issue #4's
+// fidelity bounds (Hausdorff 0.97 %, 0.61 %; 0.97 %, 0.96 % without), the
+// armadillo from 1.81 % / 0.117 % to 1.12 % / 0.107 % (ear tip, claws).
 TEST(QuadrangulateCompatible, HumanoidsAtHomersStructureKeepNoInvertedQuad) {
   std::vector<ModelInput> models;
   for (const std::string name : {"man", "armadillo", "homer"})
     models.push_back(testing::fixture_model(name, "humanoid/" + name + ".json"));
   QuadrangulateOptions options;
-  options.compute_metrics = false;
   const std::vector<QuadrangulationResult> results = quadrangulate_compatible(models, 2, options);
   for (size_t i = 0; i < results.size(); ++i) {
+    const SurfaceDistanceResult& d = results[i].metrics.distance;
+    EXPECT_LE(d.hausdorff_relative, i == 1 ? 0.0125 : 0.01) << results[i].polypipe.model;
+    EXPECT_LE(d.rms_relative, i == 1 ? 0.0011 : 0.001) << results[i].polypipe.model;
     EXPECT_EQ(quad_quality(results[i].quads.mesh).inverted_quads, 0) << results[i].polypipe.model;
     for (size_t j = i + 1; j < results.size(); ++j) {
       const QuadMesh half = half_way(results[i], results[j], results[2]);
