@@ -265,6 +265,31 @@ TEST(QuadrangulateCompatible, HumanoidsAtHomersStructureKeepNoInvertedQuad) {
   }
 }
 
+// Issue #4's bound on the README's demo group of five (the three above with
+// makehuman and irrlicht_human, reference homer, 8000 quads): no model and no
+// pair's half-way blend keeps an inverted quad. With one round of the group
+// pass over the models (untangle.cpp, kGroupRounds) the man kept one of his
+// own inverted (fingers.L) and two blends one each (man - armadillo on
+// fingers.R, man - irrlicht_human on fingers.L). Skipped without the
+// converted meshes, like QuadrangulateAssimpHumanoid.
+TEST(QuadrangulateCompatible, HumanoidFiveKeepNoInvertedQuad) {
+  std::vector<ModelInput> models;
+  for (const std::string name : {"man", "armadillo", "homer", "makehuman", "irrlicht_human"}) {
+    if (!std::filesystem::exists(testing::data_path("meshes/" + name + ".off")))
+      GTEST_SKIP() << name << ".off missing: run scripts/convert_assimp_models.py";
+    models.push_back(testing::fixture_model(name, "humanoid/" + name + ".json"));
+  }
+  const std::vector<QuadrangulationResult> results = quadrangulate_compatible(models, 2, QuadrangulateOptions{});
+  for (size_t i = 0; i < results.size(); ++i) {
+    EXPECT_EQ(quad_quality(results[i].quads.mesh).inverted_quads, 0) << results[i].polypipe.model;
+    EXPECT_GE(results[i].group_untangling.worst_after, 0) << results[i].polypipe.model;
+    for (size_t j = i + 1; j < results.size(); ++j) {
+      const QuadMesh half = half_way(results[i], results[j], results[2]);
+      EXPECT_EQ(quad_quality(half).inverted_quads, 0) << results[i].polypipe.model << " - " << results[j].polypipe.model;
+    }
+  }
+}
+
 // A stage that gives up on one model of a group says which model: here two
 // placed poly-pipe vertices snap onto one surface point of the second copy.
 TEST(QuadrangulateCompatible, AFailingStageNamesTheModel) {

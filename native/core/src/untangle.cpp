@@ -43,6 +43,8 @@ constexpr double kPolishGain = 1e-5;
 constexpr int kPolishPasses = 5;
 // Closest-point answers kept (Untangler::closest_near): 2^this.
 constexpr int kRememberedBits = 13;
+// Rounds of a group's pass over its models at most.
+constexpr int kGroupRounds = 3;
 
 // The worst scaled Jacobian about the moved vertices, how many of their
 // quads are inverted (in the mesh or a blend; in the mesh itself), and by
@@ -775,9 +777,26 @@ std::vector<UntangleResult> untangle_compatible(const std::vector<const SurfaceQ
   for (const QuadMesh* m : meshes)
     if (m->Q != meshes[reference]->Q) throw Error("untangling: the group's meshes do not share their quads");
   std::vector<UntangleResult> results(n);
-  for (size_t i = 0; i < n; ++i)
-    results[i] =
-        untangle_quad_mesh(*surfaces[i], *meshes[i], fixed, options, detail::blend_partners(meshes, reference, i));
+  for (int round = 0; round < kGroupRounds; ++round) {
+    long moves = 0;
+    bool inverted = false;
+    for (size_t i = 0; i < n; ++i) {
+      const UntangleResult r =
+          untangle_quad_mesh(*surfaces[i], *meshes[i], fixed, options, detail::blend_partners(meshes, reference, i));
+      if (round == 0) {
+        results[i] = r;
+      } else {
+        results[i].sweeps += r.sweeps;
+        results[i].moves += r.moves;
+        results[i].poor_after = r.poor_after;
+        results[i].worst_after = r.worst_after;
+        results[i].turned_over_after = r.turned_over_after;
+      }
+      moves += r.moves;
+      inverted = inverted || r.worst_after < 0;
+    }
+    if (!inverted || moves == 0) break;
+  }
   return results;
 }
 
