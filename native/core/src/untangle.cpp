@@ -43,7 +43,11 @@ constexpr double kPolishGain = 1e-5;
 constexpr int kPolishPasses = 5;
 // Closest-point answers kept (Untangler::closest_near): 2^this.
 constexpr int kRememberedBits = 13;
-// Rounds of a group's pass over its models at most.
+// Rounds of a group's pass over its models at most: a blend's quad that
+// neither model opened in its turn may open once the other has moved
+// (humanoid five, ref homer, inverted over the ten blends and in the man,
+// one round -> three: 8000 quads 2 and 1 -> 0 and 1, 10,000 quads 8 and 1
+// -> 4 and 0; docs/fixtures.md, *Humanoid group*).
 constexpr int kGroupRounds = 3;
 
 // The worst scaled Jacobian about the moved vertices, how many of their
@@ -80,16 +84,19 @@ bool better(const Score& a, const Score& b, bool trade, double gain) {
 
 class Untangler {
  public:
+  // `anchors` (#V): where the drift and corner-slide bounds are measured from.
   Untangler(const SurfaceQuery& surface, QuadMesh& mesh, const std::vector<char>& fixed, const UntangleOptions& o,
-            const std::vector<RowMatrix3d>& blend_with)
+            const std::vector<RowMatrix3d>& blend_with, const RowMatrix3d& anchors)
       : surface_(surface), mesh_(mesh), corner_(fixed), fixed_(fixed), options_(o), blend_with_(blend_with),
-        quads_(detail::quads_of_vertices(mesh)), anchors_(mesh.V), moved_at_(mesh.V.rows(), 0),
+        quads_(detail::quads_of_vertices(mesh)), anchors_(anchors), moved_at_(mesh.V.rows(), 0),
         settled_vertex_(mesh.V.rows(), -1), settled_quad_(mesh.Q.rows(), -1), face_(mesh.V.rows(), -1),
         face_at_(mesh.V) {
     for (Eigen::Index v = 0; v < mesh.V.rows(); ++v)
       normal_.push_back(surface.face_normal(face_of(static_cast<int>(v))));
+    const QuadMesh at_anchors{anchors, mesh.Q};
     for (Eigen::Index v = 0; v < mesh.V.rows(); ++v)
-      anchor_edge_.push_back(quads_[v].empty() ? 0.0 : detail::mean_edge_length(mesh, static_cast<int>(v), quads_[v]));
+      anchor_edge_.push_back(
+          quads_[v].empty() ? 0.0 : detail::mean_edge_length(at_anchors, static_cast<int>(v), quads_[v]));
   }
 
   // Scaled Jacobian of quad q (what metrics.h counts): the worst of the
@@ -660,7 +667,7 @@ class Untangler {
   const UntangleOptions& options_;
   const std::vector<RowMatrix3d>& blend_with_;
   const std::vector<std::vector<int>> quads_;
-  const RowMatrix3d anchors_;  // #V  positions before untangling
+  const RowMatrix3d anchors_;  // #V  positions before untangling (before a group's first round)
   std::vector<double> anchor_edge_;  // #V  mean edge length there
   // #V  unit surface normal under each vertex where it is now (put): one
   // taken where it stood before untangling misjudges quads moved across a
@@ -709,10 +716,10 @@ void check_options(const UntangleOptions& o) {
                 "polish >= 0 and target <= 1 are needed");
 }
 
-}  // namespace
-
-UntangleResult untangle_quad_mesh(const SurfaceQuery& surface, QuadMesh& mesh, const std::vector<char>& fixed,
-                                  const UntangleOptions& options, const std::vector<RowMatrix3d>& blend_with) {
+// untangle_quad_mesh() with the drift bounds measured from `anchors`.
+UntangleResult untangle(const SurfaceQuery& surface, QuadMesh& mesh, const std::vector<char>& fixed,
+                        const UntangleOptions& options, const std::vector<RowMatrix3d>& blend_with,
+                        const RowMatrix3d& anchors) {
   if (static_cast<Eigen::Index>(fixed.size()) != mesh.V.rows())
     throw Error("untangling: " + std::to_string(fixed.size()) + " fixed flags for " +
                 std::to_string(mesh.V.rows()) + " vertices");
@@ -721,7 +728,7 @@ UntangleResult untangle_quad_mesh(const SurfaceQuery& surface, QuadMesh& mesh, c
       throw Error("untangling: a blended mesh has " + std::to_string(other.rows()) + " vertices, not " +
                   std::to_string(mesh.V.rows()));
   check_options(options);
-  Untangler untangler(surface, mesh, fixed, options, blend_with);
+  Untangler untangler(surface, mesh, fixed, options, blend_with, anchors);
   UntangleResult r;
   tally(untangler, mesh, options.target, r.poor_before, r.worst_before, r.turned_over_before);
   r.poor_after = r.poor_before;
@@ -767,6 +774,13 @@ UntangleResult untangle_quad_mesh(const SurfaceQuery& surface, QuadMesh& mesh, c
   return r;
 }
 
+}  // namespace
+
+UntangleResult untangle_quad_mesh(const SurfaceQuery& surface, QuadMesh& mesh, const std::vector<char>& fixed,
+                                  const UntangleOptions& options, const std::vector<RowMatrix3d>& blend_with) {
+  return untangle(surface, mesh, fixed, options, blend_with, RowMatrix3d(mesh.V));
+}
+
 std::vector<UntangleResult> untangle_compatible(const std::vector<const SurfaceQuery*>& surfaces,
                                                 std::vector<QuadMesh*>& meshes, int reference,
                                                 const std::vector<char>& fixed, const UntangleOptions& options) {
@@ -776,19 +790,26 @@ std::vector<UntangleResult> untangle_compatible(const std::vector<const SurfaceQ
                 " meshes, reference " + std::to_string(reference));
   for (const QuadMesh* m : meshes)
     if (m->Q != meshes[reference]->Q) throw Error("untangling: the group's meshes do not share their quads");
+  // Later rounds bound the drift from where the vertices were before the first.
+  std::vector<RowMatrix3d> anchors;
+  for (const QuadMesh* m : meshes) anchors.push_back(m->V);
+  // Later rounds work only on the quads still inverted: raising the rest
+  // towards the target again moved the cow's quads off its tail tip
+  // (quadruped group at 2000 quads: Hausdorff 6.10 -> 9.18 % in three rounds).
+  UntangleOptions later = options;
+  later.target = 0;
   std::vector<UntangleResult> results(n);
   for (int round = 0; round < kGroupRounds; ++round) {
     long moves = 0;
     bool inverted = false;
     for (size_t i = 0; i < n; ++i) {
-      const UntangleResult r =
-          untangle_quad_mesh(*surfaces[i], *meshes[i], fixed, options, detail::blend_partners(meshes, reference, i));
+      const UntangleResult r = untangle(*surfaces[i], *meshes[i], fixed, round == 0 ? options : later,
+                                        detail::blend_partners(meshes, reference, i), anchors[i]);
       if (round == 0) {
         results[i] = r;
       } else {
         results[i].sweeps += r.sweeps;
         results[i].moves += r.moves;
-        results[i].poor_after = r.poor_after;
         results[i].worst_after = r.worst_after;
         results[i].turned_over_after = r.turned_over_after;
       }

@@ -29,7 +29,9 @@
 // blends with the others in the objective (each model brought onto the
 // reference by its best similarity, as the add-on's morph object does), so the
 // linear morph at 0.5 gets no inverted quad either, and no move there inverts
-// more of the model's own quads.
+// more of the model's own quads. While a quad stays inverted, the pass goes
+// over the models again (a few rounds, on those quads only): a blend one
+// model could not open may open once the other has moved.
 #pragma once
 
 #include <vector>
@@ -106,8 +108,13 @@ UntangleResult untangle_quad_mesh(const SurfaceQuery& surface, QuadMesh& mesh, c
 // The group version: `meshes` share their quads (compatible), `surfaces[i]`
 // is model i's input surface. Each model in turn is untangled with its
 // half-way blends with all the others, each shape brought onto
-// meshes[reference] by its least-squares similarity (Umeyama 1991). One
-// result per model.
+// meshes[reference] by its least-squares similarity (Umeyama 1991), and
+// again, at most three rounds in all, while one of them ends with a quad
+// inverted in it or a blend; those rounds work only on the quads still
+// inverted (target 0), their drift bounded from where the vertices were
+// before the first. One result per model (the counts before and poor_after:
+// the first round's; worst_after and turned_over_after: the last's; sweeps
+// and moves summed).
 std::vector<UntangleResult> untangle_compatible(const std::vector<const SurfaceQuery*>& surfaces,
                                                 std::vector<QuadMesh*>& meshes, int reference,
                                                 const std::vector<char>& fixed,
