@@ -81,30 +81,6 @@ void sample_and_fair(QuadrangulationResult& r, const QuadrangulateOptions& optio
   });
 }
 
-// Each model's quads reach for its tips (tips.h), last: in a group after the
-// group's untangling, which would bound its moves by where the vertices were
-// before it, and with the half-way blends in view so none is left inverted.
-// The time is shared out evenly over the models.
-void reach_group_tips(const std::vector<ModelInput>& models, std::vector<QuadrangulationResult>& results,
-                      int reference, const TipOptions& options) {
-  std::vector<const TriMesh*> inputs;
-  std::vector<const SurfaceQuery*> surfaces;
-  std::vector<QuadMesh*> meshes;
-  for (size_t i = 0; i < results.size(); ++i) {
-    inputs.push_back(&models[i].mesh);
-    surfaces.push_back(results[i].polypipe.surface.get());
-    meshes.push_back(&results[i].quads.mesh);
-  }
-  std::map<std::string, double> timing;
-  const std::vector<TipResult> reached = timed(timing, "tips", [&] {
-    return reach_tips_compatible(inputs, surfaces, meshes, reference, corner_flags(results[reference]), options);
-  });
-  for (size_t i = 0; i < results.size(); ++i) {
-    results[i].tips = reached[i];
-    results[i].timings["tips"] += timing["tips"] / results.size();
-  }
-}
-
 void measure_and_finish(const ModelInput& model, QuadrangulationResult& r, const QuadrangulateOptions& options,
                         const Progress& progress) {
   progress.report("metrics", kResampleEnd);
@@ -114,23 +90,53 @@ void measure_and_finish(const ModelInput& model, QuadrangulationResult& r, const
   progress.report("done", 1.0);
 }
 
-// Untangles the group's quads again with their half-way blends; the time is
-// shared out evenly over the models.
-void untangle_group(std::vector<QuadrangulationResult>& results, int reference, const UntangleOptions& options) {
+// The group's input surfaces and quad meshes, in model order, for the group
+// stages (untangle.h, tips.h).
+struct GroupMeshes {
   std::vector<const SurfaceQuery*> surfaces;
   std::vector<QuadMesh*> meshes;
+};
+
+GroupMeshes group_meshes(std::vector<QuadrangulationResult>& results) {
+  GroupMeshes g;
   for (QuadrangulationResult& r : results) {
-    surfaces.push_back(r.polypipe.surface.get());
-    meshes.push_back(&r.quads.mesh);
+    g.surfaces.push_back(r.polypipe.surface.get());
+    g.meshes.push_back(&r.quads.mesh);
   }
+  return g;
+}
+
+// Runs the group stage `f` (one result per model), its wall time shared out
+// evenly over the models' timings[stage].
+template <typename F>
+auto timed_for_group(std::vector<QuadrangulationResult>& results, const std::string& stage, F&& f) {
   std::map<std::string, double> timing;
-  const std::vector<UntangleResult> joint = timed(timing, "untangle", [&] {
-    return untangle_compatible(surfaces, meshes, reference, corner_flags(results[reference]), options);
+  auto each = timed(timing, stage, f);
+  for (QuadrangulationResult& r : results) r.timings[stage] += timing[stage] / results.size();
+  return each;
+}
+
+// Untangles the group's quads again with their half-way blends.
+void untangle_group(std::vector<QuadrangulationResult>& results, int reference, const UntangleOptions& options) {
+  GroupMeshes g = group_meshes(results);
+  const std::vector<UntangleResult> joint = timed_for_group(results, "untangle", [&] {
+    return untangle_compatible(g.surfaces, g.meshes, reference, corner_flags(results[reference]), options);
   });
-  for (size_t i = 0; i < results.size(); ++i) {
-    results[i].group_untangling = joint[i];
-    results[i].timings["untangle"] += timing["untangle"] / results.size();
-  }
+  for (size_t i = 0; i < results.size(); ++i) results[i].group_untangling = joint[i];
+}
+
+// Each model's quads reach for its tips (tips.h), last: after the group's
+// untangling, which would bound its moves by where the vertices were before
+// it, and with the half-way blends in view so none is left inverted.
+void reach_group_tips(const std::vector<ModelInput>& models, std::vector<QuadrangulationResult>& results,
+                      int reference, const TipOptions& options) {
+  GroupMeshes g = group_meshes(results);
+  std::vector<const TriMesh*> inputs;
+  for (const ModelInput& m : models) inputs.push_back(&m.mesh);
+  const std::vector<TipResult> reached = timed_for_group(results, "tips", [&] {
+    return reach_tips_compatible(inputs, g.surfaces, g.meshes, reference, corner_flags(results[reference]), options);
+  });
+  for (size_t i = 0; i < results.size(); ++i) results[i].tips = reached[i];
 }
 
 }  // namespace
