@@ -7,6 +7,7 @@
 #include <iterator>
 #include <limits>
 #include <string>
+#include <utility>
 
 #include <tbb/parallel_for.h>
 
@@ -31,9 +32,11 @@ struct Local {
 
 class TipReacher {
  public:
-  TipReacher(const TriMesh& input, const SurfaceQuery& surface, QuadMesh& mesh, const std::vector<char>& fixed,
-             const TipOptions& options, const std::vector<RowMatrix3d>& blend_with)
-      : input_(input), surface_(surface), mesh_(mesh), fixed_(fixed), options_(options), blend_with_(blend_with),
+  // `faces_at`: the input faces at each input vertex.
+  TipReacher(const TriMesh& input, const detail::Grouped<int>& faces_at, const SurfaceQuery& surface, QuadMesh& mesh,
+             const std::vector<char>& fixed, const TipOptions& options, const std::vector<RowMatrix3d>& blend_with)
+      : input_(input), faces_at_(faces_at), surface_(surface), mesh_(mesh), fixed_(fixed), options_(options),
+        blend_with_(blend_with),
         quads_(detail::quads_of_vertices(mesh)), edge_(mesh.V.rows(), 0.0), moved_(mesh.V.rows(), 0),
         face_(mesh.V.rows(), -1), normal_(mesh.V.rows(), Eigen::Vector3d::Zero()) {
     for (Eigen::Index v = 0; v < mesh.V.rows(); ++v)
@@ -48,10 +51,6 @@ class TipReacher {
   TipResult run() {
     TipResult result;
     const Eigen::Index n = input_.V.rows();
-    faces_at_ = detail::grouped_by_key<int>(n, [&](auto&& emit) {
-      for (Eigen::Index f = 0; f < input_.F.rows(); ++f)
-        for (int k = 0; k < 3; ++k) emit(input_.F(f, k), static_cast<int>(f));
-    });
     find_nearest();
     // Per input vertex, its distance to the quads round its nearest quad
     // vertex, in their mean edge length: an upper bound of its distance to
@@ -95,13 +94,10 @@ class TipReacher {
     std::vector<int> tips;
     for (int c : candidates) {
       const Eigen::Vector3d tip = input_.V.row(c).transpose();
-      // The walk may have stopped on a thin part's other side: from the
-      // nearest quad vertex of all (a few candidates, a few microseconds
-      // each) the distance is measured again, after the moves before (which
-      // may have reached this one already).
-      const int near = nearest_of_all(tip);
-      const std::vector<int> round = detail::corners_of(mesh_, quads_[near]);
-      const double d = detail::distance_to_quads(mesh_, detail::quads_of(quads_, round), tip) / edge_[near];
+      // Measured again after the moves before (which may have reached this
+      // one already).
+      std::vector<int> round;
+      const double d = tip_distance(tip, &round);
       if (d <= options_.min_distance) continue;
       tips.push_back(c);
       result.worst_before = std::max(result.worst_before, d);
@@ -111,17 +107,24 @@ class TipReacher {
         ++result.refused;
     }
     result.candidates = static_cast<int>(tips.size());
-    for (int c : tips) {
-      const Eigen::Vector3d tip = input_.V.row(c).transpose();
-      const int near = nearest_of_all(tip);
-      const std::vector<int> round = detail::corners_of(mesh_, quads_[near]);
-      result.worst_after = std::max(
-          result.worst_after, detail::distance_to_quads(mesh_, detail::quads_of(quads_, round), tip) / edge_[near]);
-    }
+    for (int c : tips) result.worst_after = std::max(result.worst_after, tip_distance(input_.V.row(c).transpose()));
     return result;
   }
 
  private:
+  // The tip's distance to the quads round its nearest quad vertex of all, in
+  // that vertex's unit edge_; `round` (if given) gets that vertex's quads'
+  // corners. The walk of find_nearest() may have stopped on a thin part's
+  // other side: from the nearest of all (a few candidates, a few
+  // microseconds each) it is measured again.
+  double tip_distance(const Eigen::Vector3d& tip, std::vector<int>* round = nullptr) const {
+    const int near = nearest_of_all(tip);
+    std::vector<int> corners = detail::corners_of(mesh_, quads_[near]);
+    const double d = detail::distance_to_quads(mesh_, detail::quads_of(quads_, corners), tip) / edge_[near];
+    if (round) *round = std::move(corners);
+    return d;
+  }
+
   template <class F>
   void for_input_neighbours(int i, const F& f) const {
     for (size_t at = faces_at_.start[i]; at < faces_at_.start[i + 1]; ++at)
@@ -397,6 +400,7 @@ class TipReacher {
   }
 
   const TriMesh& input_;
+  const detail::Grouped<int>& faces_at_;  // #input V  input faces at each input vertex
   const SurfaceQuery& surface_;
   QuadMesh& mesh_;
   const std::vector<char>& fixed_;
@@ -407,7 +411,6 @@ class TipReacher {
   std::vector<char> moved_;               // #V  moved by this stage
   std::vector<int> face_;                 // #V  input triangle under each vertex (-1: not asked yet)
   std::vector<Eigen::Vector3d> normal_;   // #V  its unit normal
-  detail::Grouped<int> faces_at_;         // #input V  input faces at each input vertex
   std::vector<int> nearest_;              // #input V  nearest quad vertex before the moves (walk)
   detail::Grouped<int> bucket_;           // #V  input vertices nearest to each
 };
@@ -433,11 +436,15 @@ TipResult reach_tips(const TriMesh& input, const SurfaceQuery& surface, QuadMesh
     throw Error("reaching tips: " + std::to_string(fixed.size()) + " fixed flags for " +
                 std::to_string(mesh.V.rows()) + " vertices");
   if (!options.enabled || mesh.Q.rows() == 0 || input.V.rows() == 0) return {};
+  const detail::Grouped<int> faces_at = detail::grouped_by_key<int>(input.V.rows(), [&](auto&& emit) {
+    for (Eigen::Index f = 0; f < input.F.rows(); ++f)
+      for (int k = 0; k < 3; ++k) emit(input.F(f, k), static_cast<int>(f));
+  });
   // Again from the new quads while a round moves something: a tip several
   // edges out is reached in steps, each vertex moving once per round.
   TipResult total;
   for (int round = 0; round < options.rounds; ++round) {
-    const TipResult r = TipReacher(input, surface, mesh, fixed, options, blend_with).run();
+    const TipResult r = TipReacher(input, faces_at, surface, mesh, fixed, options, blend_with).run();
     if (round == 0) total.candidates = r.candidates, total.worst_before = r.worst_before;
     total.moved += r.moved;
     total.refused = r.refused;

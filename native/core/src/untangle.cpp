@@ -667,7 +667,7 @@ class Untangler {
   const UntangleOptions& options_;
   const std::vector<RowMatrix3d>& blend_with_;
   const std::vector<std::vector<int>> quads_;
-  const RowMatrix3d anchors_;  // #V  positions before untangling (before a group's first round)
+  const RowMatrix3d& anchors_;  // #V  positions before untangling (before a group's first round)
   std::vector<double> anchor_edge_;  // #V  mean edge length there
   // #V  unit surface normal under each vertex where it is now (put): one
   // taken where it stood before untangling misjudges quads moved across a
@@ -778,7 +778,8 @@ UntangleResult untangle(const SurfaceQuery& surface, QuadMesh& mesh, const std::
 
 UntangleResult untangle_quad_mesh(const SurfaceQuery& surface, QuadMesh& mesh, const std::vector<char>& fixed,
                                   const UntangleOptions& options, const std::vector<RowMatrix3d>& blend_with) {
-  return untangle(surface, mesh, fixed, options, blend_with, RowMatrix3d(mesh.V));
+  const RowMatrix3d start = mesh.V;  // the anchors: mesh.V moves
+  return untangle(surface, mesh, fixed, options, blend_with, start);
 }
 
 std::vector<UntangleResult> untangle_compatible(const std::vector<const SurfaceQuery*>& surfaces,
