@@ -4,11 +4,11 @@ models has no inverted quads").
 
 Reads OUT/report.json and the quad meshes of `polypipe group ... --out OUT`, brings every model onto the
 reference by its least-squares similarity (addon/morph.py `similarity`, as the add-on's morph object
-does), and counts the quads of each pair's blend 0.5 (A + B) whose smallest scaled Jacobian is below 0
-(metrics.h: corner turn about the quad's normal (p2 - p0) x (p3 - p1), degenerate quads not counted).
+does), and counts the quads of each pair's blend 0.5 (A + B) whose smallest scaled Jacobian is below 0, by
+the core's own measure (polypipe_native.quad_quality, metrics.h; a degenerate quad counts 0 there).
 Each inverted quad is named by the reference skeleton's bone nearest its centre on the reference.
 
-    python3 scripts/group_blends.py OUT --skeleton data/skeletons/humanoid/homer.json
+    python3 scripts/group_blends.py OUT --skeleton data/skeletons/humanoid/homer.json [--build build]
 """
 
 import argparse
@@ -22,34 +22,8 @@ import numpy as np
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "addon"))
 import morph  # noqa: E402  (pure numpy, no bpy)
 
-
-def read_obj(path):
-    V, Q = [], []
-    with open(path) as f:
-        for line in f:
-            if line.startswith("v "):
-                V.append([float(x) for x in line.split()[1:4]])
-            elif line.startswith("f "):
-                Q.append([int(x.split("/")[0]) - 1 for x in line.split()[1:]])
-    return np.array(V), np.array(Q)
-
-
-def min_scaled_jacobian(V, Q):
-    """Per quad, as metrics.h's quad_min_scaled_jacobian; NaN for a degenerate quad."""
-    p = V[Q]  # (q, 4, 3)
-    edge = np.roll(p, -1, axis=1) - p
-    length = np.linalg.norm(edge, axis=2)
-    n = np.cross(p[:, 2] - p[:, 0], p[:, 3] - p[:, 1])
-    nn = np.linalg.norm(n, axis=1)
-    degenerate = (length.min(axis=1) == 0) | (nn <= 1e-12 * length.max(axis=1) ** 2)
-    n = n / np.where(nn > 0, nn, 1)[:, None]
-    before = np.roll(edge, 1, axis=1)
-    lb = np.roll(length, 1, axis=1)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        sj = np.einsum("qkc,qc->qk", np.cross(before, edge), n) / (length * lb)
-    out = np.minimum(sj.min(axis=1), 1.0)
-    out[degenerate] = np.nan
-    return out
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "fixtures"))
+from where_error import read_obj_quads  # noqa: E402
 
 
 def nearest_bone(points, bones):
@@ -72,13 +46,17 @@ def main():
     ap.add_argument("out", help="the --out directory of `polypipe group`")
     ap.add_argument("--skeleton", help="the reference's skeleton JSON, to name each inverted quad's bone")
     ap.add_argument("--json", action="store_true", help="print the counts as JSON")
+    ap.add_argument("--build", default=os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "build"),
+                    help="build directory with native/bindings/polypipe_native (default: build)")
     a = ap.parse_args()
+    sys.path.insert(0, os.path.join(a.build, "native", "bindings"))
+    import polypipe_native as pp
     report = json.load(open(os.path.join(a.out, "report.json")))
     models = report["models"]
     names = [m["model"] for m in models]
     reference = names.index(report.get("reference", names[0])) if isinstance(report.get("reference"), str) \
         else int(report.get("reference", 0))
-    meshes = [read_obj(os.path.join(a.out, os.path.basename(m["quads_obj"]))) for m in models]
+    meshes = [read_obj_quads(os.path.join(a.out, os.path.basename(m["quads_obj"]))) for m in models]
     basis, Q = meshes[reference]
     aligned = [morph.apply_matrix(morph.similarity(V, basis), V) if i != reference else V
                for i, (V, _) in enumerate(meshes)]
@@ -87,10 +65,10 @@ def main():
     result = {"models": {}, "pairs": {}}
 
     def inverted(V):
-        sj = min_scaled_jacobian(V, Q)
+        sj = np.asarray(pp.quad_quality(V, Q.astype(np.int32))["per_quad_scaled_jacobian"])
         bad = np.flatnonzero(sj < 0)
         where = [] if bones is None else list(nearest_bone(centres[bad], bones))
-        return {"inverted": len(bad), "quads": bad.tolist(), "bones": where, "worst": float(np.nanmin(sj))}
+        return {"inverted": len(bad), "quads": bad.tolist(), "bones": where, "worst": float(sj.min())}
 
     for i, name in enumerate(names):
         result["models"][name] = inverted(meshes[i][0])
