@@ -4,12 +4,12 @@
 // in docs/results.md.
 #include <gtest/gtest.h>
 
-#include <Eigen/Geometry>
 #include <tbb/task_arena.h>
 
 #include "polypipe/errors.h"
 #include "polypipe/pipeline.h"
 #include "polypipe/topology.h"
+#include "morph_alignment.h"
 #include "test_data.h"
 
 namespace polypipe {
@@ -182,19 +182,13 @@ INSTANTIATE_TEST_SUITE_P(AssimpModels, QuadrangulateAssimpHumanoid,
                            return std::string(info.param.model);
                          });
 
-// The quads' vertices of `r` under their best similarity onto `reference`'s
-// (Umeyama 1991), as the add-on's morph object aligns a group.
-RowMatrix3d onto(const QuadrangulationResult& r, const QuadrangulationResult& reference) {
-  const Eigen::Matrix4d M = Eigen::umeyama(r.quads.mesh.V.transpose(), reference.quads.mesh.V.transpose(), true);
-  return RowMatrix3d((r.quads.mesh.V * M.topLeftCorner<3, 3>().transpose()).rowwise() +
-                     M.topRightCorner<3, 1>().transpose());
-}
-
-// The morph half way between models a and b, both brought onto `reference`.
+// The morph half way between models a and b, both brought onto `reference`
+// as the add-on's morph object aligns a group.
 QuadMesh half_way(const QuadrangulationResult& a, const QuadrangulationResult& b,
                   const QuadrangulationResult& reference) {
   QuadMesh half = reference.quads.mesh;
-  half.V = 0.5 * (onto(a, reference) + onto(b, reference));
+  const RowMatrix3d& target = reference.quads.mesh.V;
+  half.V = 0.5 * (testing::aligned_onto(a.quads.mesh.V, target) + testing::aligned_onto(b.quads.mesh.V, target));
   return half;
 }
 

@@ -12,6 +12,7 @@
 #include "polypipe/surface.h"
 #include "polypipe/untangle.h"
 #include "../core/src/quad_neighbourhood.h"
+#include "morph_alignment.h"
 #include "planar_grid.h"
 #include "test_data.h"
 
@@ -152,7 +153,7 @@ TEST(Untangle, CompatibleHumanoidsOpenTheBlendOnTheirSurfaces) {
     return RowMatrix3d((V * M.topLeftCorner<3, 3>().transpose()).rowwise() + M.topRightCorner<3, 1>().transpose());
   };
   const auto blend_inverted = [&] {
-    return inverted(0.5 * (onto_reference(meshes[0]->V) + onto_reference(meshes[1]->V)));
+    return inverted(0.5 * (testing::aligned_onto(meshes[0]->V, meshes[1]->V) + testing::aligned_onto(meshes[1]->V, meshes[1]->V)));
   };
   // Farthest quad centre or edge midpoint from the surface, and the longest edge.
   const auto off_surface = [&](size_t i) {
