@@ -103,6 +103,19 @@ def set_shape_keys(obj, values):
         kb.value = values.get(kb.name, 0.0)
 
 
+ISSUE_BOUNDS = {"hausdorff": 0.01, "rms": 0.001, "inverted": 0}   # issue #4: the single-model bounds
+
+
+def print_group_figures(prefix, quads, seconds):
+    """One line per quad object of a group run: its fidelity and quad counts against ISSUE_BOUNDS."""
+    print("%s: %d models, %d quads each, %.1f s" % (prefix, len(quads), len(quads[0].data.polygons), seconds))
+    for q in quads:
+        print("%s: %-22s Hausdorff %.3f %% RMS %.4f %% inverted %d turned over %d (issue: <= %g %%, <= %g %%, %d)"
+              % (prefix, q.name, 100 * q["polypipe_hausdorff"], 100 * q["polypipe_rms"], q["polypipe_inverted_quads"],
+                 q.get("polypipe_turned_over_quads", -1),
+                 100 * ISSUE_BOUNDS["hausdorff"], 100 * ISSUE_BOUNDS["rms"], ISSUE_BOUNDS["inverted"]))
+
+
 def assert_keys_reproduce_models(test, morph, names, reference, quads, check_alignment=None):
     """The morph object has one shape key per model but the reference (its basis), in order, the faces of
     the quad meshes, and each model's key at 1 (the others 0) gives that model's quad mesh after its

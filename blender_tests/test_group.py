@@ -1,6 +1,7 @@
 """Quadrangulate Group on real models of one kind (the humanoid group armadillo/homer/irrlicht_human/
 makehuman/man, reference homer; the
-quadrupeds have test_group_quadruped.py): identical face arrays, one shape key per
+quadrupeds have test_group_quadruped.py) at 8000 quads: identical face arrays, each model within the
+single-model fidelity bounds (or, where not yet, its measured bound), one shape key per
 model on the morph object, each key at 1 reproducing its model's quad mesh, the morph at 0.5 with
 no inverted quad, the keyframed sequence, skin weights transferred from the reference (Blender's automatic
 weights) deforming the morph object with the reference armature, sources byte-identical, settings saved
@@ -8,6 +9,7 @@ with the .blend; errors name the model and bone."""
 
 import os
 import tempfile
+import time
 import unittest
 
 import bpy
@@ -16,8 +18,15 @@ from mathutils import Matrix
 
 import helpers
 
-# ~2000 quads per model and few relaxation sweeps keep the group run short
-FAST = {"target_quads": 2000, "smoothing_iterations": 5, "distance_samples": 20000}
+# Issue #4's must-show density (the single-model bounds hold from about 5000 to 10,000 quads), with the
+# default relaxation, untangling, tips and 200,000 distance samples per surface.
+FAST = {"target_quads": 8000}
+# Where a model is not yet within helpers.ISSUE_BOUNDS, the bound measured at FAST, with a margin (the group
+# of five through the CLI at 8000 quads: armadillo 1.355 % / 0.1136 %, its claws, toes and ear tips have no
+# bones; makehuman 1.295 % / 0.0486 %, its right thumb, 1.146 % in Blender; the man 1 inverted quad on
+# fingers.L; docs/fixtures.md, group of five).
+NOT_YET_WITHIN = {"armadillo": {"hausdorff": 0.0145, "rms": 0.00122}, "makehuman": {"hausdorff": 0.014},
+                  "man": {"inverted": 1}}
 FRAMES = (1, 41)
 POSED_BONE_ANGLE = 0.6   # radians
 
@@ -69,9 +78,13 @@ class TestGroupRun(unittest.TestCase):
         cls.snapshots = [cls.bridge.mesh_data_snapshot(m.data) for m, _ in cls.pairs]
         cls.weights = cls.bridge.vertex_group_weights(cls.pairs[cls.reference][0])
         cls.names = names
+        start = time.time()
         cls.status = bpy.ops.polypipe.quadrangulate_group()
+        seconds = time.time() - start
         cls.quads = [bpy.data.objects.get(n + ".quads") for n in cls.names]
         cls.morph = bpy.data.objects.get(cls.names[cls.reference] + ".morph")
+        if all(q is not None for q in cls.quads):
+            helpers.print_group_figures("test_group", cls.quads, seconds)
 
     @classmethod
     def tearDownClass(cls):
@@ -90,15 +103,15 @@ class TestGroupRun(unittest.TestCase):
 
     def test_identical_face_arrays_and_valid_meshes(self):
         helpers.assert_identical_quad_faces(self, self.quads, self.reference)
-        for q in self.quads:
-            with self.subTest(q.name):
-                # at this density, the group of five through the CLI (200,000 samples): worst
-                # makehuman 2.63 % Hausdorff (its right thumb), the armadillo 2.33 % / 0.273 % RMS;
-                # without reaching tips (docs/quadrangulation.md, "Reaching tips") the armadillo's
-                # tail, ears and claws cost 4.13 % / 0.317 %
-                self.assertLess(q["polypipe_hausdorff"], 0.03)
-                self.assertLess(q["polypipe_rms"], 0.0032)
-        self.assertGreaterEqual(len(self.quads[0].data.polygons), 1000)
+        self.assertGreaterEqual(len(self.quads[0].data.polygons), 7500)
+
+    def test_each_model_within_the_single_model_bounds(self):
+        for q, name in zip(self.quads, self.names):
+            with self.subTest(name):
+                bound = dict(helpers.ISSUE_BOUNDS, **NOT_YET_WITHIN.get(name, {}))
+                self.assertLessEqual(q["polypipe_hausdorff"], bound["hausdorff"])
+                self.assertLessEqual(q["polypipe_rms"], bound["rms"])
+                self.assertLessEqual(q["polypipe_inverted_quads"], bound["inverted"])
 
     def test_sources_unchanged_and_poly_pipes_made(self):
         for (mesh, arm), before in zip(self.pairs, self.snapshots):

@@ -24,7 +24,6 @@ import helpers
 MODELS = ("camel", "cow", "diplodocus", "triceratops", "bear", "bear_bis")
 REFERENCE = "triceratops"     # the reference's cross-section counts are used for every model
 FAST = {"target_quads": 2000, "smoothing_iterations": 5, "distance_samples": 20000}
-ISSUE_BOUNDS = {"hausdorff": 0.01, "rms": 0.001, "inverted": 0}
 # Measured at FAST (1950 quads per model; group of these six, reference triceratops, default untangling):
 # Hausdorff / RMS / inverted camel 4.09 % / 0.299 % / 11, cow 5.64 % / 0.356 % / 10, diplodocus
 # 6.19 % / 0.739 % / 25, triceratops 2.88 % / 0.185 % / 13, bear 4.13 % / 0.310 % / 21, bear_bis
@@ -80,14 +79,7 @@ class TestQuadrupedGroup(unittest.TestCase):
         cls.names = [q.name[:-len(".quads")] for q in cls.quads]
         cls.reference = cls.names.index(REFERENCE)
         cls.morph = cls.out["morph"]
-        print("test_group_quadruped: %d models, %d quads each, %.1f s" % (
-            len(cls.quads), len(cls.quads[0].data.polygons), cls.seconds))
-        for q in cls.quads:
-            print("test_group_quadruped: %-12s Hausdorff %.3f %% RMS %.4f %% inverted %d turned over %d "
-                  "(issue: <= %g %%, <= %g %%, %d)"
-                  % (q.name, 100 * q["polypipe_hausdorff"], 100 * q["polypipe_rms"], q["polypipe_inverted_quads"],
-                     q.get("polypipe_turned_over_quads", -1),
-                     100 * ISSUE_BOUNDS["hausdorff"], 100 * ISSUE_BOUNDS["rms"], ISSUE_BOUNDS["inverted"]))
+        helpers.print_group_figures("test_group_quadruped", cls.quads, cls.seconds)
 
     @classmethod
     def tearDownClass(cls):
