@@ -1,4 +1,5 @@
-// Per-patch mean-value maps onto the unit square, on exact synthetic partitions.
+// Per-patch mean-value maps onto the unit square, on exact synthetic partitions
+// and on one fixture's.
 #include <array>
 #include <cstdio>
 #include <utility>
@@ -11,7 +12,9 @@
 #include "polypipe/errors.h"
 #include "polypipe/metrics.h"
 #include "polypipe/parameterize.h"
+#include "polypipe/pipeline.h"
 #include "synthetic_partition.h"
+#include "test_data.h"
 
 namespace polypipe {
 namespace {
@@ -163,6 +166,37 @@ TEST(Parameterize, EllipsoidStretchIsBounded) {
 // not match; 3% slack.
 TEST(Parameterize, TorusStretchIsBounded) {
   expect_stretch_near_grid_chart(testing::torus({}), 1.355, 0.03);
+}
+
+Parameterization per_patch_maps_stopping_after(const SurfacePartition& partition, int rises) {
+  ParameterizeOptions options;
+  options.smoothing_iterations = 0;
+  options.stretch_stop_after_rises = rises;
+  return parameterize(partition, options);
+}
+
+bool same_charts(const Parameterization& a, const Parameterization& b) {
+  if (a.charts.size() != b.charts.size()) return false;
+  for (size_t q = 0; q < a.charts.size(); ++q)
+    if (a.charts[q].F != b.charts[q].F || a.charts[q].UV != b.charts[q].UV) return false;
+  return true;
+}
+
+// man's 194 patches: no patch's best Yoshizawa round comes after four rounds
+// in a row of rising stretch, so stopping there keeps every chart bit for
+// bit; stopping at the first rise loses a later best on ten of them.
+TEST(Parameterize, StoppingAfterFourRisesKeepsManBestRounds) {
+  QuadrangulateOptions options;
+  options.parameterize.smoothing_iterations = 0;
+  options.parameterize.stretch_stop_after_rises = 0;
+  options.fairing.iterations = 0;
+  options.untangle.iterations = 0;
+  options.tips.enabled = false;
+  options.compute_metrics = false;
+  const QuadrangulationResult all_rounds = quadrangulate(testing::fixture_model("man", "man.json"), options);
+  ASSERT_GT(all_rounds.parameterization.charts.size(), 100u);
+  EXPECT_TRUE(same_charts(per_patch_maps_stopping_after(all_rounds.partition, 4), all_rounds.parameterization));
+  EXPECT_FALSE(same_charts(per_patch_maps_stopping_after(all_rounds.partition, 1), all_rounds.parameterization));
 }
 
 TEST(Parameterize, ReportsProgressAndCanBeCancelled) {

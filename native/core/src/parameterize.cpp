@@ -4,6 +4,7 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <mutex>
 #include <numeric>
 #include <string>
@@ -345,15 +346,24 @@ RowMatrix3d patch_points(const SurfacePartition& partition, const PatchDisk& dis
   return V3;
 }
 
+// A map's normalized L2 stretch, infinite if a triangle is flipped or
+// degenerate (such a map is never kept).
+double usable_stretch(const StretchResult& stretch) {
+  return stretch.flipped == 0 && stretch.degenerate == 0 ? stretch.l2_normalized
+                                                         : std::numeric_limits<double>::infinity();
+}
+
 // Yoshizawa, Belyaev, Seidel 2004, "A fast and simple stretch-minimizing mesh
 // parameterization": divide each vertex's incoming weights by its area-
 // weighted L2 stretch and solve again. Weights stay positive, so every
 // iterate is one-to-one; it pulls uv area towards protrusions (fingers,
-// ears) that mean-value maps crowd into a corner. Keeps the best iterate.
+// ears) that mean-value maps crowd into a corner. Keeps the best iterate,
+// and stops after stop_after_rises rounds in a row whose stretch rose (an
+// iterate with flipped or degenerate triangles counts as infinite stretch).
 // The patch's points and its triangles' 3D areas are the same every round,
 // so they are made once.
 RowMatrix2d stretch_minimizing_map(const SurfacePartition& partition, int q, const PatchDisk& disk,
-                                   int iterations) {
+                                   int iterations, int stop_after_rises) {
   const auto weights = mean_value_weights(partition, disk);
   WeightedMapSolver solver(q, disk, weights);
   const RowMatrix3d V3 = patch_points(partition, disk);
@@ -368,7 +378,9 @@ RowMatrix2d stretch_minimizing_map(const SurfacePartition& partition, int q, con
   StretchResult best_stretch = parameterization_stretch(V3, best, disk.F);
   RowMatrix2d uv = best;
   StretchResult stretch = best_stretch;
-  for (int it = 0; it < iterations; ++it) {
+  double previous = usable_stretch(best_stretch);
+  int rises = 0;
+  for (int it = 0; it < iterations && (stop_after_rises <= 0 || rises < stop_after_rises); ++it) {
     Eigen::VectorXd sum = Eigen::VectorXd::Zero(n), area = Eigen::VectorXd::Zero(n);
     for (Eigen::Index t = 0; t < disk.F.rows(); ++t) {
       const double l2 = stretch.per_face[t];
@@ -383,8 +395,10 @@ RowMatrix2d stretch_minimizing_map(const SurfacePartition& partition, int q, con
     divisor /= divisor.maxCoeff();  // only ratios matter; keep numbers tame
     uv = solver.solve(divisor);
     stretch = parameterization_stretch(V3, uv, disk.F);
-    if (stretch.flipped == 0 && stretch.degenerate == 0 &&
-        stretch.l2_normalized < best_stretch.l2_normalized) {
+    const double current = usable_stretch(stretch);
+    rises = current > previous ? rises + 1 : 0;
+    previous = current;
+    if (current < best_stretch.l2_normalized) {
       best = uv;
       best_stretch = stretch;
     }
@@ -409,14 +423,16 @@ PatchChart chart_of(const SurfacePartition& partition, const PatchDisk& disk, co
 // because the square is convex and check_disk rules out flat triangles,
 // then made stretch-minimizing.
 PatchChart map_patch_to_square(const SurfacePartition& partition, int q, std::vector<int> faces,
-                               int stretch_iterations) {
+                               const ParameterizeOptions& options) {
   PatchDisk disk;
   disk.faces = std::move(faces);
   if (disk.faces.empty()) throw Error(patch_name(q) + " has no triangles");
   renumber_triangles(partition, disk);
   trace_boundary(partition, q, disk);
   check_disk(q, disk);
-  return chart_of(partition, disk, stretch_minimizing_map(partition, q, disk, stretch_iterations));
+  const RowMatrix2d uv = stretch_minimizing_map(partition, q, disk, options.stretch_iterations,
+                                                options.stretch_stop_after_rises);
+  return chart_of(partition, disk, uv);
 }
 
 void check_partition_sizes(const SurfacePartition& partition) {
@@ -438,7 +454,7 @@ void check_partition_sizes(const SurfacePartition& partition) {
 // threads finish a batch together (bunny00 has 26 patches of 200 to 2,600
 // vertices).
 std::vector<PatchChart> map_patches_to_squares(const SurfacePartition& partition,
-                                               int stretch_iterations, const Progress& progress) {
+                                               const ParameterizeOptions& options, const Progress& progress) {
   const int num_quads = static_cast<int>(partition.quad_edges.rows());
   std::vector<std::vector<int>> faces = faces_by_patch(partition, num_quads);
   std::vector<int> order(num_quads);
@@ -453,7 +469,7 @@ std::vector<PatchChart> map_patches_to_squares(const SurfacePartition& partition
     tbb::parallel_for(tbb::blocked_range<int>(begin, end, 1), [&](const tbb::blocked_range<int>& r) {
       for (int i = r.begin(); i < r.end(); ++i) {
         const int q = order[i];
-        charts[q] = map_patch_to_square(partition, q, std::move(faces[q]), stretch_iterations);
+        charts[q] = map_patch_to_square(partition, q, std::move(faces[q]), options);
       }
     });
     progress.report("parameterize", static_cast<double>(end) / num_quads);
@@ -470,8 +486,7 @@ Parameterization parameterize(const SurfacePartition& partition, const Parameter
   check_partition_sizes(partition);
   const bool relax = options.smoothing_iterations > 0;
   Parameterization result;
-  result.charts = map_patches_to_squares(partition, options.stretch_iterations,
-                                         relax ? progress.sub(0.0, 0.5) : progress);
+  result.charts = map_patches_to_squares(partition, options, relax ? progress.sub(0.0, 0.5) : progress);
   if (relax)
     result = detail::relax_across_patches(partition, result, {options.smoothing_iterations},
                                           progress.sub(0.5, 1.0));

@@ -30,6 +30,11 @@ struct ParameterizeOptions {
   // Rounds of stretch-minimizing re-weighting of each patch's mean-value map
   // (Yoshizawa, Belyaev, Seidel 2004; 0: plain mean-value map).
   int stretch_iterations = 10;
+  // A patch's rounds stop once its L2 stretch has risen this many rounds in
+  // a row (0: all stretch_iterations rounds). The rounds mostly climb after
+  // their best; four rises never came before a later best on the fixtures
+  // (docs/quadrangulation.md, Speed), three did.
+  int stretch_stop_after_rises = 4;
   // Sweeps of cross-patch relaxation (0: per-patch maps only). Twenty remove
   // the kinks at patch boundaries; more keep lowering the stretch but let
   // vertices drain off thin protrusions (armadillo's claws: Hausdorff 1.4 %
