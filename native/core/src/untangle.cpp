@@ -774,6 +774,60 @@ UntangleResult untangle(const SurfaceQuery& surface, QuadMesh& mesh, const std::
   return r;
 }
 
+// One round of the group's pass (untangle_compatible): each model untangled
+// with its half-way blends, its result added to `results` (the first round
+// sets them). Whether a quad is still inverted in a model or a blend, and the
+// moves made.
+bool group_round(const std::vector<const SurfaceQuery*>& surfaces, std::vector<QuadMesh*>& meshes, int reference,
+                 const std::vector<char>& fixed, const UntangleOptions& options,
+                 const std::vector<RowMatrix3d>& anchors, bool first, std::vector<UntangleResult>& results,
+                 long& moves) {
+  bool inverted = false;
+  moves = 0;
+  for (size_t i = 0; i < meshes.size(); ++i) {
+    const UntangleResult r = untangle(*surfaces[i], *meshes[i], fixed, options,
+                                      detail::blend_partners(meshes, reference, i), anchors[i]);
+    if (first) {
+      results[i] = r;
+    } else {
+      results[i].sweeps += r.sweeps;
+      results[i].moves += r.moves;
+      results[i].worst_after = r.worst_after;
+      results[i].turned_over_after = r.turned_over_after;
+    }
+    moves += r.moves;
+    inverted = inverted || r.worst_after < 0;
+  }
+  return inverted;
+}
+
+bool any_own_inverted(const QuadMesh& mesh) {
+  for (Eigen::Index q = 0; q < mesh.Q.rows(); ++q)
+    if (quad_min_scaled_jacobian(mesh, q) < 0) return true;
+  return false;
+}
+
+// A quad the rounds leave inverted in a model itself is opened by that
+// model's own untangling (no blends, `later`'s target 0), its drift bounded
+// from where the vertices are now: from where they were before the pass it
+// could not open (man's fingers.L sliver at 8000 quads in the humanoid five:
+// scaled Jacobian -0.029 -> -0.009, a quad wrapped round the finger; from
+// here 0.001). Its moves are added to `results`; whether a model had one.
+bool open_own_inverted(const std::vector<const SurfaceQuery*>& surfaces, std::vector<QuadMesh*>& meshes,
+                       const std::vector<char>& fixed, const UntangleOptions& later,
+                       std::vector<UntangleResult>& results) {
+  bool opened = false;
+  for (size_t i = 0; i < meshes.size(); ++i) {
+    if (!any_own_inverted(*meshes[i])) continue;
+    const RowMatrix3d here = meshes[i]->V;  // the anchors: meshes[i]->V moves
+    const UntangleResult r = untangle(*surfaces[i], *meshes[i], fixed, later, {}, here);
+    results[i].sweeps += r.sweeps;
+    results[i].moves += r.moves;
+    opened = true;
+  }
+  return opened;
+}
+
 }  // namespace
 
 UntangleResult untangle_quad_mesh(const SurfaceQuery& surface, QuadMesh& mesh, const std::vector<char>& fixed,
@@ -800,25 +854,15 @@ std::vector<UntangleResult> untangle_compatible(const std::vector<const SurfaceQ
   UntangleOptions later = options;
   later.target = 0;
   std::vector<UntangleResult> results(n);
+  long moves = 0;
   for (int round = 0; round < kGroupRounds; ++round) {
-    long moves = 0;
-    bool inverted = false;
-    for (size_t i = 0; i < n; ++i) {
-      const UntangleResult r = untangle(*surfaces[i], *meshes[i], fixed, round == 0 ? options : later,
-                                        detail::blend_partners(meshes, reference, i), anchors[i]);
-      if (round == 0) {
-        results[i] = r;
-      } else {
-        results[i].sweeps += r.sweeps;
-        results[i].moves += r.moves;
-        results[i].worst_after = r.worst_after;
-        results[i].turned_over_after = r.turned_over_after;
-      }
-      moves += r.moves;
-      inverted = inverted || r.worst_after < 0;
-    }
+    const bool inverted =
+        group_round(surfaces, meshes, reference, fixed, round == 0 ? options : later, anchors, round == 0, results, moves);
     if (!inverted || moves == 0) break;
   }
+  // Once opened in the model, its blends may need the others to move again.
+  if (open_own_inverted(surfaces, meshes, fixed, later, results))
+    group_round(surfaces, meshes, reference, fixed, later, anchors, false, results, moves);
   return results;
 }
 
