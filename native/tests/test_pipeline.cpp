@@ -260,13 +260,13 @@ TEST(QuadrangulateCompatible, HumanoidsAtHomersStructureKeepNoInvertedQuad) {
 }
 
 // Issue #4's bound on the README's demo group of five (the three above with
-// makehuman and irrlicht_human, reference homer, 8000 quads): no pair's
-// half-way blend keeps an inverted quad. With one round of the group pass
-// over the models (untangle.cpp, kGroupRounds) two blends kept one each
-// (man - armadillo on fingers.R, man - irrlicht_human on fingers.L). Not
-// yet met: the man keeps one of his own inverted (fingers.L, scaled Jacobian
-// -0.029; -0.197 with one round). Skipped without the converted meshes, like
-// QuadrangulateAssimpHumanoid.
+// makehuman and irrlicht_human, reference homer, 8000 quads): no model and
+// no pair's half-way blend keeps an inverted quad. With one round of the
+// group pass over the models (untangle.cpp, kGroupRounds) two blends kept
+// one each (man - armadillo on fingers.R, man - irrlicht_human on fingers.L);
+// until the man's own untangling after the rounds (open_own_inverted) he
+// kept one of his own (fingers.L, scaled Jacobian -0.029). Skipped without
+// the converted meshes, like QuadrangulateAssimpHumanoid.
 TEST(QuadrangulateCompatible, HumanoidFiveKeepNoInvertedQuad) {
   std::vector<ModelInput> models;
   for (const std::string name : {"man", "armadillo", "homer", "makehuman", "irrlicht_human"}) {
@@ -276,7 +276,7 @@ TEST(QuadrangulateCompatible, HumanoidFiveKeepNoInvertedQuad) {
   }
   const std::vector<QuadrangulationResult> results = quadrangulate_compatible(models, 2, QuadrangulateOptions{});
   for (size_t i = 0; i < results.size(); ++i) {
-    EXPECT_LE(quad_quality(results[i].quads.mesh).inverted_quads, i == 0 ? 1 : 0) << results[i].polypipe.model;
+    EXPECT_EQ(quad_quality(results[i].quads.mesh).inverted_quads, 0) << results[i].polypipe.model;
     for (size_t j = i + 1; j < results.size(); ++j) {
       const QuadMesh half = half_way(results[i], results[j], results[2]);
       EXPECT_EQ(quad_quality(half).inverted_quads, 0) << results[i].polypipe.model << " - " << results[j].polypipe.model;
