@@ -816,16 +816,16 @@ bool any_own_inverted(const QuadMesh& mesh) {
 bool open_own_inverted(const std::vector<const SurfaceQuery*>& surfaces, std::vector<QuadMesh*>& meshes,
                        const std::vector<char>& fixed, const UntangleOptions& later,
                        std::vector<UntangleResult>& results) {
-  bool opened = false;
+  bool any = false;
   for (size_t i = 0; i < meshes.size(); ++i) {
     if (!any_own_inverted(*meshes[i])) continue;
     const RowMatrix3d here = meshes[i]->V;  // the anchors: meshes[i]->V moves
     const UntangleResult r = untangle(*surfaces[i], *meshes[i], fixed, later, {}, here);
     results[i].sweeps += r.sweeps;
     results[i].moves += r.moves;
-    opened = true;
+    any = true;
   }
-  return opened;
+  return any;
 }
 
 }  // namespace

@@ -112,7 +112,10 @@ UntangleResult untangle_quad_mesh(const SurfaceQuery& surface, QuadMesh& mesh, c
 // again, at most three rounds in all, while one of them ends with a quad
 // inverted in it or a blend; those rounds work only on the quads still
 // inverted (target 0), their drift bounded from where the vertices were
-// before the first. One result per model (the counts before and poor_after:
+// before the first. A model left with a quad inverted in itself is then
+// untangled on its own once more (target 0, its drift bounded from where its
+// vertices are then), and one more such round follows with the blends.
+// One result per model (the counts before and poor_after:
 // the first round's; worst_after and turned_over_after: the last's; sweeps
 // and moves summed).
 std::vector<UntangleResult> untangle_compatible(const std::vector<const SurfaceQuery*>& surfaces,
