@@ -23,8 +23,8 @@ import helpers
 FAST = {"target_quads": 8000}
 # Where a model is not yet within helpers.ISSUE_BOUNDS, the bound measured at FAST, with a margin (the group
 # of five through the CLI at 8000 quads: armadillo 1.355 % / 0.1136 %, its claws, toes and ear tips have no
-# bones; makehuman 1.295 % / 0.0486 %, its right thumb, 1.146 % in Blender; the man 1 inverted quad on
-# fingers.L; docs/fixtures.md, group of five).
+# bones; makehuman 1.295 % / 0.0486 %, its right thumb, 1.146 % in Blender; the man 1 inverted quad on fingers.L
+# from Blender's float32 coordinates, none from the files' doubles; docs/fixtures.md, group of five).
 NOT_YET_WITHIN = {"armadillo": {"hausdorff": 0.0145, "rms": 0.00122}, "makehuman": {"hausdorff": 0.014},
                   "man": {"inverted": 1}}
 FRAMES = (1, 41)
