@@ -20,6 +20,19 @@ using Kernel = CGAL::Simple_cartesian<double>;
 
 Kernel::Point_3 cgal_point(const Eigen::Vector3d& p) { return {p.x(), p.y(), p.z()}; }
 
+// Squared distance from p to quad q as the four triangles of its two
+// diagonal splits (infinite if all four are degenerate).
+double squared_distance_to_quad(const QuadMesh& mesh, int q, const Eigen::Vector3d& p) {
+  const Kernel::Point_3 x = cgal_point(p);
+  double best = std::numeric_limits<double>::infinity();
+  for (int k = 0; k < 4; ++k) {
+    const Kernel::Triangle_3 t(cgal_point(mesh.V.row(mesh.Q(q, k))), cgal_point(mesh.V.row(mesh.Q(q, (k + 1) % 4))),
+                               cgal_point(mesh.V.row(mesh.Q(q, (k + 2) % 4))));
+    if (!t.is_degenerate()) best = std::min(best, CGAL::squared_distance(x, t));
+  }
+  return best;
+}
+
 }  // namespace
 
 std::vector<std::vector<int>> quads_of_vertices(const QuadMesh& mesh) {
@@ -68,15 +81,13 @@ int count_turned_over(const QuadMesh& mesh, const std::vector<int>& quads, const
 }
 
 double distance_to_quads(const QuadMesh& mesh, const std::vector<int>& quads, const Eigen::Vector3d& p) {
-  const Kernel::Point_3 x = cgal_point(p);
   double best = std::numeric_limits<double>::infinity();
-  for (int q : quads)
-    for (int k = 0; k < 4; ++k) {
-      const Kernel::Triangle_3 t(cgal_point(mesh.V.row(mesh.Q(q, k))), cgal_point(mesh.V.row(mesh.Q(q, (k + 1) % 4))),
-                                 cgal_point(mesh.V.row(mesh.Q(q, (k + 2) % 4))));
-      if (!t.is_degenerate()) best = std::min(best, CGAL::squared_distance(x, t));
-    }
+  for (int q : quads) best = std::min(best, squared_distance_to_quad(mesh, q, p));
   return std::sqrt(best);
+}
+
+double distance_to_quad(const QuadMesh& mesh, int q, const Eigen::Vector3d& p) {
+  return std::sqrt(squared_distance_to_quad(mesh, q, p));
 }
 
 Eigen::Vector3d neighbour_mean(const QuadMesh& mesh, const std::vector<int>& quads, int v) {

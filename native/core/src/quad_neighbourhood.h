@@ -38,6 +38,9 @@ int count_turned_over(const QuadMesh& mesh, const std::vector<int>& quads, const
 // diagonal splits (so the answer does not depend on how it is split).
 double distance_to_quads(const QuadMesh& mesh, const std::vector<int>& quads, const Eigen::Vector3d& p);
 
+// The same for quad q alone.
+double distance_to_quad(const QuadMesh& mesh, int q, const Eigen::Vector3d& p);
+
 // Mean of v's edge neighbours in `quads` (those round v): where smoothing
 // would put it. Over a fold narrower than a quad it lies inside the surface,
 // and its closest surface point brings a vertex that slipped to the far side

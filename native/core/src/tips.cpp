@@ -233,24 +233,12 @@ class TipReacher {
     const std::vector<int> changed = detail::quads_of(quads_, moved);
     const std::vector<double> quality_before = qualities(changed);
     const std::vector<char> turned_before = turned(changed);
-    std::vector<Eigen::Vector3d> saved;
-    std::vector<int> saved_face;
-    for (int u : moved) {
-      saved.push_back(mesh_.V.row(u).transpose());
-      saved_face.push_back(face_of(u));
-    }
-    const auto undo = [&] {
-      for (size_t k = 0; k < moved.size(); ++k) {
-        mesh_.V.row(moved[k]) = saved[k].transpose();
-        face_[moved[k]] = saved_face[k];
-        normal_[moved[k]] = surface_.face_normal(saved_face[k]);
-      }
-    };
+    const Placement saved = placement_of(moved);
     const auto place = [&] {
-      put(v, surface_.closest_point(saved[0] + fraction * (tip - saved[0]), saved_face[0]));
-      const Eigen::Vector3d step = mesh_.V.row(v).transpose() - saved[0];
+      put(v, surface_.closest_point(saved.position[0] + fraction * (tip - saved.position[0]), saved.face[0]));
+      const Eigen::Vector3d step = mesh_.V.row(v).transpose() - saved.position[0];
       for (size_t k = 1; k < moving.size(); ++k)
-        put(moved[k], surface_.closest_point(saved[k] + moving[k].second * step, saved_face[k]));
+        put(moved[k], surface_.closest_point(saved.position[k] + moving[k].second * step, saved.face[k]));
       // Then the pulled ones are smoothed half-way to their neighbours' mean
       // at a time, v held at the tip: pulled alone they crowd against it.
       for (int sweep = 0; moving.size() > 1 && sweep < options_.relax_sweeps; ++sweep)
@@ -268,37 +256,127 @@ class TipReacher {
       keep = quality_after[k] >= std::min(quality_before[k], options_.target);
     const std::vector<char> turned_after = turned(changed);
     for (size_t k = 0; keep && k < turned_after.size(); ++k) keep = turned_after[k] <= turned_before[k];
+    if (keep) {
+      // The distances before are measured with the vertices put back (once
+      // for all trials that change these quads), then the move is put again
+      // as placed, not placed anew.
+      const Placement placed = placement_of(moved);
+      restore(moved, saved);
+      const Before& before = before_move(c, changed);
+      restore(moved, placed);
+      // Nor may another point or quad there get farther than the threshold,
+      // the tip now, and it was: a move that uncovers a nose while reaching a
+      // chin is no gain.
+      keep = gains(before, moved, options_.min_distance * edge_[v]);
+    }
     if (!keep) {
-      undo();
+      restore(moved, saved);
       return false;
     }
-    // The input points round the move, with their distances to the quads
-    // round it that do not move.
+    for (int u : moved) moved_[u] = 1;
+    before_.clear();  // the quads have moved
+    return true;
+  }
+
+  // Where `vertices` stand: positions and the triangles under them.
+  struct Placement {
+    std::vector<Eigen::Vector3d> position;
+    std::vector<int> face;
+  };
+  Placement placement_of(const std::vector<int>& vertices) {
+    Placement p;
+    for (int u : vertices) {
+      p.position.push_back(mesh_.V.row(u).transpose());
+      p.face.push_back(face_of(u));
+    }
+    return p;
+  }
+  void restore(const std::vector<int>& vertices, const Placement& p) {
+    for (size_t k = 0; k < vertices.size(); ++k) {
+      mesh_.V.row(vertices[k]) = p.position[k].transpose();
+      face_[vertices[k]] = p.face[k];
+      normal_[vertices[k]] = surface_.face_normal(p.face[k]);
+    }
+  }
+
+  // The two-sided distances round a move of the quads `changed` before it,
+  // for the tip (input vertex c): the input points round it (c first: those
+  // whose nearest quad vertex is a corner of a changed quad) with their
+  // distances to the quads round it that do not move, and Local. The same
+  // for every trial on these quads until a move is kept (before_.clear()),
+  // so measured once: the trials of one tip differ mostly in how far they
+  // move, not in what.
+  struct Before {
+    int tip = -1;
+    std::vector<int> changed;
+    std::vector<int> points;
+    std::vector<double> fixed_distance;
+    Local local;
+  };
+  const Before& before_move(int c, const std::vector<int>& changed) {
+    for (const Before& b : before_)
+      if (b.tip == c && b.changed == changed) return b;
+    Before b;
+    b.tip = c;
+    b.changed = changed;
     const std::vector<int> around = detail::corners_of(mesh_, changed);
     const std::vector<int> nearby = detail::quads_of(quads_, around);
     std::vector<int> still;
     std::set_difference(nearby.begin(), nearby.end(), changed.begin(), changed.end(), std::back_inserter(still));
-    std::vector<int> points = {c};
+    b.points = {c};
     for (int u : around)
-      points.insert(points.end(), bucket_.values.begin() + bucket_.start[u],
-                    bucket_.values.begin() + bucket_.start[u + 1]);
+      b.points.insert(b.points.end(), bucket_.values.begin() + bucket_.start[u],
+                      bucket_.values.begin() + bucket_.start[u + 1]);
     const Spheres still_spheres = spheres(still);
-    std::vector<double> fixed_distance;
-    for (int i : points)
-      fixed_distance.push_back(distance(input_.V.row(i).transpose(), still, still_spheres, kInfinity));
-    const Local after = local(points, fixed_distance, changed);
-    undo();
-    const Local before = local(points, fixed_distance, changed);
-    // Nor may another point or quad there get farther than the threshold,
-    // the tip now, and it was: a move that uncovers a nose while reaching a
-    // chin is no gain.
-    const double threshold = std::max(options_.min_distance * edge_[v], after.tip);
-    keep = after.tip < options_.gain * before.tip && after.squares <= before.squares;
-    for (size_t k = 0; keep && k < after.each.size(); ++k) keep = after.each[k] <= std::max(before.each[k], threshold);
-    if (!keep) return false;
-    place();
-    for (int u : moved) moved_[u] = 1;
-    return true;
+    for (int i : b.points)
+      b.fixed_distance.push_back(distance(input_.V.row(i).transpose(), still, still_spheres, kInfinity));
+    b.local = local(b.points, b.fixed_distance, changed);
+    before_.push_back(std::move(b));
+    return before_.back();
+  }
+
+  // Whether the move of `moved` just placed passes try_move's test of the
+  // distances against `before`: the tip's falls below `gain` of what it was,
+  // none passes both what it was and max(threshold, the tip's new distance),
+  // the squares' sum does not grow. Measured as local() does, in its order
+  // (so the sum is the same), but stopping at the first that fails (most
+  // fail at the tip), and the midpoints of edges that did not move are
+  // before's.
+  bool gains(const Before& before, const std::vector<int>& moved, double threshold) {
+    const std::vector<int>& changed = before.changed;
+    const Spheres changed_spheres = spheres(changed);
+    const auto distance_of = [&](size_t k) {
+      return distance(input_.V.row(before.points[k]).transpose(), changed, changed_spheres, before.fixed_distance[k]);
+    };
+    const double tip = distance_of(0);
+    if (!(tip < options_.gain * before.local.tip)) return false;
+    threshold = std::max(threshold, tip);
+    double squares = 0;
+    size_t at = 0;  // in before.local.each
+    const auto within = [&](double d) {
+      squares += d * d;
+      return d <= std::max(before.local.each[at++], threshold);
+    };
+    within(tip);
+    for (size_t k = 1; k < before.points.size(); ++k)
+      if (!within(distance_of(k))) return false;
+    const auto moves = [&](int u) { return std::find(moved.begin(), moved.end(), u) != moved.end(); };
+    for (size_t j = 0; j < changed.size(); ++j) {
+      const int q = changed[j];
+      for (int k = 0; k < 4; ++k) {
+        const int a = mesh_.Q(q, k), b = mesh_.Q(q, (k + 1) % 4);
+        const double d = moves(a) || moves(b) ? surface_distance(0.5 * (mesh_.V.row(a) + mesh_.V.row(b)).transpose(), a)
+                                               : before.local.each[at];
+        if (!within(d)) return false;
+      }
+      if (!within(surface_distance(changed_spheres.centre[j], mesh_.Q(q, 0)))) return false;
+    }
+    return squares <= before.local.squares;
+  }
+
+  // p's distance to the surface, asked from the triangle under quad vertex v.
+  double surface_distance(const Eigen::Vector3d& p, int v) {
+    return surface_.closest_point(p, face_of(v)).distance;
   }
 
   // Each quad's bounding sphere about its centre.
@@ -320,14 +398,23 @@ class TipReacher {
   }
 
   // The smaller of `bound` and p's distance to `quads` (with their spheres):
-  // a quad whose sphere is no nearer than the best so far is not measured.
+  // a quad whose sphere is no nearer than the best so far is not measured,
+  // and the quad whose sphere is nearest is measured first (the others are
+  // mostly farther: most then go unmeasured).
   double distance(const Eigen::Vector3d& p, const std::vector<int>& quads, const Spheres& s, double bound) const {
-    std::vector<int> one(1);
+    const auto lower = [&](size_t j) { return (p - s.centre[j]).norm() - s.radius[j]; };
+    size_t first = 0;
+    double nearest = kInfinity;
     for (size_t j = 0; j < quads.size(); ++j) {
-      if ((p - s.centre[j]).norm() - s.radius[j] >= bound) continue;
-      one[0] = quads[j];
-      bound = std::min(bound, detail::distance_to_quads(mesh_, one, p));
+      const double l = lower(j);
+      if (l < nearest) nearest = l, first = j;
     }
+    const auto measure = [&](size_t j, double l) {
+      if (l < bound) bound = std::min(bound, detail::distance_to_quad(mesh_, quads[j], p));
+    };
+    if (!quads.empty()) measure(first, nearest);
+    for (size_t j = 0; j < quads.size(); ++j)
+      if (j != first) measure(j, lower(j));
     return bound;
   }
 
@@ -348,12 +435,11 @@ class TipReacher {
       const int q = changed[j];
       for (int k = 0; k < 4; ++k) {
         const int a = mesh_.Q(q, k), b = mesh_.Q(q, (k + 1) % 4);
-        const double d =
-            surface_.closest_point(0.5 * (mesh_.V.row(a) + mesh_.V.row(b)).transpose(), face_of(a)).distance;
+        const double d = surface_distance(0.5 * (mesh_.V.row(a) + mesh_.V.row(b)).transpose(), a);
         l.each.push_back(d);
         l.squares += d * d;
       }
-      const double d = surface_.closest_point(changed_spheres.centre[j], face_of(mesh_.Q(q, 0))).distance;
+      const double d = surface_distance(changed_spheres.centre[j], mesh_.Q(q, 0));
       l.each.push_back(d);
       l.squares += d * d;
     }
@@ -413,6 +499,7 @@ class TipReacher {
   std::vector<Eigen::Vector3d> normal_;   // #V  its unit normal
   std::vector<int> nearest_;              // #input V  nearest quad vertex before the moves (walk)
   detail::Grouped<int> bucket_;           // #V  input vertices nearest to each
+  std::vector<Before> before_;            // before_move()'s, since the last move kept
 };
 
 void check(const TipOptions& o) {
