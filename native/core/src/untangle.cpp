@@ -241,7 +241,14 @@ class Untangler {
   }
 
  private:
+  // The passes of polish(). As in sweep(), a search that found nothing is
+  // not run again until a vertex it reads has moved (nor a quad's until one
+  // of its corners is released: its free corners are searched together), so
+  // the last pass, which finds nothing, costs little; the stamps of the
+  // sweeps before, made with other steps and gains, do not count.
   long polish_passes() {
+    std::fill(settled_vertex_.begin(), settled_vertex_.end(), -1);
+    std::fill(settled_quad_.begin(), settled_quad_.end(), -1);
     long moves = 0;
     for (int pass = 0; pass < kPolishPasses; ++pass) {
       long m = 0;
@@ -250,15 +257,27 @@ class Untangler {
         if (quality(i) >= options_.polish) continue;
         for (int k = 0; k < 4; ++k) {
           const int v = mesh_.Q(q, k);
-          if (options_.corner_slide > 0) fixed_[v] = 0;
-          if (!fixed_[v]) m += improve({v});
+          if (options_.corner_slide > 0 && fixed_[v]) release(v);
+          if (fixed_[v] || !changed_since(quads_[v], settled_vertex_[v])) continue;
+          const long found = improve({v});
+          m += found;
+          if (found == 0) settled_vertex_[v] = clock_;
         }
-        m += improve_quad(i);
+        if (!ring_changed_since(i, settled_quad_[q])) continue;
+        const long found = improve_quad(i);
+        m += found;
+        if (found == 0) settled_quad_[q] = clock_;
       }
       moves += m;
       if (m == 0) break;
     }
     return moves;
+  }
+
+  // Frees corner v, and its quads' searches of their free corners with it.
+  void release(int v) {
+    fixed_[v] = 0;
+    for (int q : quads_[v]) settled_quad_[q] = -1;
   }
 
   bool any_inverted() const {
