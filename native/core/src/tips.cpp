@@ -30,15 +30,33 @@ struct Local {
   double squares = 0;        // sum of all the squared distances
 };
 
+// What TipReacher::run() finds of every input vertex, kept from round to
+// round of reach_tips: a round moves a few dozen quad vertices, and only what
+// reads one of them is found again (the rest ends as a new search would).
+struct Scan {
+  explicit Scan(const QuadMesh& mesh) : quads(detail::quads_of_vertices(mesh)) {}
+  const std::vector<std::vector<int>> quads;  // #V  quads at each vertex (the moves keep the connectivity)
+  // Breadth first from each component's first vertex (found by brute force,
+  // parent -1), each later one walked to from its parent's nearest quad vertex.
+  std::vector<int> order, parent;  // #input V
+  std::vector<int> nearest;        // #input V  nearest quad vertex (TipReacher::find_nearest)
+  // The quad vertices each walk went through (its start to its end), in `order`
+  detail::Grouped<int> path;
+  std::vector<double> ratio;  // #input V  distance to the quads round `nearest`, in its edge_
+  RowMatrix3d at;             // the quads' vertices when found
+  std::vector<double> edge;   // edge_ then
+};
+
 class TipReacher {
  public:
-  // `faces_at`: the input faces at each input vertex.
+  // `faces_at`: the input faces at each input vertex; `scan`: the last
+  // round's (empty before the first).
   TipReacher(const TriMesh& input, const detail::Grouped<int>& faces_at, const SurfaceQuery& surface, QuadMesh& mesh,
-             const std::vector<char>& fixed, const TipOptions& options, const std::vector<RowMatrix3d>& blend_with)
+             const std::vector<char>& fixed, const TipOptions& options, const std::vector<RowMatrix3d>& blend_with,
+             Scan& scan)
       : input_(input), faces_at_(faces_at), surface_(surface), mesh_(mesh), fixed_(fixed), options_(options),
-        blend_with_(blend_with),
-        quads_(detail::quads_of_vertices(mesh)), edge_(mesh.V.rows(), 0.0), moved_(mesh.V.rows(), 0),
-        face_(mesh.V.rows(), -1), normal_(mesh.V.rows(), Eigen::Vector3d::Zero()) {
+        blend_with_(blend_with), scan_(scan), quads_(scan.quads), nearest_(scan.nearest), edge_(mesh.V.rows(), 0.0),
+        moved_(mesh.V.rows(), 0), face_(mesh.V.rows(), -1), normal_(mesh.V.rows(), Eigen::Vector3d::Zero()) {
     for (Eigen::Index v = 0; v < mesh.V.rows(); ++v)
       if (!quads_[v].empty()) edge_[v] = detail::mean_edge_length(mesh, static_cast<int>(v), quads_[v]);
     // Where the quads are longer than most (stretched over a claw), the
@@ -51,15 +69,22 @@ class TipReacher {
   TipResult run() {
     TipResult result;
     const Eigen::Index n = input_.V.rows();
-    find_nearest();
+    const bool first = scan_.order.empty();
+    const std::vector<char> near_moved = first ? std::vector<char>() : near_moved_vertices();
+    std::vector<char> changed(n, 0);  // nearest_ changed
+    find_nearest(near_moved, changed);
     // Per input vertex, its distance to the quads round its nearest quad
     // vertex, in their mean edge length: an upper bound of its distance to
     // the quads. Only past min_distance is it measured on the quads' triangles:
     // within a quad every point lies within 0.36 of its edge (for a square)
-    // of a corner, an edge midpoint or the centre.
-    std::vector<double> ratio(n, 0.0);
+    // of a corner, an edge midpoint or the centre. After a round, only where
+    // that vertex, its quads or its edge_ changed.
+    std::vector<double>& ratio = scan_.ratio;
+    ratio.resize(n, 0.0);
     tbb::parallel_for(Eigen::Index{0}, n, [&](Eigen::Index i) {
       const int v = nearest_[i];
+      if (!first && !changed[i] && !near_moved[v] && edge_[v] == scan_.edge[v]) return;
+      ratio[i] = 0;
       if (edge_[v] <= 0) return;
       const Eigen::Vector3d p = input_.V.row(i).transpose();
       double d = (mesh_.V.row(v).transpose() - p).norm();
@@ -75,6 +100,8 @@ class TipReacher {
       if (d > options_.min_distance * edge_[v]) d = detail::distance_to_quads(mesh_, quads_[v], p);
       ratio[i] = d / edge_[v];
     });
+    scan_.at = mesh_.V;
+    scan_.edge = edge_;
     // The input vertices nearest to each quad vertex: those a move there may
     // bring nearer or farther.
     bucket_ = detail::grouped_by_key<int>(mesh_.V.rows(), [&](auto&& emit) {
@@ -134,12 +161,13 @@ class TipReacher {
 
   // From `start`, along the quads to nearer vertices while there is one: the
   // quad vertex nearest to p but for a thin part's other side (which is not
-  // the side that matters).
-  int walk(const Eigen::Vector3d& p, int start) const {
+  // the side that matters). `path` gets the vertices whose quads it looked at.
+  int walk(const Eigen::Vector3d& p, int start, std::vector<int>& path) const {
     int at = start;
     double best = (mesh_.V.row(at).transpose() - p).squaredNorm();
     for (int from = -1; from != at;) {
       from = at;
+      path.push_back(from);
       for (int q : quads_[from])
         for (int k = 0; k < 4; ++k) {
           const int u = mesh_.Q(q, k);
@@ -160,23 +188,69 @@ class TipReacher {
     return best;
   }
 
-  // nearest_ for every input vertex: walked to from an edge neighbour's, in
-  // breadth-first order from one vertex per component found by brute force.
-  void find_nearest() {
+  // The quad vertices that share a quad with one moved since the last scan:
+  // the walks and distances that read no other are as they were.
+  std::vector<char> near_moved_vertices() const {
+    std::vector<char> near(mesh_.V.rows(), 0);
+    for (Eigen::Index v = 0; v < mesh_.V.rows(); ++v)
+      if (mesh_.V.row(v) != scan_.at.row(v))
+        for (int q : quads_[v])
+          for (int k = 0; k < 4; ++k) near[mesh_.Q(q, k)] = 1;
+    return near;
+  }
+
+  // The breadth-first order of the input vertices from one per component
+  // (the first not reached yet), each with the neighbour it is reached from.
+  void order_input() {
     const Eigen::Index n = input_.V.rows();
-    nearest_.assign(n, -1);
-    std::vector<int> queue;
+    scan_.parent.assign(n, -1);
+    std::vector<char> reached(n, 0);
     for (Eigen::Index s = 0; s < n; ++s) {
-      if (nearest_[s] >= 0) continue;
-      nearest_[s] = nearest_of_all(input_.V.row(s).transpose());
-      queue.assign(1, static_cast<int>(s));
-      for (size_t head = 0; head < queue.size(); ++head)
-        for_input_neighbours(queue[head], [&](int j) {
-          if (nearest_[j] >= 0) return;
-          nearest_[j] = walk(input_.V.row(j).transpose(), nearest_[queue[head]]);
-          queue.push_back(j);
+      if (reached[s]) continue;
+      reached[s] = 1;
+      const size_t head_start = scan_.order.size();
+      scan_.order.push_back(static_cast<int>(s));
+      for (size_t head = head_start; head < scan_.order.size(); ++head)
+        for_input_neighbours(scan_.order[head], [&](int j) {
+          if (reached[j]) return;
+          reached[j] = 1;
+          scan_.parent[j] = scan_.order[head];
+          scan_.order.push_back(j);
         });
     }
+  }
+
+  // nearest_ for every input vertex: walked to from an edge neighbour's, in
+  // breadth-first order from one vertex per component found by brute force.
+  // After a round, a walk is walked again only where its start changed or it
+  // looked at the quads of a vertex `near_moved` (it read a moved position);
+  // `changed` marks where nearest_ changed.
+  void find_nearest(const std::vector<char>& near_moved, std::vector<char>& changed) {
+    const bool first = scan_.order.empty();
+    if (first) order_input();
+    std::vector<int>& nearest = scan_.nearest;
+    nearest.resize(input_.V.rows(), -1);
+    detail::Grouped<int> path;
+    path.start.push_back(0);
+    for (size_t t = 0; t < scan_.order.size(); ++t) {
+      const int j = scan_.order[t], parent = scan_.parent[j];
+      const Eigen::Vector3d p = input_.V.row(j).transpose();
+      const auto old_path = scan_.path.values.begin() + (first ? 0 : scan_.path.start[t]);
+      const auto old_end = scan_.path.values.begin() + (first ? 0 : scan_.path.start[t + 1]);
+      int found;
+      if (parent < 0) {
+        found = nearest_of_all(p);
+      } else if (!first && !changed[parent] && std::none_of(old_path, old_end, [&](int u) { return near_moved[u]; })) {
+        found = nearest[j];
+        path.values.insert(path.values.end(), old_path, old_end);
+      } else {
+        found = walk(p, nearest[parent], path.values);
+      }
+      changed[j] = first || found != nearest[j];
+      nearest[j] = found;
+      path.start.push_back(path.values.size());
+    }
+    scan_.path = std::move(path);
   }
 
   // Tries the free quad vertices among `round` nearest to the tip (input
@@ -299,16 +373,26 @@ class TipReacher {
     }
   }
 
+  // Bounding spheres of quads (spheres()).
+  struct Spheres {
+    std::vector<Eigen::Vector3d> centre;
+    std::vector<double> radius;
+  };
+
   // The two-sided distances round a move of the quads `changed` before it,
   // for the tip (input vertex c): the input points round it (c first: those
-  // whose nearest quad vertex is a corner of a changed quad) with their
-  // distances to the quads round it that do not move, and Local. The same
-  // for every trial on these quads until a move is kept (before_.clear()),
-  // so measured once: the trials of one tip differ mostly in how far they
-  // move, not in what.
+  // whose nearest quad vertex is a corner of a changed quad), the quads round
+  // them that do not move (`still`), and Local. The same for every trial on
+  // these quads until a move is kept (before_.clear()), so measured once:
+  // the trials of one tip differ mostly in how far they move, not in what.
+  // A point's distance to the still quads (`fixed_distance`) is measured
+  // only as far as its distance to the changed ones (kInfinity if no nearer):
+  // most points lie on the changed quads, and only a trial taking those
+  // farther needs it farther (gains()).
   struct Before {
     int tip = -1;
-    std::vector<int> changed;
+    std::vector<int> changed, still;
+    Spheres still_spheres;
     std::vector<int> points;
     std::vector<double> fixed_distance;
     Local local;
@@ -321,16 +405,22 @@ class TipReacher {
     b.changed = changed;
     const std::vector<int> around = detail::corners_of(mesh_, changed);
     const std::vector<int> nearby = detail::quads_of(quads_, around);
-    std::vector<int> still;
-    std::set_difference(nearby.begin(), nearby.end(), changed.begin(), changed.end(), std::back_inserter(still));
+    std::set_difference(nearby.begin(), nearby.end(), changed.begin(), changed.end(), std::back_inserter(b.still));
     b.points = {c};
     for (int u : around)
       b.points.insert(b.points.end(), bucket_.values.begin() + bucket_.start[u],
                       bucket_.values.begin() + bucket_.start[u + 1]);
-    const Spheres still_spheres = spheres(still);
-    for (int i : b.points)
-      b.fixed_distance.push_back(distance(input_.V.row(i).transpose(), still, still_spheres, kInfinity));
-    b.local = local(b.points, b.fixed_distance, changed);
+    b.still_spheres = spheres(b.still);
+    const Spheres changed_spheres = spheres(changed);
+    std::vector<double> point_distance;
+    for (int i : b.points) {
+      const Eigen::Vector3d p = input_.V.row(i).transpose();
+      const double to_changed = distance(p, changed, changed_spheres, kInfinity);
+      const double nearest = distance(p, b.still, b.still_spheres, to_changed);
+      b.fixed_distance.push_back(nearest < to_changed ? nearest : kInfinity);
+      point_distance.push_back(nearest);
+    }
+    b.local = local(point_distance, changed, changed_spheres);
     before_.push_back(std::move(b));
     return before_.back();
   }
@@ -346,7 +436,13 @@ class TipReacher {
     const std::vector<int>& changed = before.changed;
     const Spheres changed_spheres = spheres(changed);
     const auto distance_of = [&](size_t k) {
-      return distance(input_.V.row(before.points[k]).transpose(), changed, changed_spheres, before.fixed_distance[k]);
+      const Eigen::Vector3d p = input_.V.row(before.points[k]).transpose();
+      const double d = distance(p, changed, changed_spheres, before.fixed_distance[k]);
+      // Farther from the changed quads than it was from any: the still ones
+      // count now, measured as far as d.
+      if (before.fixed_distance[k] == kInfinity && d > before.local.each[k])
+        return distance(p, before.still, before.still_spheres, d);
+      return d;
     };
     const double tip = distance_of(0);
     if (!(tip < options_.gain * before.local.tip)) return false;
@@ -380,10 +476,6 @@ class TipReacher {
   }
 
   // Each quad's bounding sphere about its centre.
-  struct Spheres {
-    std::vector<Eigen::Vector3d> centre;
-    std::vector<double> radius;
-  };
   Spheres spheres(const std::vector<int>& quads) const {
     Spheres s;
     for (int q : quads) {
@@ -402,32 +494,27 @@ class TipReacher {
   // and the quad whose sphere is nearest is measured first (the others are
   // mostly farther: most then go unmeasured).
   double distance(const Eigen::Vector3d& p, const std::vector<int>& quads, const Spheres& s, double bound) const {
-    const auto lower = [&](size_t j) { return (p - s.centre[j]).norm() - s.radius[j]; };
+    lower_.clear();
     size_t first = 0;
-    double nearest = kInfinity;
     for (size_t j = 0; j < quads.size(); ++j) {
-      const double l = lower(j);
-      if (l < nearest) nearest = l, first = j;
+      lower_.push_back((p - s.centre[j]).norm() - s.radius[j]);
+      if (lower_[j] < lower_[first]) first = j;
     }
-    const auto measure = [&](size_t j, double l) {
-      if (l < bound) bound = std::min(bound, detail::distance_to_quad(mesh_, quads[j], p));
-    };
-    if (!quads.empty()) measure(first, nearest);
+    if (quads.empty() || !(lower_[first] < bound)) return bound;
+    bound = std::min(bound, detail::distance_to_quad(mesh_, quads[first], p));
     for (size_t j = 0; j < quads.size(); ++j)
-      if (j != first) measure(j, lower(j));
+      if (j != first && lower_[j] < bound) bound = std::min(bound, detail::distance_to_quad(mesh_, quads[j], p));
     return bound;
   }
 
-  // The `points` (the first the tip) to the quads, each the nearer of
-  // `fixed_distance` (to the quads that stay) and the quads `changed`; those
-  // quads' centres and edge midpoints to the surface.
-  Local local(const std::vector<int>& points, const std::vector<double>& fixed_distance,
-              const std::vector<int>& changed) {
+  // The points' distances to the quads (`point_distance`, the first the
+  // tip's), then the quads `changed`'s (with their spheres) edge midpoints
+  // and centres to the surface.
+  Local local(const std::vector<double>& point_distance, const std::vector<int>& changed,
+              const Spheres& changed_spheres) {
     Local l;
-    const Spheres changed_spheres = spheres(changed);
-    for (size_t k = 0; k < points.size(); ++k) {
-      const double d = distance(input_.V.row(points[k]).transpose(), changed, changed_spheres, fixed_distance[k]);
-      if (k == 0) l.tip = d;
+    l.tip = point_distance[0];
+    for (double d : point_distance) {
       l.each.push_back(d);
       l.squares += d * d;
     }
@@ -492,14 +579,16 @@ class TipReacher {
   const std::vector<char>& fixed_;
   const TipOptions& options_;
   const std::vector<RowMatrix3d>& blend_with_;
-  const std::vector<std::vector<int>> quads_;
+  Scan& scan_;
+  const std::vector<std::vector<int>>& quads_;  // scan_.quads
+  const std::vector<int>& nearest_;             // #input V  scan_.nearest: nearest quad vertex before the moves (walk)
   std::vector<double> edge_;              // #V  unit of distance: mean edge length before the moves, at most the mesh's
   std::vector<char> moved_;               // #V  moved by this stage
   std::vector<int> face_;                 // #V  input triangle under each vertex (-1: not asked yet)
   std::vector<Eigen::Vector3d> normal_;   // #V  its unit normal
-  std::vector<int> nearest_;              // #input V  nearest quad vertex before the moves (walk)
   detail::Grouped<int> bucket_;           // #V  input vertices nearest to each
   std::vector<Before> before_;            // before_move()'s, since the last move kept
+  mutable std::vector<double> lower_;     // distance()'s lower bounds, kept to save allocations
 };
 
 void check(const TipOptions& o) {
@@ -530,8 +619,9 @@ TipResult reach_tips(const TriMesh& input, const SurfaceQuery& surface, QuadMesh
   // Again from the new quads while a round moves something: a tip several
   // edges out is reached in steps, each vertex moving once per round.
   TipResult total;
+  Scan scan(mesh);
   for (int round = 0; round < options.rounds; ++round) {
-    const TipResult r = TipReacher(input, faces_at, surface, mesh, fixed, options, blend_with).run();
+    const TipResult r = TipReacher(input, faces_at, surface, mesh, fixed, options, blend_with, scan).run();
     if (round == 0) total.candidates = r.candidates, total.worst_before = r.worst_before;
     total.moved += r.moved;
     total.refused = r.refused;
