@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <string>
 #include <vector>
 
@@ -31,6 +32,37 @@ TEST(Tips, HomerReachesWhatHisSamplesMissWithTheSameFaces) {
   EXPECT_LE(on.metrics.quads.inverted_quads, off.metrics.quads.inverted_quads);
   EXPECT_LE(on.metrics.facing.turned_over_quads, off.metrics.facing.turned_over_quads);
   EXPECT_LT(on.tips.worst_after, on.tips.worst_before + 1e-12);
+}
+
+// A round after the first scans again only the input vertices whose walk to
+// their nearest quad vertex, or whose quads there, a move can have changed
+// (tips.cpp, Scan). The camel at 2000 quads moves vertices in more than one
+// round, and where a later round kept a walk that a move changed, its moves
+// differ: the rounds of one call end exactly where as many calls of one
+// round, each scanning every input vertex anew, do.
+TEST(Tips, LaterRoundsEndWhereScansAnewDo) {
+  const ModelInput camel = testing::fixture_model("camel", "camel.json");
+  QuadrangulateOptions options;
+  options.resample.target_quads = 2000;
+  options.compute_metrics = false;
+  options.tips.enabled = false;
+  const QuadrangulationResult r = quadrangulate(camel, options);
+  std::vector<char> fixed(r.quads.mesh.V.rows(), 0);
+  std::fill_n(fixed.begin(), std::min<Eigen::Index>(r.partition.corner_vertex.size(), fixed.size()), 1);
+  TipOptions one_round;
+  one_round.rounds = 1;
+  QuadMesh in_rounds = r.quads.mesh, in_calls = r.quads.mesh;
+  const TipResult rounds = reach_tips(camel.mesh, *r.polypipe.surface, in_rounds, fixed);
+  int moved = 0, calls_moving = 0;
+  for (int call = 0; call < TipOptions().rounds; ++call) {
+    const int m = reach_tips(camel.mesh, *r.polypipe.surface, in_calls, fixed, one_round).moved;
+    moved += m;
+    calls_moving += m > 0;
+    if (m == 0) break;
+  }
+  EXPECT_GE(calls_moving, 2);
+  EXPECT_EQ(rounds.moved, moved);
+  EXPECT_TRUE(in_rounds.V == in_calls.V);
 }
 
 // The same stage on quads already close everywhere moves nothing.
