@@ -7,6 +7,7 @@
 #include <iterator>
 #include <limits>
 #include <string>
+#include <unordered_map>
 #include <utility>
 
 #include <tbb/parallel_for.h>
@@ -349,6 +350,7 @@ class TipReacher {
     }
     for (int u : moved) moved_[u] = 1;
     before_.clear();  // the quads have moved
+    before_distance_.clear();
     return true;
   }
 
@@ -414,9 +416,8 @@ class TipReacher {
     const Spheres changed_spheres = spheres(changed);
     std::vector<double> point_distance;
     for (int i : b.points) {
-      const Eigen::Vector3d p = input_.V.row(i).transpose();
-      const double to_changed = distance(p, changed, changed_spheres, kInfinity);
-      const double nearest = distance(p, b.still, b.still_spheres, to_changed);
+      const double to_changed = distance_before(i, changed, changed_spheres, kInfinity);
+      const double nearest = distance_before(i, b.still, b.still_spheres, to_changed);
       b.fixed_distance.push_back(nearest < to_changed ? nearest : kInfinity);
       point_distance.push_back(nearest);
     }
@@ -494,6 +495,26 @@ class TipReacher {
   // and the quad whose sphere is nearest is measured first (the others are
   // mostly farther: most then go unmeasured).
   double distance(const Eigen::Vector3d& p, const std::vector<int>& quads, const Spheres& s, double bound) const {
+    return nearest_quad(p, quads, s, bound, [&](int q) { return detail::distance_to_quad(mesh_, q, p); });
+  }
+
+  // distance() of input vertex i before a move: each of its distances to a
+  // quad is remembered until a move is kept (before_distance_), since the
+  // trials round one tip, and the tips after it, ask the same points of the
+  // same quads again (man at 2000 quads: 485,000 asked, 202,000 different).
+  double distance_before(int i, const std::vector<int>& quads, const Spheres& s, double bound) {
+    const Eigen::Vector3d p = input_.V.row(i).transpose();
+    return nearest_quad(p, quads, s, bound, [&](int q) {
+      const auto known = before_distance_.try_emplace(static_cast<uint64_t>(i) << 32 | static_cast<uint32_t>(q), 0.0);
+      if (known.second) known.first->second = detail::distance_to_quad(mesh_, q, p);
+      return known.first->second;
+    });
+  }
+
+  // distance() with `measure` (quad -> its distance to p).
+  template <class Measure>
+  double nearest_quad(const Eigen::Vector3d& p, const std::vector<int>& quads, const Spheres& s, double bound,
+                      const Measure& measure) const {
     lower_.clear();
     size_t first = 0;
     for (size_t j = 0; j < quads.size(); ++j) {
@@ -501,9 +522,9 @@ class TipReacher {
       if (lower_[j] < lower_[first]) first = j;
     }
     if (quads.empty() || !(lower_[first] < bound)) return bound;
-    bound = std::min(bound, detail::distance_to_quad(mesh_, quads[first], p));
+    bound = std::min(bound, measure(quads[first]));
     for (size_t j = 0; j < quads.size(); ++j)
-      if (j != first && lower_[j] < bound) bound = std::min(bound, detail::distance_to_quad(mesh_, quads[j], p));
+      if (j != first && lower_[j] < bound) bound = std::min(bound, measure(quads[j]));
     return bound;
   }
 
@@ -588,6 +609,7 @@ class TipReacher {
   std::vector<Eigen::Vector3d> normal_;   // #V  its unit normal
   detail::Grouped<int> bucket_;           // #V  input vertices nearest to each
   std::vector<Before> before_;            // before_move()'s, since the last move kept
+  std::unordered_map<uint64_t, double> before_distance_;  // distance_before()'s, by input vertex << 32 | quad
   mutable std::vector<double> lower_;     // distance()'s lower bounds, kept to save allocations
 };
 
