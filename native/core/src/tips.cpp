@@ -515,10 +515,10 @@ class TipReacher {
   template <class Measure>
   double nearest_quad(const Eigen::Vector3d& p, const std::vector<int>& quads, const Spheres& s, double bound,
                       const Measure& measure) const {
-    lower_.clear();
+    lower_.resize(quads.size());
     size_t first = 0;
     for (size_t j = 0; j < quads.size(); ++j) {
-      lower_.push_back((p - s.centre[j]).norm() - s.radius[j]);
+      lower_[j] = (p - s.centre[j]).norm() - s.radius[j];
       if (lower_[j] < lower_[first]) first = j;
     }
     if (quads.empty() || !(lower_[first] < bound)) return bound;
