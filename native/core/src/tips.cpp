@@ -448,15 +448,19 @@ class TipReacher {
     const double tip = distance_of(0);
     if (!(tip < options_.gain * before.local.tip)) return false;
     threshold = std::max(threshold, tip);
+    // The changed quads' own samples (edge midpoints, centres) may leave the
+    // surface up to the chord allowance: a strip stretched onto a tail tip
+    // sags between its ends.
+    const double chord_threshold = std::max(threshold, options_.chord_allowance * before.local.tip);
     double squares = 0;
     size_t at = 0;  // in before.local.each
-    const auto within = [&](double d) {
+    const auto within = [&](double d, double limit) {
       squares += d * d;
-      return d <= std::max(before.local.each[at++], threshold);
+      return d <= std::max(before.local.each[at++], limit);
     };
-    within(tip);
+    within(tip, threshold);
     for (size_t k = 1; k < before.points.size(); ++k)
-      if (!within(distance_of(k))) return false;
+      if (!within(distance_of(k), threshold)) return false;
     const auto moves = [&](int u) { return std::find(moved.begin(), moved.end(), u) != moved.end(); };
     for (size_t j = 0; j < changed.size(); ++j) {
       const int q = changed[j];
@@ -464,9 +468,9 @@ class TipReacher {
         const int a = mesh_.Q(q, k), b = mesh_.Q(q, (k + 1) % 4);
         const double d = moves(a) || moves(b) ? surface_distance(0.5 * (mesh_.V.row(a) + mesh_.V.row(b)).transpose(), a)
                                                : before.local.each[at];
-        if (!within(d)) return false;
+        if (!within(d, chord_threshold)) return false;
       }
-      if (!within(surface_distance(changed_spheres.centre[j], mesh_.Q(q, 0)))) return false;
+      if (!within(surface_distance(changed_spheres.centre[j], mesh_.Q(q, 0)), chord_threshold)) return false;
     }
     return squares <= before.local.squares;
   }
@@ -617,10 +621,12 @@ void check(const TipOptions& o) {
   const auto within = [](const std::vector<double>& values, double lo, double hi, bool open) {
     return std::all_of(values.begin(), values.end(), [&](double x) { return (open ? x > lo : x >= lo) && x <= hi; });
   };
-  if (!(o.min_distance > 0) || !(o.gain > 0 && o.gain <= 1) || !(o.target <= 1) || o.vertices_tried < 0 ||
+  if (!(o.min_distance > 0) || !(o.gain > 0 && o.gain <= 1) || !(o.chord_allowance >= 0) || !(o.target <= 1) ||
+      o.vertices_tried < 0 ||
       o.rounds < 0 || o.pull_rings < 0 || o.relax_sweeps < 0 || !within(o.fractions, 0, 1, true) ||
       !within(o.pulls, 0, 1, false))
-    throw Error("reaching tips: min_distance > 0, 0 < gain <= 1, target <= 1, vertices_tried >= 0, rounds >= 0, "
+    throw Error("reaching tips: min_distance > 0, 0 < gain <= 1, chord_allowance >= 0, target <= 1, "
+                "vertices_tried >= 0, rounds >= 0, "
                 "pull_rings >= 0, relax_sweeps >= 0, fractions in (0, 1] and pulls in [0, 1] are needed");
 }
 

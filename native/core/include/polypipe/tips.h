@@ -44,6 +44,11 @@ struct TipOptions {
   // fraction of what it was (and the largest and the summed squared
   // two-sided distances round it do not grow).
   double gain = 0.9;
+  // The changed quads' edge midpoints and centres may leave the surface by
+  // up to this fraction of the tip's distance before (or the threshold, or
+  // the tip's new distance): reaching a tip, the quads over it become chords
+  // across its sides (the armadillo's tail).
+  double chord_allowance = 0.5;
   // Rounds of finding the tips again and moving each vertex at most once,
   // while a round moves something.
   int rounds = 3;
