@@ -265,8 +265,12 @@ TEST(QuadrangulateCompatible, HumanoidsAtHomersStructureKeepNoInvertedQuad) {
 // group pass over the models (untangle.cpp, kGroupRounds) two blends kept
 // one each (man - armadillo on fingers.R, man - irrlicht_human on fingers.L);
 // until the man's own untangling after the rounds (open_own_inverted) he
-// kept one of his own (fingers.L, scaled Jacobian -0.029). Skipped without
-// the converted meshes, like QuadrangulateAssimpHumanoid.
+// kept one of his own (fingers.L, scaled Jacobian -0.029). Fidelity: man,
+// homer and irrlicht_human within issue #4's bounds; the armadillo's tail
+// tip is reached now that a tip's quads may become chords
+// (TipOptions::chord_allowance; Hausdorff 1.355 -> 1.059 %, RMS 0.114 ->
+// 0.112 %); makehuman's right thumb is still missed (1.295 %). Skipped
+// without the converted meshes, like QuadrangulateAssimpHumanoid.
 TEST(QuadrangulateCompatible, HumanoidFiveKeepNoInvertedQuad) {
   std::vector<ModelInput> models;
   for (const std::string name : {"man", "armadillo", "homer", "makehuman", "irrlicht_human"}) {
@@ -275,7 +279,10 @@ TEST(QuadrangulateCompatible, HumanoidFiveKeepNoInvertedQuad) {
     models.push_back(testing::fixture_model(name, "humanoid/" + name + ".json"));
   }
   const std::vector<QuadrangulationResult> results = quadrangulate_compatible(models, 2, QuadrangulateOptions{});
+  const double hausdorff[] = {0.01, 0.011, 0.01, 0.0131, 0.01}, rms[] = {0.001, 0.00113, 0.001, 0.001, 0.001};
   for (size_t i = 0; i < results.size(); ++i) {
+    EXPECT_LE(results[i].metrics.distance.hausdorff_relative, hausdorff[i]) << results[i].polypipe.model;
+    EXPECT_LE(results[i].metrics.distance.rms_relative, rms[i]) << results[i].polypipe.model;
     EXPECT_EQ(quad_quality(results[i].quads.mesh).inverted_quads, 0) << results[i].polypipe.model;
     for (size_t j = i + 1; j < results.size(); ++j) {
       const QuadMesh half = half_way(results[i], results[j], results[2]);

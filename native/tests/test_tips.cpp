@@ -99,6 +99,9 @@ TEST(Tips, RejectsBadArguments) {
   input.F << 0, 1, 2;
   const SurfaceQuery surface(input);
   EXPECT_THROW(reach_tips(input, surface, mesh, std::vector<char>(4, 0), bad), Error);
+  TipOptions no_room;
+  no_room.chord_allowance = -0.1;
+  EXPECT_THROW(reach_tips(input, surface, mesh, std::vector<char>(4, 0), no_room), Error);
   EXPECT_THROW(reach_tips(input, surface, mesh, std::vector<char>(3, 0)), Error);
   std::vector<QuadMesh*> meshes = {&mesh};
   EXPECT_THROW(reach_tips_compatible({&input}, {none, none}, meshes, 0, std::vector<char>(4, 0)), Error);
