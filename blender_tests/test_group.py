@@ -22,10 +22,11 @@ import helpers
 # default relaxation, untangling, tips and 200,000 distance samples per surface.
 FAST = {"target_quads": 8000}
 # Where a model is not yet within helpers.ISSUE_BOUNDS, the bound measured at FAST, with a margin (the group
-# of five through the CLI at 8000 quads: armadillo 1.355 % / 0.1136 %, its claws, toes and ear tips have no
-# bones; makehuman 1.295 % / 0.0486 %, its right thumb, 1.146 % in Blender; the man 1 inverted quad on fingers.L
-# from Blender's float32 coordinates, none from the files' doubles; docs/fixtures.md, group of five).
-NOT_YET_WITHIN = {"armadillo": {"hausdorff": 0.0145, "rms": 0.00122}, "makehuman": {"hausdorff": 0.014},
+# of five through the CLI at 8000 quads: armadillo 1.059 % / 0.1119 % (1.059 % / 0.1120 % here), its tail
+# has no bone (1.355 % / 0.1136 % before TipOptions::chord_allowance); makehuman 1.295 % / 0.0486 %, its right
+# thumb, 1.146 % in Blender; the man 1 inverted quad on fingers.L from Blender's float32 coordinates, none from
+# the files' doubles; docs/fixtures.md, group of five).
+NOT_YET_WITHIN = {"armadillo": {"hausdorff": 0.0115, "rms": 0.00118}, "makehuman": {"hausdorff": 0.014},
                   "man": {"inverted": 1}}
 FRAMES = (1, 41)
 POSED_BONE_ANGLE = 0.6   # radians
