@@ -793,59 +793,81 @@ UntangleResult untangle(const SurfaceQuery& surface, QuadMesh& mesh, const std::
   return r;
 }
 
-// One round of the group's pass (untangle_compatible): each model untangled
-// with its half-way blends, its result added to `results` (the first round
-// sets them). Whether a quad is still inverted in a model or a blend, and the
-// moves made.
-bool group_round(const std::vector<const SurfaceQuery*>& surfaces, std::vector<QuadMesh*>& meshes, int reference,
-                 const std::vector<char>& fixed, const UntangleOptions& options,
-                 const std::vector<RowMatrix3d>& anchors, bool first, std::vector<UntangleResult>& results,
-                 long& moves) {
-  bool inverted = false;
-  moves = 0;
-  for (size_t i = 0; i < meshes.size(); ++i) {
-    const UntangleResult r = untangle(*surfaces[i], *meshes[i], fixed, options,
-                                      detail::blend_partners(meshes, reference, i), anchors[i]);
-    if (first) {
-      results[i] = r;
-    } else {
-      results[i].sweeps += r.sweeps;
-      results[i].moves += r.moves;
-      results[i].worst_after = r.worst_after;
-      results[i].turned_over_after = r.turned_over_after;
-    }
-    moves += r.moves;
-    inverted = inverted || r.worst_after < 0;
-  }
-  return inverted;
-}
-
 bool any_own_inverted(const QuadMesh& mesh) {
   for (Eigen::Index q = 0; q < mesh.Q.rows(); ++q)
     if (quad_min_scaled_jacobian(mesh, q) < 0) return true;
   return false;
 }
 
-// A quad the rounds leave inverted in a model itself is opened by that
-// model's own untangling (no blends, `later`'s target 0), its drift bounded
-// from where the vertices are now: from where they were before the pass it
-// could not open (man's fingers.L sliver at 8000 quads in the humanoid five:
-// scaled Jacobian -0.029 -> -0.009, a quad wrapped round the finger; from
-// here 0.001). Its moves are added to `results`; whether a model had one.
-bool open_own_inverted(const std::vector<const SurfaceQuery*>& surfaces, std::vector<QuadMesh*>& meshes,
-                       const std::vector<char>& fixed, const UntangleOptions& later,
-                       std::vector<UntangleResult>& results) {
-  bool any = false;
-  for (size_t i = 0; i < meshes.size(); ++i) {
-    if (!any_own_inverted(*meshes[i])) continue;
-    const RowMatrix3d here = meshes[i]->V;  // the anchors: meshes[i]->V moves
-    const UntangleResult r = untangle(*surfaces[i], *meshes[i], fixed, later, {}, here);
-    results[i].sweeps += r.sweeps;
-    results[i].moves += r.moves;
-    any = true;
+// A group's pass (untangle_compatible): its models, each untangled with its
+// half-way blends, and their results summed over the rounds.
+class GroupPass {
+ public:
+  struct Round {
+    bool inverted = false;  // a quad still inverted in a model or a blend
+    long moves = 0;
+  };
+
+  GroupPass(const std::vector<const SurfaceQuery*>& surfaces, std::vector<QuadMesh*>& meshes, int reference,
+            const std::vector<char>& fixed)
+      : surfaces_(surfaces), meshes_(meshes), reference_(reference), fixed_(fixed), results_(meshes.size()) {
+    for (const QuadMesh* m : meshes) anchors_.push_back(m->V);
   }
-  return any;
-}
+
+  // Each model untangled with its half-way blends, the drift bounded from
+  // where the vertices were before the first round.
+  Round round(const UntangleOptions& options) {
+    Round out;
+    for (size_t i = 0; i < meshes_.size(); ++i) {
+      const UntangleResult r = untangle(*surfaces_[i], *meshes_[i], fixed_, options,
+                                        detail::blend_partners(meshes_, reference_, i), anchors_[i]);
+      if (rounds_ == 0) {
+        results_[i] = r;
+      } else {
+        add(r, results_[i]);
+        results_[i].worst_after = r.worst_after;
+        results_[i].turned_over_after = r.turned_over_after;
+      }
+      out.moves += r.moves;
+      out.inverted = out.inverted || r.worst_after < 0;
+    }
+    ++rounds_;
+    return out;
+  }
+
+  // A quad the rounds leave inverted in a model itself is opened by that
+  // model's own untangling (no blends, `options`' target 0), its drift
+  // bounded from where the vertices are now: from where they were before
+  // the pass it could not open (man's fingers.L sliver at 8000 quads in the
+  // humanoid five: scaled Jacobian -0.029 -> -0.009, a quad wrapped round
+  // the finger; from here 0.001). Whether a model had one.
+  bool open_own_inverted(const UntangleOptions& options) {
+    bool any = false;
+    for (size_t i = 0; i < meshes_.size(); ++i) {
+      if (!any_own_inverted(*meshes_[i])) continue;
+      const RowMatrix3d here = meshes_[i]->V;  // the anchors: meshes_[i]->V moves
+      add(untangle(*surfaces_[i], *meshes_[i], fixed_, options, {}, here), results_[i]);
+      any = true;
+    }
+    return any;
+  }
+
+  const std::vector<UntangleResult>& results() const { return results_; }
+
+ private:
+  static void add(const UntangleResult& r, UntangleResult& total) {
+    total.sweeps += r.sweeps;
+    total.moves += r.moves;
+  }
+
+  const std::vector<const SurfaceQuery*>& surfaces_;
+  std::vector<QuadMesh*>& meshes_;
+  int reference_;
+  const std::vector<char>& fixed_;
+  std::vector<RowMatrix3d> anchors_;  // #models, the vertices before the first round
+  std::vector<UntangleResult> results_;
+  int rounds_ = 0;
+};
 
 }  // namespace
 
@@ -864,25 +886,19 @@ std::vector<UntangleResult> untangle_compatible(const std::vector<const SurfaceQ
                 " meshes, reference " + std::to_string(reference));
   for (const QuadMesh* m : meshes)
     if (m->Q != meshes[reference]->Q) throw Error("untangling: the group's meshes do not share their quads");
-  // Later rounds bound the drift from where the vertices were before the first.
-  std::vector<RowMatrix3d> anchors;
-  for (const QuadMesh* m : meshes) anchors.push_back(m->V);
   // Later rounds work only on the quads still inverted: raising the rest
   // towards the target again moved the cow's quads off its tail tip
   // (quadruped group at 2000 quads: Hausdorff 6.10 -> 9.18 % in three rounds).
   UntangleOptions later = options;
   later.target = 0;
-  std::vector<UntangleResult> results(n);
-  long moves = 0;
+  GroupPass pass(surfaces, meshes, reference, fixed);
   for (int round = 0; round < kGroupRounds; ++round) {
-    const bool inverted =
-        group_round(surfaces, meshes, reference, fixed, round == 0 ? options : later, anchors, round == 0, results, moves);
-    if (!inverted || moves == 0) break;
+    const GroupPass::Round r = pass.round(round == 0 ? options : later);
+    if (!r.inverted || r.moves == 0) break;
   }
   // Once opened in the model, its blends may need the others to move again.
-  if (open_own_inverted(surfaces, meshes, fixed, later, results))
-    group_round(surfaces, meshes, reference, fixed, later, anchors, false, results, moves);
-  return results;
+  if (pass.open_own_inverted(later)) pass.round(later);
+  return pass.results();
 }
 
 }  // namespace polypipe
