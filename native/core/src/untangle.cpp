@@ -793,12 +793,6 @@ UntangleResult untangle(const SurfaceQuery& surface, QuadMesh& mesh, const std::
   return r;
 }
 
-bool any_own_inverted(const QuadMesh& mesh) {
-  for (Eigen::Index q = 0; q < mesh.Q.rows(); ++q)
-    if (quad_min_scaled_jacobian(mesh, q) < 0) return true;
-  return false;
-}
-
 // A group's pass (untangle_compatible): its models, each untangled with its
 // half-way blends, and their results summed over the rounds.
 class GroupPass {
@@ -844,7 +838,7 @@ class GroupPass {
   bool open_own_inverted(const UntangleOptions& options) {
     bool any = false;
     for (size_t i = 0; i < meshes_.size(); ++i) {
-      if (!any_own_inverted(*meshes_[i])) continue;
+      if (quad_quality(*meshes_[i]).inverted_quads == 0) continue;
       const RowMatrix3d here = meshes_[i]->V;  // the anchors: meshes_[i]->V moves
       add(untangle(*surfaces_[i], *meshes_[i], fixed_, options, {}, here), results_[i]);
       any = true;
