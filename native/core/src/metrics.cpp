@@ -104,25 +104,6 @@ constexpr int kBothSplits[4][3] = {{0, 1, 2}, {0, 2, 3}, {0, 1, 3}, {1, 2, 3}};
 
 Eigen::Vector3d corner(const RowMatrix3d& V, int index) { return V.row(index).transpose(); }
 
-TriMesh triangulate_shorter_diagonal(const QuadMesh& mesh) {
-  TriMesh tri;
-  tri.V = mesh.V;
-  tri.F.resize(2 * mesh.Q.rows(), 3);
-  for (Eigen::Index q = 0; q < mesh.Q.rows(); ++q) {
-    const auto& Q = mesh.Q;
-    const double d02 = (corner(mesh.V, Q(q, 0)) - corner(mesh.V, Q(q, 2))).squaredNorm();
-    const double d13 = (corner(mesh.V, Q(q, 1)) - corner(mesh.V, Q(q, 3))).squaredNorm();
-    if (d02 <= d13) {
-      tri.F.row(2 * q) << Q(q, 0), Q(q, 1), Q(q, 2);
-      tri.F.row(2 * q + 1) << Q(q, 0), Q(q, 2), Q(q, 3);
-    } else {
-      tri.F.row(2 * q) << Q(q, 0), Q(q, 1), Q(q, 3);
-      tri.F.row(2 * q + 1) << Q(q, 1), Q(q, 2), Q(q, 3);
-    }
-  }
-  return tri;
-}
-
 // Random points uniform by area, and the vertices used by a face.
 struct SurfaceSamples {
   std::vector<Eigen::Vector3d> uniform;
@@ -454,6 +435,25 @@ SurfaceDistanceResult two_sided_distance(const TriMesh& a, const SurfaceQuery& q
 }
 
 }  // namespace
+
+TriMesh triangulate_shorter_diagonal(const QuadMesh& mesh) {
+  TriMesh tri;
+  tri.V = mesh.V;
+  tri.F.resize(2 * mesh.Q.rows(), 3);
+  for (Eigen::Index q = 0; q < mesh.Q.rows(); ++q) {
+    const auto& Q = mesh.Q;
+    const double d02 = (corner(mesh.V, Q(q, 0)) - corner(mesh.V, Q(q, 2))).squaredNorm();
+    const double d13 = (corner(mesh.V, Q(q, 1)) - corner(mesh.V, Q(q, 3))).squaredNorm();
+    if (d02 <= d13) {
+      tri.F.row(2 * q) << Q(q, 0), Q(q, 1), Q(q, 2);
+      tri.F.row(2 * q + 1) << Q(q, 0), Q(q, 2), Q(q, 3);
+    } else {
+      tri.F.row(2 * q) << Q(q, 0), Q(q, 1), Q(q, 3);
+      tri.F.row(2 * q + 1) << Q(q, 1), Q(q, 2), Q(q, 3);
+    }
+  }
+  return tri;
+}
 
 SurfaceDistanceResult surface_distance(const TriMesh& a, const TriMesh& b,
                                        const SurfaceDistanceOptions& options) {

@@ -2,7 +2,9 @@
 
 #include <algorithm>
 #include <chrono>
+#include <functional>
 #include <optional>
+#include <tuple>
 #include <typeinfo>
 
 #include "polypipe/errors.h"
@@ -81,6 +83,12 @@ void sample_and_fair(QuadrangulationResult& r, const QuadrangulateOptions& optio
   });
 }
 
+Eigen::MatrixX2d misses_of(const ModelInput& model, QuadrangulationResult& r) {
+  return timed(r.timings, "adapt", [&] {
+    return patch_misses(model.mesh, *r.polypipe.surface, r.quads, static_cast<int>(r.partition.quad_edges.rows()));
+  });
+}
+
 void measure_and_finish(const ModelInput& model, QuadrangulationResult& r, const QuadrangulateOptions& options,
                         const Progress& progress) {
   progress.report("metrics", kResampleEnd);
@@ -139,6 +147,83 @@ void reach_group_tips(const std::vector<ModelInput>& models, std::vector<Quadran
   for (size_t i = 0; i < results.size(); ++i) results[i].tips = reached[i];
 }
 
+// The group's quads from `segments`: each model's sampled, faired and
+// untangled, then the group's untangling and tips.
+void place_group_quads(const std::vector<ModelInput>& models, std::vector<QuadrangulationResult>& results,
+                       int reference, const Eigen::VectorXi& segments, const QuadrangulateOptions& options,
+                       const std::function<Progress(size_t)>& progress_of) {
+  for (size_t i = 0; i < results.size(); ++i) {
+    results[i].edge_segments = segments;
+    for_model(models[i], [&] { sample_and_fair(results[i], options, progress_of(i)); });
+  }
+  untangle_group(results, reference, options.untangle);
+  reach_group_tips(models, results, reference, options.tips);
+}
+
+// What one sampling made of a model: the fields sample_and_fair and the tips fill.
+struct Sampling {
+  Eigen::VectorXi edge_segments;
+  ResampledMesh quads;
+  FairingResult fairing;
+  UntangleResult untangling, group_untangling;
+  TipResult tips;
+};
+
+Sampling sampling_of(const QuadrangulationResult& r) {
+  return {r.edge_segments, r.quads, r.fairing, r.untangling, r.group_untangling, r.tips};
+}
+
+void restore(QuadrangulationResult& r, Sampling s) {
+  r.edge_segments = std::move(s.edge_segments);
+  r.quads = std::move(s.quads);
+  r.fairing = s.fairing;
+  r.untangling = s.untangling;
+  r.group_untangling = s.group_untangling;
+  r.tips = s.tips;
+}
+
+// How a sampling of the models does, the worst over them: an inverted quad
+// first, then the farthest miss (adapt.h). (A group's half-way blends are
+// not scored: their untangling's figures are from before its last round.)
+struct SamplingScore {
+  bool inverted = false;
+  double miss = 0;
+  void add(const QuadrangulationResult& r, const Eigen::MatrixX2d& misses) {
+    inverted = inverted || quad_quality(r.quads.mesh).inverted_quads > 0;
+    miss = std::max(miss, misses.size() ? misses.maxCoeff() : 0.0);
+  }
+  bool operator<(const SamplingScore& o) const { return std::tie(inverted, miss) < std::tie(o.inverted, o.miss); }
+};
+
+// The models' quads sampled again, by `place(counts)`, from the counts raised
+// where any of them missed (counts_where_missed, shared by all: a group's
+// face arrays stay equal); the second sampling is kept only if it scores
+// better than the first.
+template <typename Place>
+void resample_where_missed(const std::vector<const ModelInput*>& models,
+                           const std::vector<QuadrangulationResult*>& results, const AdaptOptions& options,
+                           Place&& place) {
+  const auto score = [&](Eigen::MatrixX2d* worst) {
+    SamplingScore s;
+    for (size_t i = 0; i < results.size(); ++i) {
+      const Eigen::MatrixX2d misses = misses_of(*models[i], *results[i]);
+      s.add(*results[i], misses);
+      if (worst) *worst = i ? worst->cwiseMax(misses) : misses;
+    }
+    return s;
+  };
+  Eigen::MatrixX2d misses;
+  const SamplingScore first = score(&misses);
+  const QuadrangulationResult& any = *results.front();
+  const Eigen::VectorXi again = counts_where_missed(any.partition.quad_edges, any.edge_segments, misses, options);
+  if (again == any.edge_segments) return;
+  std::vector<Sampling> kept;
+  for (const QuadrangulationResult* r : results) kept.push_back(sampling_of(*r));
+  place(again);
+  if (score(nullptr) < first) return;
+  for (size_t i = 0; i < results.size(); ++i) restore(*results[i], std::move(kept[i]));
+}
+
 }  // namespace
 
 QuadrangulationResult quadrangulate(const ModelInput& model, const QuadrangulateOptions& options,
@@ -150,11 +235,16 @@ QuadrangulationResult quadrangulate(const ModelInput& model, const Quadrangulate
   r.edge_segments = timed(r.timings, "resample", [&] {
     return chord_segment_counts(r.partition.quad_edges, sampling_widths(r), options.resample);
   });
-  for_model(model, [&] {
+  const auto place_quads = [&](const Eigen::VectorXi& segments) {
+    r.edge_segments = segments;
     sample_and_fair(r, options, rest);
     r.tips = timed(r.timings, "tips", [&] {
       return reach_tips(model.mesh, *r.polypipe.surface, r.quads.mesh, corner_flags(r), options.tips);
     });
+  };
+  for_model(model, [&] {
+    place_quads(r.edge_segments);
+    if (options.adapt.enabled) resample_where_missed({&model}, {&r}, options.adapt, place_quads);
     measure_and_finish(model, r, options, rest);
   });
   return r;
@@ -180,12 +270,16 @@ std::vector<QuadrangulationResult> quadrangulate_compatible(const std::vector<Mo
   // One count per chord for the whole group keeps the face arrays equal.
   const Eigen::VectorXi segments = chord_segment_counts(
       results[reference].partition.quad_edges, group_chord_widths(widths, reference), options.resample);
-  for (size_t i = 0; i < n; ++i) {
-    results[i].edge_segments = segments;
-    for_model(models[i], [&] { sample_and_fair(results[i], options, share(i, kParameterizeEnd, 1.0)); });
+  const auto place_quads = [&](const Eigen::VectorXi& counts) {
+    place_group_quads(models, results, reference, counts, options, [&](size_t i) { return share(i, kParameterizeEnd, 1.0); });
+  };
+  place_quads(segments);
+  if (options.adapt.enabled) {
+    std::vector<const ModelInput*> inputs;
+    std::vector<QuadrangulationResult*> outputs;
+    for (size_t i = 0; i < n; ++i) inputs.push_back(&models[i]), outputs.push_back(&results[i]);
+    resample_where_missed(inputs, outputs, options.adapt, place_quads);
   }
-  untangle_group(results, reference, options.untangle);
-  reach_group_tips(models, results, reference, options.tips);
   for (size_t i = 0; i < n; ++i)
     for_model(models[i], [&] { measure_and_finish(models[i], results[i], options, share(i, kParameterizeEnd, 1.0)); });
   for (size_t i = 0; i < n; ++i)

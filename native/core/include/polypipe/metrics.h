@@ -126,6 +126,10 @@ struct SurfaceDistanceResult {
 // has no faces.
 SurfaceDistanceResult surface_distance(const TriMesh& a, const TriMesh& b,
                                        const SurfaceDistanceOptions& options = {});
+// Each quad q split along its shorter diagonal into triangles 2q and 2q + 1
+// (the surface the distances below measure).
+TriMesh triangulate_shorter_diagonal(const QuadMesh& mesh);
+
 // Same, with b's quads split along their shorter diagonal.
 SurfaceDistanceResult surface_distance(const TriMesh& a, const QuadMesh& b,
                                        const SurfaceDistanceOptions& options = {});

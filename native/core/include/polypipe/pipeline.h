@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "polypipe/adapt.h"
 #include "polypipe/fair.h"
 #include "polypipe/metrics.h"
 #include "polypipe/parameterize.h"
@@ -28,6 +29,7 @@ struct QuadrangulateOptions {
   FairingOptions fairing;
   UntangleOptions untangle;
   TipOptions tips;  // after untangling (in a group, after the group's)
+  AdaptOptions adapt;  // after the tips: sampled again where the quads missed
   bool compute_metrics = true;
   SurfaceDistanceOptions distance;
 };
@@ -66,7 +68,8 @@ QuadrangulationResult quadrangulate(const ModelInput& model,
 // the same quads. After each model's own untangling, the group is untangled
 // with the half-way blends of every pair of models (untangle_compatible),
 // then each model's quads reach for its tips with those blends in view
-// (reach_tips_compatible).
+// (reach_tips_compatible). With options.adapt, the counts are then raised
+// where any model's quads miss its surface and all of it is done once more.
 std::vector<QuadrangulationResult> quadrangulate_compatible(
     const std::vector<ModelInput>& models, int reference,
     const QuadrangulateOptions& options = {}, const Progress& progress = {});

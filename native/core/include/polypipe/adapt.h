@@ -1,0 +1,59 @@
+// Segment counts that follow the error. The first sampling takes its chord
+// counts from surface widths alone (resample.h), which cannot see where a
+// grid of that density misses the surface: a tail no bone reaches, covered by
+// a few long strips, or fingers under one leaf cap. These functions measure,
+// per poly-pipe quad, how far the sampled quads miss the input, and raise the
+// widths of the chords that missed, so a second sampling from the same
+// parameterization puts more segments there (and, at the same target, fewer
+// elsewhere).
+#pragma once
+
+#include <Eigen/Core>
+
+#include "polypipe/mesh.h"
+#include "polypipe/resample.h"
+#include "polypipe/surface.h"
+
+namespace polypipe {
+
+struct AdaptOptions {
+  // Sample once more with the missed chords' widths raised (pipeline.h);
+  // off: one sampling from surface widths only (CLI --no-adapt).
+  bool enabled = true;
+  // A chord missed the surface where a patch it crosses misses by more than
+  // this fraction of the input's bounding-box diagonal (below the 1 %
+  // Hausdorff bound, so a chord near it is given samples too).
+  double miss_distance = 0.007;
+  // A missed chord's width is scaled by its miss over miss_distance, at most
+  // this much.
+  double max_boost = 2.0;
+  // Chords that missed by less than this fraction of miss_distance give up
+  // segments for the raised ones (the rest keep theirs).
+  double lower_below = 0.9;
+  // Quads the raised chords may add, as a fraction of the first sampling's,
+  // before the others give them back.
+  double budget = 0.18;
+};
+
+// Per poly-pipe quad (#P by 2), how far the output quads in it miss the
+// input along its u chord (sides 0/2, column 0) and its v chord (sides 1/3,
+// column 1), as fractions of the input's bounding-box diagonal. A quad
+// misses by the farthest of the input vertices nearest to it and of its own
+// edge midpoints and triangle centroids (split along the shorter diagonal,
+// as the metrics do) from the input; each direction is charged that miss
+// times the quad's edge length along it over its longer one, so the coarser
+// direction, whose samples lie too far apart, carries it.
+//   quads.quad_patch  #Q_out  poly-pipe quad of each output quad (< num_patches)
+Eigen::MatrixX2d patch_misses(const TriMesh& input, const SurfaceQuery& surface, const ResampledMesh& quads,
+                              int num_patches);
+
+// Per-edge segment counts (#E, equal along each chord) raised where the
+// quads missed: each chord whose worst miss (`misses` as patch_misses; a
+// group's: the largest over its models) exceeds miss_distance gets
+// ceil(n * min(max_boost, miss / miss_distance)) segments; the chords that
+// missed by less than lower_below * miss_distance are scaled down together
+// so the output keeps about the quads it had; the others stay.
+Eigen::VectorXi counts_where_missed(const RowMatrix4i& quad_edges, const Eigen::VectorXi& segments,
+                                    const Eigen::MatrixX2d& misses, const AdaptOptions& options);
+
+}  // namespace polypipe

@@ -1,0 +1,194 @@
+#include "polypipe/adapt.h"
+
+#include <algorithm>
+#include <cmath>
+#include <array>
+#include <string>
+#include <vector>
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include "polypipe/errors.h"
+#include "polypipe/metrics.h"
+
+namespace polypipe {
+
+namespace {
+
+Eigen::Vector3d point(const RowMatrix3d& V, int v) { return V.row(v).transpose(); }
+
+// Per output quad, the distance to the input of the farthest input vertex
+// nearest to it.
+std::vector<double> farthest_input_vertex(const TriMesh& input, const TriMesh& triangles, Eigen::Index num_quads) {
+  const SurfaceQuery quads(triangles);
+  std::vector<SurfacePoint> nearest(input.V.rows());
+  tbb::parallel_for(tbb::blocked_range<Eigen::Index>(0, input.V.rows()), [&](const auto& r) {
+    for (Eigen::Index v = r.begin(); v < r.end(); ++v) nearest[v] = quads.closest_point(point(input.V, v));
+  });
+  std::vector<double> farthest(num_quads, 0.0);
+  for (const SurfacePoint& p : nearest) farthest[p.face / 2] = std::max(farthest[p.face / 2], p.distance);
+  return farthest;
+}
+
+// Barycentric points of a triangle where a sagging quad is farthest from the
+// surface: the centroid, the edge midpoints, the points halfway from the
+// centroid to each corner.
+constexpr double kTrianglePoints[7][3] = {{1. / 3, 1. / 3, 1. / 3}, {0.5, 0.5, 0}, {0, 0.5, 0.5}, {0.5, 0, 0.5},
+                                          {2. / 3, 1. / 6, 1. / 6}, {1. / 6, 2. / 3, 1. / 6}, {1. / 6, 1. / 6, 2. / 3}};
+
+// Per output quad, the distance to the input of the farthest of its
+// triangles' kTrianglePoints (where a chord sags off the surface).
+std::vector<double> farthest_own_point(const SurfaceQuery& surface, const TriMesh& triangles,
+                                       const QuadMesh& mesh) {
+  std::vector<double> farthest(mesh.Q.rows(), 0.0);
+  tbb::parallel_for(tbb::blocked_range<Eigen::Index>(0, mesh.Q.rows()), [&](const auto& r) {
+    for (Eigen::Index q = r.begin(); q < r.end(); ++q) {
+      std::vector<Eigen::Vector3d> points;
+      for (int t = 0; t < 2; ++t) {
+        const auto f = triangles.F.row(2 * q + t);
+        const std::array<Eigen::Vector3d, 3> c = {point(triangles.V, f[0]), point(triangles.V, f[1]), point(triangles.V, f[2])};
+        for (const auto& w : kTrianglePoints) points.push_back(w[0] * c[0] + w[1] * c[1] + w[2] * c[2]);
+      }
+      for (const Eigen::Vector3d& p : points) farthest[q] = std::max(farthest[q], surface.closest_point(p).distance);
+    }
+  });
+  return farthest;
+}
+
+// Mean length of a quad's sides k and k + 2.
+double side_length(const QuadMesh& mesh, Eigen::Index q, int k) {
+  const auto length = [&](int a, int b) { return (point(mesh.V, mesh.Q(q, a)) - point(mesh.V, mesh.Q(q, b))).norm(); };
+  return (length(k, k + 1) + length((k + 3) % 4, k + 2)) / 2;
+}
+
+// A layout's chords and the output quads of per-chord counts.
+struct ChordLayout {
+  ChordLayout(const RowMatrix4i& quad_edges, const Eigen::VectorXi& segments)
+      : quad_edges(quad_edges), chord(chords(quad_edges, static_cast<int>(segments.size()))),
+        num_chords(chord.size() ? chord.maxCoeff() + 1 : 0) {}
+
+  Eigen::VectorXi per_chord(const Eigen::VectorXi& per_edge) const {
+    Eigen::VectorXi n(num_chords);
+    for (Eigen::Index e = 0; e < per_edge.size(); ++e) n[chord[e]] = per_edge[e];
+    return n;
+  }
+
+  double quads(const Eigen::VectorXi& n) const {
+    double total = 0;
+    for (Eigen::Index q = 0; q < quad_edges.rows(); ++q)
+      total += static_cast<double>(n[chord[quad_edges(q, 0)]]) * n[chord[quad_edges(q, 1)]];
+    return total;
+  }
+
+  // Quads one more segment on each chord adds: the other counts of its patches.
+  Eigen::VectorXd cost(const Eigen::VectorXi& n) const {
+    Eigen::VectorXd c = Eigen::VectorXd::Zero(num_chords);
+    for (Eigen::Index q = 0; q < quad_edges.rows(); ++q)
+      for (int d = 0; d < 2; ++d) c[chord[quad_edges(q, d)]] += n[chord[quad_edges(q, 1 - d)]];
+    return c;
+  }
+
+  // Per chord, the largest miss of the patches it crosses along it.
+  Eigen::VectorXd worst_miss(const Eigen::MatrixX2d& misses) const {
+    Eigen::VectorXd worst = Eigen::VectorXd::Zero(num_chords);
+    for (Eigen::Index q = 0; q < quad_edges.rows(); ++q)
+      for (int d = 0; d < 2; ++d) worst[chord[quad_edges(q, d)]] = std::max(worst[chord[quad_edges(q, d)]], misses(q, d));
+    return worst;
+  }
+
+  const RowMatrix4i& quad_edges;
+  const Eigen::VectorXi chord;
+  const Eigen::Index num_chords;
+};
+
+// One segment at a time to the missed chord whose edges it shortens most per
+// added quad (miss / (n * cost)), each up to min(max_boost, miss /
+// miss_distance) times its first count, while the quads stay within the budget.
+Eigen::VectorXi raise_missed(const ChordLayout& layout, const Eigen::VectorXi& first, const Eigen::VectorXd& worst,
+                             const AdaptOptions& options) {
+  const Eigen::VectorXd cost = layout.cost(first);
+  const double most = (1 + options.budget) * layout.quads(first);
+  Eigen::VectorXi n = first;
+  for (;;) {
+    Eigen::Index best = -1;
+    double best_gain = 0;
+    for (Eigen::Index c = 0; c < layout.num_chords; ++c) {
+      const double wanted = std::min(options.max_boost, worst[c] / options.miss_distance) * first[c];
+      const double gain = worst[c] / (n[c] * cost[c]);
+      if (worst[c] > options.miss_distance && n[c] < wanted && gain > best_gain) best = c, best_gain = gain;
+    }
+    if (best < 0) return n;
+    ++n[best];
+    if (layout.quads(n) > most) {
+      --n[best];
+      return n;
+    }
+  }
+}
+
+// Then one segment at a time off the chord not raised whose miss, grown as
+// the square of its edges' length (a sag), stays smallest and below
+// lower_below * miss_distance, until the quads are back to the first count.
+Eigen::VectorXi lower_the_others(const ChordLayout& layout, const Eigen::VectorXi& first, Eigen::VectorXi n,
+                                 Eigen::VectorXd expected, const AdaptOptions& options) {
+  const double total = layout.quads(first);
+  while (layout.quads(n) > total) {
+    Eigen::Index best = -1;
+    double best_miss = options.lower_below * options.miss_distance;
+    for (Eigen::Index c = 0; c < layout.num_chords; ++c) {
+      if (n[c] <= 1 || n[c] > first[c]) continue;
+      const double grown = expected[c] * std::pow(static_cast<double>(n[c]) / (n[c] - 1), 2);
+      if (grown < best_miss) best = c, best_miss = grown;
+    }
+    if (best < 0) break;
+    --n[best];
+    expected[best] = best_miss;
+  }
+  return n;
+}
+
+}  // namespace
+
+Eigen::MatrixX2d patch_misses(const TriMesh& input, const SurfaceQuery& surface, const ResampledMesh& quads,
+                              int num_patches) {
+  const QuadMesh& mesh = quads.mesh;
+  if (quads.quad_patch.size() != mesh.Q.rows() ||
+      (mesh.Q.rows() > 0 && (quads.quad_patch.minCoeff() < 0 || quads.quad_patch.maxCoeff() >= num_patches)))
+    throw Error("patch_misses: quad_patch does not give a poly-pipe quad below " + std::to_string(num_patches) +
+                " for each of the " + std::to_string(mesh.Q.rows()) + " quads");
+  Eigen::MatrixX2d misses = Eigen::MatrixX2d::Zero(num_patches, 2);
+  if (mesh.Q.rows() == 0) return misses;
+  const TriMesh triangles = triangulate_shorter_diagonal(mesh);
+  const std::vector<double> from_input = farthest_input_vertex(input, triangles, mesh.Q.rows());
+  const std::vector<double> from_quads = farthest_own_point(surface, triangles, mesh);
+  const double diagonal = bounding_box_diagonal(input.V);
+  for (Eigen::Index q = 0; q < mesh.Q.rows(); ++q) {
+    const double miss = std::max(from_input[q], from_quads[q]) / diagonal;
+    // Output quads run along u from corner 0 to 1, along v from 1 to 2 (resample).
+    const std::array<double, 2> along = {side_length(mesh, q, 0), side_length(mesh, q, 1)};
+    const double longer = std::max(along[0], along[1]);
+    if (!(longer > 0)) continue;
+    for (int d = 0; d < 2; ++d)
+      misses(quads.quad_patch[q], d) = std::max(misses(quads.quad_patch[q], d), miss * along[d] / longer);
+  }
+  return misses;
+}
+
+Eigen::VectorXi counts_where_missed(const RowMatrix4i& quad_edges, const Eigen::VectorXi& segments,
+                                    const Eigen::MatrixX2d& misses, const AdaptOptions& options) {
+  if (misses.rows() != quad_edges.rows())
+    throw Error("counts_where_missed: misses for " + std::to_string(misses.rows()) + " patches, not " +
+                std::to_string(quad_edges.rows()));
+  if (!(options.miss_distance > 0) || !(options.max_boost >= 1) || !(options.budget >= 0))
+    throw Error("counts_where_missed: miss_distance must be positive, max_boost at least 1, budget not negative");
+  const ChordLayout layout(quad_edges, segments);
+  const Eigen::VectorXd worst = layout.worst_miss(misses);
+  const Eigen::VectorXi first = layout.per_chord(segments);
+  const Eigen::VectorXi after = lower_the_others(layout, first, raise_missed(layout, first, worst, options), worst, options);
+  Eigen::VectorXi result(segments.size());
+  for (Eigen::Index e = 0; e < segments.size(); ++e) result[e] = after[layout.chord[e]];
+  return result;
+}
+
+}  // namespace polypipe
