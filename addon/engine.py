@@ -251,6 +251,7 @@ QUAD_DEFAULTS = {
     "fairing_iterations": 10,
     "untangle_iterations": 20,
     "reach_tips": True,
+    "adapt_counts": True,
     "target_quads": 8000,
     "target_edge_length": 0.0,
     "compute_metrics": True,
@@ -317,6 +318,7 @@ _OPTION_CHECKS = {
     "untangle_iterations": _int_option("untangle_iterations", 0, 100000,
                                        what="sweeps of untangling inverted quads on the surface"),
     "reach_tips": _bool_option("reach_tips"),
+    "adapt_counts": _bool_option("adapt_counts"),
     "target_quads": _int_option("target_quads", 1, MAX_QUADS),
     "target_edge_length": _real_option("target_edge_length", 0.0, 1e30,
                                        what="mesh units; 0 uses target_quads"),
@@ -344,6 +346,8 @@ def check_options(options=None, model="", **overrides):
       also those inverted in a half-way morph), 0..100000 (0: off; see docs/quadrangulation.md);
     * ``reach_tips`` -- bool, default True: move quad vertices onto the tips of protrusions narrower
       than a quad that the samples miss (see docs/quadrangulation.md);
+    * ``adapt_counts`` -- bool, default True: sample a second time with more segments on the chords
+      whose quads missed the surface (kept if it does better; see docs/quadrangulation.md);
     * ``target_quads`` -- wanted output quad count, 1..MAX_QUADS, default 8000;
     * ``target_edge_length`` -- wanted edge length in mesh units, >= 0 (0: use ``target_quads``);
     * ``compute_metrics`` -- bool, default True;

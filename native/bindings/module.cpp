@@ -65,6 +65,7 @@ QuadrangulateOptions options_from_dict(const py::dict& d) {
     else if (k == "fairing_iterations") o.fairing.iterations = py::cast<int>(value);
     else if (k == "untangle_iterations") o.untangle.iterations = py::cast<int>(value);
     else if (k == "reach_tips") o.tips.enabled = py::cast<bool>(value);
+    else if (k == "adapt_counts") o.adapt.enabled = py::cast<bool>(value);
     else if (k == "target_quads") o.resample.target_quads = py::cast<int>(value);
     else if (k == "target_edge_length") o.resample.target_edge_length = py::cast<double>(value);
     else if (k == "compute_metrics") o.compute_metrics = py::cast<bool>(value);

@@ -44,8 +44,6 @@ options:
   --untangle N              sweeps of untangling inverted quads on the surface (default 20)
   --no-tips                 keep the quads off the tips their samples miss (tips.h)
   --no-adapt                sample once, from surface widths only (no second sampling where the quads miss, adapt.h)
-  --adapt-miss F            a miss is farther than F x bounding-box diagonal (default 0.007)
-  --adapt-boost F           a missed chord's width is raised at most F times (default 2)
   --merge-tolerance F       joints closer than F x bounding-box diagonal merge (default 0.005)
   --reference NAME          group: model whose poly-pipe structure all use (default: the first)
   --polypipe-only           group: stop after the poly-pipes
@@ -90,10 +88,6 @@ Arguments parse(int argc, char** argv) {
     else if (arg == "--polypipe-only") a.polypipe_only = true;
     else if (arg == "--no-tips") a.options.tips.enabled = false;
     else if (arg == "--no-adapt") a.options.adapt.enabled = false;
-    else if (arg == "--adapt-miss") a.options.adapt.miss_distance = polypipe::cli::number_of<double>(arg, value());
-    else if (arg == "--adapt-lower") a.options.adapt.lower_below = polypipe::cli::number_of<double>(arg, value());
-    else if (arg == "--adapt-budget") a.options.adapt.budget = polypipe::cli::number_of<double>(arg, value());
-    else if (arg == "--adapt-boost") a.options.adapt.max_boost = polypipe::cli::number_of<double>(arg, value());
     else if (arg == "--no-metrics") a.options.compute_metrics = false;
     else throw std::invalid_argument("unknown option '" + arg + "'");
   }

@@ -269,7 +269,10 @@ TEST(QuadrangulateCompatible, HumanoidsAtHomersStructureKeepNoInvertedQuad) {
 // homer and irrlicht_human within issue #4's bounds; the armadillo's tail
 // tip is reached now that a tip's quads may become chords
 // (TipOptions::chord_allowance; Hausdorff 1.355 -> 1.059 %, RMS 0.114 ->
-// 0.112 %); makehuman's right thumb is still missed (1.295 %). Skipped
+// 0.112 %), and with the counts raised where the first sampling missed
+// (adapt.h) all five are within the Hausdorff bound (armadillo 1.059 ->
+// 0.918 %, makehuman's right thumb 1.295 -> 0.944 %; the others 0.47 to
+// 0.64 %); the armadillo's RMS, 0.1045 %, is still above 0.1 %. Skipped
 // without the converted meshes, like QuadrangulateAssimpHumanoid.
 TEST(QuadrangulateCompatible, HumanoidFiveKeepNoInvertedQuad) {
   std::vector<ModelInput> models;
@@ -279,7 +282,7 @@ TEST(QuadrangulateCompatible, HumanoidFiveKeepNoInvertedQuad) {
     models.push_back(testing::fixture_model(name, "humanoid/" + name + ".json"));
   }
   const std::vector<QuadrangulationResult> results = quadrangulate_compatible(models, 2, QuadrangulateOptions{});
-  const double hausdorff[] = {0.01, 0.011, 0.01, 0.0131, 0.01}, rms[] = {0.001, 0.00113, 0.001, 0.001, 0.001};
+  const double hausdorff[] = {0.0065, 0.0093, 0.0062, 0.0096, 0.0048}, rms[] = {0.001, 0.00106, 0.001, 0.001, 0.001};
   for (size_t i = 0; i < results.size(); ++i) {
     EXPECT_LE(results[i].metrics.distance.hausdorff_relative, hausdorff[i]) << results[i].polypipe.model;
     EXPECT_LE(results[i].metrics.distance.rms_relative, rms[i]) << results[i].polypipe.model;

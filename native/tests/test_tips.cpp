@@ -16,10 +16,13 @@ namespace {
 // Homer at 8000 quads in the humanoid template: the samples miss the corners
 // of his mouth and his fingertips (0.87 % Hausdorff). Reaching for them
 // moves only vertices: the faces stay, no quad gets inverted or turned over,
-// and the Hausdorff distance falls (to 0.57 %) with the RMS no higher.
+// and the Hausdorff distance falls (to 0.57 %) with the RMS no higher. One
+// sampling in both runs (no adapted counts, adapt.h), whose counts would
+// follow what each run's quads miss.
 TEST(Tips, HomerReachesWhatHisSamplesMissWithTheSameFaces) {
   const ModelInput homer = testing::fixture_model("homer", "humanoid/homer.json");
   QuadrangulateOptions options;
+  options.adapt.enabled = false;
   options.tips.enabled = false;
   const QuadrangulationResult off = quadrangulate(homer, options);
   options.tips.enabled = true;

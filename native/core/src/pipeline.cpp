@@ -182,17 +182,19 @@ void restore(QuadrangulationResult& r, Sampling s) {
   r.tips = s.tips;
 }
 
-// How a sampling of the models does, the worst over them: an inverted quad
-// first, then the farthest miss (adapt.h). (A group's half-way blends are
-// not scored: their untangling's figures are from before its last round.)
+// How a sampling of the models does, the worst over them: first whether it
+// is valid (no quad inverted or turned over on the surface, metrics.h), then
+// the farthest miss (adapt.h). A group's half-way blends are not scored:
+// their untangling's figures are from before its last round.
 struct SamplingScore {
-  bool inverted = false;
+  bool invalid = false;
   double miss = 0;
   void add(const QuadrangulationResult& r, const Eigen::MatrixX2d& misses) {
-    inverted = inverted || quad_quality(r.quads.mesh).inverted_quads > 0;
+    invalid = invalid || quad_quality(r.quads.mesh).inverted_quads > 0 ||
+              surface_facing(*r.polypipe.surface, r.quads.mesh).turned_over_quads > 0;
     miss = std::max(miss, misses.size() ? misses.maxCoeff() : 0.0);
   }
-  bool operator<(const SamplingScore& o) const { return std::tie(inverted, miss) < std::tie(o.inverted, o.miss); }
+  bool operator<(const SamplingScore& o) const { return std::tie(invalid, miss) < std::tie(o.invalid, o.miss); }
 };
 
 // The models' quads sampled again, by `place(counts)`, from the counts raised
