@@ -1,8 +1,8 @@
 #include "polypipe/adapt.h"
 
 #include <algorithm>
-#include <cmath>
 #include <array>
+#include <cmath>
 #include <string>
 #include <vector>
 
@@ -39,19 +39,17 @@ constexpr double kTrianglePoints[7][3] = {{1. / 3, 1. / 3, 1. / 3}, {0.5, 0.5, 0
 
 // Per output quad, the distance to the input of the farthest of its
 // triangles' kTrianglePoints (where a chord sags off the surface).
-std::vector<double> farthest_own_point(const SurfaceQuery& surface, const TriMesh& triangles,
-                                       const QuadMesh& mesh) {
-  std::vector<double> farthest(mesh.Q.rows(), 0.0);
-  tbb::parallel_for(tbb::blocked_range<Eigen::Index>(0, mesh.Q.rows()), [&](const auto& r) {
-    for (Eigen::Index q = r.begin(); q < r.end(); ++q) {
-      std::vector<Eigen::Vector3d> points;
+std::vector<double> farthest_own_point(const SurfaceQuery& surface, const TriMesh& triangles) {
+  std::vector<double> farthest(triangles.F.rows() / 2, 0.0);
+  tbb::parallel_for(tbb::blocked_range<Eigen::Index>(0, triangles.F.rows() / 2), [&](const auto& r) {
+    for (Eigen::Index q = r.begin(); q < r.end(); ++q)
       for (int t = 0; t < 2; ++t) {
         const auto f = triangles.F.row(2 * q + t);
-        const std::array<Eigen::Vector3d, 3> c = {point(triangles.V, f[0]), point(triangles.V, f[1]), point(triangles.V, f[2])};
-        for (const auto& w : kTrianglePoints) points.push_back(w[0] * c[0] + w[1] * c[1] + w[2] * c[2]);
+        const std::array<Eigen::Vector3d, 3> c = {point(triangles.V, f[0]), point(triangles.V, f[1]),
+                                                  point(triangles.V, f[2])};
+        for (const auto& w : kTrianglePoints)
+          farthest[q] = std::max(farthest[q], surface.closest_point(w[0] * c[0] + w[1] * c[1] + w[2] * c[2]).distance);
       }
-      for (const Eigen::Vector3d& p : points) farthest[q] = std::max(farthest[q], surface.closest_point(p).distance);
-    }
   });
   return farthest;
 }
@@ -161,7 +159,7 @@ Eigen::MatrixX2d patch_misses(const TriMesh& input, const SurfaceQuery& surface,
   if (mesh.Q.rows() == 0) return misses;
   const TriMesh triangles = triangulate_shorter_diagonal(mesh);
   const std::vector<double> from_input = farthest_input_vertex(input, triangles, mesh.Q.rows());
-  const std::vector<double> from_quads = farthest_own_point(surface, triangles, mesh);
+  const std::vector<double> from_quads = farthest_own_point(surface, triangles);
   const double diagonal = bounding_box_diagonal(input.V);
   for (Eigen::Index q = 0; q < mesh.Q.rows(); ++q) {
     const double miss = std::max(from_input[q], from_quads[q]) / diagonal;

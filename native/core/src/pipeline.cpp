@@ -83,6 +83,7 @@ void sample_and_fair(QuadrangulationResult& r, const QuadrangulateOptions& optio
   });
 }
 
+// How far the model's quads miss its surface, per poly-pipe quad (adapt.h).
 Eigen::MatrixX2d misses_of(const ModelInput& model, QuadrangulationResult& r) {
   return timed(r.timings, "adapt", [&] {
     return patch_misses(model.mesh, *r.polypipe.surface, r.quads, static_cast<int>(r.partition.quad_edges.rows()));

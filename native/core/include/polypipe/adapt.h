@@ -17,42 +17,49 @@
 namespace polypipe {
 
 struct AdaptOptions {
-  // Sample once more with the missed chords' widths raised (pipeline.h);
-  // off: one sampling from surface widths only (CLI --no-adapt).
+  // Sample once more from counts raised where the first sampling's quads
+  // missed, and keep the better of the two (pipeline.h); off: one sampling
+  // from surface widths only (CLI --no-adapt, add-on adapt_counts).
   bool enabled = true;
   // A chord missed the surface where a patch it crosses misses by more than
   // this fraction of the input's bounding-box diagonal (below the 1 %
   // Hausdorff bound, so a chord near it is given samples too).
   double miss_distance = 0.007;
-  // A missed chord's width is scaled by its miss over miss_distance, at most
-  // this much.
+  // A missed chord gets at most this many times its first count (and no more
+  // than its miss / miss_distance times).
   double max_boost = 2.0;
-  // Chords that missed by less than this fraction of miss_distance give up
-  // segments for the raised ones (the rest keep theirs).
-  double lower_below = 0.9;
   // Quads the raised chords may add, as a fraction of the first sampling's,
-  // before the others give them back.
+  // before the others give them back (0.15 and 0.2 each left a half-way
+  // blend of the humanoid five with an inverted quad, docs/fixtures.md).
   double budget = 0.18;
+  // Only chords whose miss, grown by a segment fewer, stays below this
+  // fraction of miss_distance give segments back.
+  double lower_below = 0.9;
 };
 
 // Per poly-pipe quad (#P by 2), how far the output quads in it miss the
 // input along its u chord (sides 0/2, column 0) and its v chord (sides 1/3,
 // column 1), as fractions of the input's bounding-box diagonal. A quad
 // misses by the farthest of the input vertices nearest to it and of its own
-// edge midpoints and triangle centroids (split along the shorter diagonal,
-// as the metrics do) from the input; each direction is charged that miss
-// times the quad's edge length along it over its longer one, so the coarser
-// direction, whose samples lie too far apart, carries it.
+// points (split along the shorter diagonal, as the metrics do: per triangle
+// its centroid, edge midpoints and the points halfway to its corners) from
+// the input; each direction is charged that miss times the quad's edge
+// length along it over its longer one, so the coarser direction, whose
+// samples lie too far apart, carries it.
 //   quads.quad_patch  #Q_out  poly-pipe quad of each output quad (< num_patches)
 Eigen::MatrixX2d patch_misses(const TriMesh& input, const SurfaceQuery& surface, const ResampledMesh& quads,
                               int num_patches);
 
 // Per-edge segment counts (#E, equal along each chord) raised where the
-// quads missed: each chord whose worst miss (`misses` as patch_misses; a
-// group's: the largest over its models) exceeds miss_distance gets
-// ceil(n * min(max_boost, miss / miss_distance)) segments; the chords that
-// missed by less than lower_below * miss_distance are scaled down together
-// so the output keeps about the quads it had; the others stay.
+// quads missed (`misses` as patch_misses; a group's: the largest over its
+// models). Each chord's miss is the largest of the patches it crosses along
+// it. The chords missing by more than miss_distance get one segment at a
+// time, the one that shortens its edges most per added quad first, each up
+// to min(max_boost, miss / miss_distance) times its count, while the quads
+// stay within (1 + budget) times the first count; then the chords not raised
+// give one segment at a time back, the one whose miss grown as the square of
+// its edge length (a sag) stays smallest and below lower_below *
+// miss_distance first, until the count is back to the first (or none can).
 Eigen::VectorXi counts_where_missed(const RowMatrix4i& quad_edges, const Eigen::VectorXi& segments,
                                     const Eigen::MatrixX2d& misses, const AdaptOptions& options);
 
