@@ -328,9 +328,9 @@ struct CornerPoint {
 // mesh, so made once per vertex.
 struct RingFace {
   int t = -1;
-  int first = 0;            // the vertex's corner in row t of F
-  std::array<int, 3> at{};  // its corners as entries of the ring (0: the vertex), the vertex first
-  double weight = 0;        // 3D area times energy weight
+  std::array<int, 3> at{};   // its corners as entries of the ring (0: the vertex), the vertex first
+  std::array<int, 3> row{};  // the same entries in the order of row t of F
+  double weight = 0;         // 3D area times energy weight
 };
 
 // The ring faces of one vertex, in vertex_faces_ order.
@@ -361,7 +361,12 @@ class PolarMemo {
     CornerPoint point;
     Vec2 polar = Vec2::Zero();
   };
-  void clear() { size_ = 0; }
+  // `moving`: the vertex being relaxed, the only one whose images change.
+  void clear(int moving) {
+    size_ = 0;
+    moving_ = moving;
+  }
+  int moving() const { return moving_; }
   void forget(int w) {
     int kept = 0;
     for (int i = 0; i < size_; ++i)
@@ -376,6 +381,12 @@ class PolarMemo {
   void add(int c, int w, const Image& image) {
     if (size_ < static_cast<int>(entries_.size())) entries_[size_++] = {w, c, image};
   }
+  // f(c, image) for each image of w.
+  template <class F>
+  void for_each_of(int w, const F& f) const {
+    for (int i = 0; i < size_; ++i)
+      if (entries_[i].w == w) f(entries_[i].c, entries_[i].image);
+  }
 
  private:
   struct Entry {
@@ -383,6 +394,31 @@ class PolarMemo {
     Image image;
   };
   std::array<Entry, 48> entries_;
+  int size_ = 0;
+  int moving_ = -1;
+};
+
+// A vertex's polar images about the corners its visits needed, at its
+// current placement, for its neighbours' visits to read: written only while
+// the vertex itself is relaxed (never while a neighbour is: they have other
+// colours) and emptied whenever it moves. Full: later images are not kept.
+class KnownImages {
+ public:
+  void clear() { size_ = 0; }
+  const PolarMemo::Image* find(int c) const {
+    for (int i = 0; i < size_; ++i)
+      if (corners_[i] == c) return &images_[i];
+    return nullptr;
+  }
+  void add(int c, const PolarMemo::Image& image) {
+    if (find(c) || size_ == static_cast<int>(corners_.size())) return;
+    corners_[size_] = c;
+    images_[size_++] = image;
+  }
+
+ private:
+  std::array<int, 3> corners_{};
+  std::array<PolarMemo::Image, 3> images_{};
   int size_ = 0;
 };
 
@@ -453,6 +489,7 @@ class Relaxer {
   double try_step(Ring& ring, const Vec2& step, double energy_before, const RelaxOptions& options,
                   RelaxStats& stats);
   double relax_vertex(int v, Ring& ring, const RelaxOptions& options, RelaxStats& stats);
+  void publish_images(const Ring& ring);
   std::vector<int> nearby_quads(int q) const;
 
   const SurfacePartition& partition_;
@@ -467,6 +504,7 @@ class Relaxer {
   // until one of them moves (and then the move's evaluation is stored).
   std::vector<double> face_energy_;
   std::vector<char> active_;  // #V  visited in the next sweep
+  std::vector<KnownImages> known_images_;  // #V
   // The free vertices by colour: no two of one colour are neighbours.
   std::vector<std::vector<int>> colours_;
   // Each free vertex's ring as the sweeps read it, laid out colour by colour
@@ -505,6 +543,7 @@ Relaxer::Relaxer(const SurfacePartition& partition, const Parameterization& per_
   compute_mean_value_weights();
   compute_energy_weights(area_blend_rings);
   face_energy_.assign(F.rows(), std::numeric_limits<double>::quiet_NaN());
+  known_images_.resize(place_.size());
   colour_vertices();
   make_rings();
 }
@@ -754,8 +793,11 @@ std::optional<Placement> Relaxer::unpolar(int c, const Vec2& w) const {
 
 // corner_point and polar of w about c, from the memo when it has them.
 std::optional<PolarMemo::Image> Relaxer::polar_image(int c, int w, PolarMemo* memo) const {
-  if (memo)
+  if (memo) {
     if (const PolarMemo::Image* known = memo->find(c, w)) return *known;
+    if (w != memo->moving())
+      if (const PolarMemo::Image* known = known_images_[w].find(c)) return *known;
+  }
   const auto point = corner_point(c, w);
   if (!point) return std::nullopt;
   const PolarMemo::Image image{*point, polar(c, *point)};
@@ -891,13 +933,8 @@ Chart Relaxer::triangle_chart(const std::array<int, 3>& tri) const {
 // Of a triangle of the ring: its corners and 3D points are taken from the
 // ring, in the triangle's own order (row of F), not from the mesh.
 double Relaxer::triangle_energy(Ring& ring, const RingFace& face) const {
-  std::array<int, 3> tri;
-  std::array<Eigen::Vector3d, 3> x;
-  for (int c = 0; c < 3; ++c) {
-    const int k = (c + 3 - face.first) % 3;
-    tri[c] = ring.ids[face.at[k]];
-    x[c] = ring.x[face.at[k]];
-  }
+  const std::array<int, 3> tri{ring.ids[face.row[0]], ring.ids[face.row[1]], ring.ids[face.row[2]]};
+  const std::array<Eigen::Vector3d, 3> x{ring.x[face.row[0]], ring.x[face.row[1]], ring.x[face.row[2]]};
   const int q = shared_square(tri);
   const auto uv = q >= 0 ? Triangle2{place_[tri[0]].uv, place_[tri[1]].uv, place_[tri[2]].uv}
                          : representative_uv(tri, triangle_chart(tri), &ring.memo);
@@ -1009,18 +1046,30 @@ double Relaxer::try_step(Ring& ring, const Vec2& step, double energy_before, con
 double Relaxer::relax_vertex(int v, Ring& ring, const RelaxOptions& options, RelaxStats& stats) {
   if (!build_ring(v, ring)) return 0.0;
   const double energy = ring_energy(ring, true);
+  publish_images(ring);  // those of the placement v has now
   if (!std::isfinite(energy)) return 0.0;
   double moved = try_step(ring, stretch_step(ring), energy, options, stats);
   if (moved == 0.0) moved = try_step(ring, mean_value_step(ring), energy, options, stats);
   if (moved == 0.0) ++stats.rejected;
+  else {
+    known_images_[v].clear();
+    publish_images(ring);  // those of the new placement
+  }
   return moved;
+}
+
+// The ring's own vertex's images in the memo (all at its current placement)
+// into known_images_.
+void Relaxer::publish_images(const Ring& ring) {
+  KnownImages& known = known_images_[ring.ids[0]];
+  ring.memo.for_each_of(ring.ids[0], [&known](int c, const PolarMemo::Image& image) { known.add(c, image); });
 }
 
 // v's ring in its local chart; false where no chart holds it all.
 bool Relaxer::build_ring(int v, Ring& ring) const {
   const RingSpan& span = ring_span_[v];
   ring.ids.assign(ring_ids_.begin() + span.ids, ring_ids_.begin() + span.ids + span.num_ids);
-  ring.memo.clear();  // the neighbours may have moved since the memo was filled
+  ring.memo.clear(v);  // the neighbours may have moved since the memo was filled
   const int q = shared_square(ring.ids);
   ring.chart = q >= 0 ? Chart{Chart::Kind::kStar, q, -1}
                        : choose_chart(ring.ids, gather(ring.ids), place_[v].home);
@@ -1069,12 +1118,14 @@ void Relaxer::make_rings() {
     for (int t : vertex_faces_[v]) {
       face->t = t;
       face->weight = area_3d_[t] * energy_weight_[t];
-      while (F(t, face->first) != v) ++face->first;
+      int first = 0;  // v's corner in row t
+      while (F(t, first) != v) ++first;
       for (int k = 1; k < 3; ++k) {  // neighbour i is entry i + 1 of the ring
-        const int w = F(t, (face->first + k) % 3);
+        const int w = F(t, (first + k) % 3);
         const auto entry = std::find_if(n.begin(), n.end(), [w](const auto& e) { return e.first == w; });
         face->at[k] = 1 + static_cast<int>(entry - n.begin());
       }
+      for (int k = 0; k < 3; ++k) face->row[(first + k) % 3] = face->at[k];
       ++face;
     }
   });
