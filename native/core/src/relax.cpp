@@ -456,9 +456,9 @@ class Relaxer {
   bool corner_fits(int c, const VertexSet& set, int q) const;
   int common_corner(const VertexSet& set, int q) const;
   template <class Ids>
-  int wrapping_corner(const Ids& ids, const VertexSet& set, int q) const;
+  int wrapping_corner(const Ids& ids, const VertexSet& set, int q, bool* by_position = nullptr) const;
   template <class Ids>
-  Chart choose_chart(const Ids& ids, const VertexSet& set, int preferred) const;
+  Chart choose_chart(const Ids& ids, const VertexSet& set, int preferred, bool* by_position = nullptr) const;
 
   std::optional<Vec2> star_position(int q, int w) const;
   std::optional<CornerPoint> corner_point(int c, int w) const;
@@ -475,10 +475,11 @@ class Relaxer {
   bool included(const std::array<int, 3>& tri, int q, const Triangle2& uv) const;
   std::optional<Triangle2> representative_uv(const std::array<int, 3>& tri, const Chart& chart,
                                              PolarMemo* memo = nullptr) const;
-  Chart triangle_chart(const std::array<int, 3>& tri) const;
+  Chart triangle_chart(const std::array<int, 3>& tri, bool* by_position = nullptr) const;
+  Chart face_chart(int t, const std::array<int, 3>& tri);
   template <class Ids>
   int shared_square(const Ids& ids) const;
-  double triangle_energy(Ring& ring, const RingFace& face) const;
+  double triangle_energy(Ring& ring, const RingFace& face);
   double ring_energy(Ring& ring, bool reuse);
 
   bool build_ring(int v, Ring& ring) const;
@@ -505,6 +506,15 @@ class Relaxer {
   std::vector<double> face_energy_;
   std::vector<char> active_;  // #V  visited in the next sweep
   std::vector<KnownImages> known_images_;  // #V
+  // #F  triangle_chart of a triangle, with its corners' homes it was chosen
+  // for: it depends on those alone (layout corners have none and stay put)
+  // unless wrapping_corner scored corners by the vertices' positions (then
+  // it is not kept). Written like face_energy_, by one ring at a time.
+  struct KnownChart {
+    std::array<int, 3> homes{-2, -2, -2};  // -2: none chosen yet
+    Chart chart;
+  };
+  std::vector<KnownChart> known_charts_;
   // The free vertices by colour: no two of one colour are neighbours.
   std::vector<std::vector<int>> colours_;
   // Each free vertex's ring as the sweeps read it, laid out colour by colour
@@ -544,6 +554,7 @@ Relaxer::Relaxer(const SurfacePartition& partition, const Parameterization& per_
   compute_energy_weights(area_blend_rings);
   face_energy_.assign(F.rows(), std::numeric_limits<double>::quiet_NaN());
   known_images_.resize(place_.size());
+  known_charts_.resize(F.rows());
   colour_vertices();
   make_rings();
 }
@@ -689,7 +700,7 @@ int Relaxer::common_corner(const VertexSet& set, int q) const {
 // third (its vertices on that wedge's sides): only the corner's chart shows
 // it whole, the rigid star would tear it.
 template <class Ids>
-int Relaxer::wrapping_corner(const Ids& ids, const VertexSet& set, int q) const {
+int Relaxer::wrapping_corner(const Ids& ids, const VertexSet& set, int q, bool* by_position) const {
   SmallSet squares = set.homes;
   if (q >= 0) squares.insert(q);
   if (squares.size < 2) return -1;
@@ -698,6 +709,7 @@ int Relaxer::wrapping_corner(const Ids& ids, const VertexSet& set, int q) const 
   for (int c : layout_.corners[squares.items[0]])
     if (layout_.valence[c] != 4 && corner_fits(c, set, q)) fitting[num_fitting++] = c;
   if (num_fitting == 1) return fitting[0];  // nothing to choose: skip the scores' square roots
+  if (by_position && num_fitting > 1) *by_position = true;
   int best = -1;
   double best_score = std::numeric_limits<double>::infinity();
   for (int i = 0; i < num_fitting; ++i) {
@@ -719,9 +731,9 @@ int Relaxer::wrapping_corner(const Ids& ids, const VertexSet& set, int q) const 
 // plain (rigid) star of the preferred square or of another square nearby,
 // else the chart of a valence-4 corner they all touch.
 template <class Ids>
-Chart Relaxer::choose_chart(const Ids& ids, const VertexSet& set, int preferred) const {
+Chart Relaxer::choose_chart(const Ids& ids, const VertexSet& set, int preferred, bool* by_position) const {
   if (set.unplaced || set.homes.overflow || set.corners.overflow || preferred < 0) return {};
-  const int wrapped = wrapping_corner(ids, set, -1);
+  const int wrapped = wrapping_corner(ids, set, -1, by_position);
   if (wrapped >= 0) return {Chart::Kind::kCorner, -1, wrapped};
   SmallSet bases;
   bases.insert(preferred);
@@ -919,10 +931,22 @@ std::optional<Triangle2> Relaxer::representative_uv(const std::array<int, 3>& tr
   return unfold_about(chart.corner, i, *view);  // wedge i is quad fan[i]
 }
 
-Chart Relaxer::triangle_chart(const std::array<int, 3>& tri) const {
+Chart Relaxer::triangle_chart(const std::array<int, 3>& tri, bool* by_position) const {
   const VertexSet set = gather(tri);
   if (set.homes.size == 0) return {};
-  return choose_chart(tri, set, set.homes.items[0]);
+  return choose_chart(tri, set, set.homes.items[0], by_position);
+}
+
+// triangle_chart of triangle t (corners tri), from known_charts_ when its
+// corners' homes are the ones it was chosen for.
+Chart Relaxer::face_chart(int t, const std::array<int, 3>& tri) {
+  const std::array<int, 3> homes{place_[tri[0]].home, place_[tri[1]].home, place_[tri[2]].home};
+  KnownChart& known = known_charts_[t];
+  if (known.homes == homes) return known.chart;
+  bool by_position = false;
+  const Chart chart = triangle_chart(tri, &by_position);
+  if (!by_position) known = {homes, chart};
+  return chart;
 }
 
 // L2(T)^2 A3(T) of triangle t where it is represented (what the output's
@@ -932,12 +956,12 @@ Chart Relaxer::triangle_chart(const std::array<int, 3>& tri) const {
 // one test keeps the triangle unflipped everywhere.
 // Of a triangle of the ring: its corners and 3D points are taken from the
 // ring, in the triangle's own order (row of F), not from the mesh.
-double Relaxer::triangle_energy(Ring& ring, const RingFace& face) const {
+double Relaxer::triangle_energy(Ring& ring, const RingFace& face) {
   const std::array<int, 3> tri{ring.ids[face.row[0]], ring.ids[face.row[1]], ring.ids[face.row[2]]};
   const std::array<Eigen::Vector3d, 3> x{ring.x[face.row[0]], ring.x[face.row[1]], ring.x[face.row[2]]};
   const int q = shared_square(tri);
   const auto uv = q >= 0 ? Triangle2{place_[tri[0]].uv, place_[tri[1]].uv, place_[tri[2]].uv}
-                         : representative_uv(tri, triangle_chart(tri), &ring.memo);
+                         : representative_uv(tri, face_chart(face.t, tri), &ring.memo);
   if (!uv || !(signed_area(*uv) > kMinArea)) return std::numeric_limits<double>::infinity();
   return stretch_energy(*uv, x, face.weight);
 }
