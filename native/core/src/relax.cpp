@@ -122,7 +122,7 @@ struct StretchParts {
   double Q = 0, D = 0;
 };
 
-StretchParts stretch_parts(const Triangle2& uv, const std::array<Eigen::Vector3d, 3>& x) {
+[[gnu::always_inline]] inline StretchParts stretch_parts(const Triangle2& uv, const std::array<Eigen::Vector3d, 3>& x) {
   const Vec2 &p = uv[0], &b = uv[1], &c = uv[2];
   StretchParts s;
   s.e = x[2] - x[1];
