@@ -9,6 +9,7 @@
 
 #include <gtest/gtest.h>
 
+#include "../core/src/relax.h"
 #include "polypipe/errors.h"
 #include "polypipe/metrics.h"
 #include "polypipe/parameterize.h"
@@ -197,6 +198,25 @@ TEST(Parameterize, StoppingAfterFourRisesKeepsManBestRounds) {
   ASSERT_GT(all_rounds.parameterization.charts.size(), 100u);
   EXPECT_TRUE(same_charts(per_patch_maps_stopping_after(all_rounds.partition, 4), all_rounds.parameterization));
   EXPECT_FALSE(same_charts(per_patch_maps_stopping_after(all_rounds.partition, 1), all_rounds.parameterization));
+}
+
+// The relaxation keeps each vertex's polar images and each triangle's chart
+// between visits (RelaxOptions::keep_known). On man (194 patches, corners of
+// valence 3 and 5, where both are used) its charts are bit for bit those of
+// recomputing them at every use.
+TEST(Parameterize, RelaxationKeepingImagesAndChartsMatchesRecomputingThem) {
+  QuadrangulateOptions options;
+  options.parameterize.smoothing_iterations = 0;
+  options.fairing.iterations = 0;
+  options.untangle.iterations = 0;
+  options.tips.enabled = false;
+  options.compute_metrics = false;
+  const QuadrangulationResult maps = quadrangulate(testing::fixture_model("man", "man.json"), options);
+  detail::RelaxOptions recompute;
+  recompute.keep_known = false;
+  const Parameterization kept = detail::relax_across_patches(maps.partition, maps.parameterization);
+  EXPECT_FALSE(same_charts(kept, maps.parameterization));  // the sweeps did move vertices
+  EXPECT_TRUE(same_charts(kept, detail::relax_across_patches(maps.partition, maps.parameterization, recompute)));
 }
 
 TEST(Parameterize, ReportsProgressAndCanBeCancelled) {

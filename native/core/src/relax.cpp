@@ -436,7 +436,7 @@ struct Ring {
 
 class Relaxer {
  public:
-  Relaxer(const SurfacePartition& partition, const Parameterization& per_patch, int area_blend_rings);
+  Relaxer(const SurfacePartition& partition, const Parameterization& per_patch, const RelaxOptions& options);
 
   // One Gauss-Seidel sweep over the free vertices; the largest move.
   double sweep(const RelaxOptions& options, RelaxStats& stats);
@@ -505,6 +505,7 @@ class Relaxer {
   // until one of them moves (and then the move's evaluation is stored).
   std::vector<double> face_energy_;
   std::vector<char> active_;  // #V  visited in the next sweep
+  const bool keep_known_;  // RelaxOptions::keep_known
   std::vector<KnownImages> known_images_;  // #V
   // #F  triangle_chart of a triangle, with its corners' homes it was chosen
   // for: it depends on those alone (layout corners have none and stay put)
@@ -534,8 +535,8 @@ class Relaxer {
   tbb::enumerable_thread_specific<Ring> rings_;  // scratch of relax_vertex
 };
 
-Relaxer::Relaxer(const SurfacePartition& partition, const Parameterization& per_patch, int area_blend_rings)
-    : partition_(partition), layout_(build_layout(partition)) {
+Relaxer::Relaxer(const SurfacePartition& partition, const Parameterization& per_patch, const RelaxOptions& options)
+    : partition_(partition), layout_(build_layout(partition)), keep_known_(options.keep_known) {
   if (per_patch.charts.size() != layout_.corners.size())
     throw Error("relaxation: " + std::to_string(per_patch.charts.size()) + " charts for " +
                 std::to_string(layout_.corners.size()) + " quads");
@@ -551,7 +552,7 @@ Relaxer::Relaxer(const SurfacePartition& partition, const Parameterization& per_
   });
   place_from_charts(per_patch);
   compute_mean_value_weights();
-  compute_energy_weights(area_blend_rings);
+  compute_energy_weights(options.area_blend_rings);
   face_energy_.assign(F.rows(), std::numeric_limits<double>::quiet_NaN());
   known_images_.resize(place_.size());
   known_charts_.resize(F.rows());
@@ -807,7 +808,7 @@ std::optional<Placement> Relaxer::unpolar(int c, const Vec2& w) const {
 std::optional<PolarMemo::Image> Relaxer::polar_image(int c, int w, PolarMemo* memo) const {
   if (memo) {
     if (const PolarMemo::Image* known = memo->find(c, w)) return *known;
-    if (w != memo->moving())
+    if (keep_known_ && w != memo->moving())
       if (const PolarMemo::Image* known = known_images_[w].find(c)) return *known;
   }
   const auto point = corner_point(c, w);
@@ -940,6 +941,7 @@ Chart Relaxer::triangle_chart(const std::array<int, 3>& tri, bool* by_position) 
 // triangle_chart of triangle t (corners tri), from known_charts_ when its
 // corners' homes are the ones it was chosen for.
 Chart Relaxer::face_chart(int t, const std::array<int, 3>& tri) {
+  if (!keep_known_) return triangle_chart(tri);
   const std::array<int, 3> homes{place_[tri[0]].home, place_[tri[1]].home, place_[tri[2]].home};
   KnownChart& known = known_charts_[t];
   if (known.homes == homes) return known.chart;
@@ -1318,7 +1320,7 @@ Parameterization relax_across_patches(const SurfacePartition& partition, const P
                                       const RelaxOptions& options, const Progress& progress,
                                       RelaxStats* stats) {
   if (!is_closed_layout(partition)) return per_patch;
-  Relaxer relaxer(partition, per_patch, options.area_blend_rings);
+  Relaxer relaxer(partition, per_patch, options);
   RelaxStats local;
   RelaxStats& s = stats ? *stats : local;
   s = RelaxStats{};

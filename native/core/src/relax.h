@@ -37,6 +37,10 @@ struct RelaxOptions {
   // out 3D area per square over the whole surface while the corners stay
   // put, which crowds and folds the sampled quads next to the corners.
   int area_blend_rings = 10;
+  // Keep each vertex's polar images and each triangle's chart between
+  // visits, until the vertex moves or the triangle's corners change squares
+  // (false: recompute them at every use; the same result, more work).
+  bool keep_known = true;
 };
 
 struct RelaxStats {
