@@ -176,6 +176,18 @@ Parameterization per_patch_maps_stopping_after(const SurfacePartition& partition
   return parameterize(partition, options);
 }
 
+// The pipeline up to the per-patch maps: no relaxation, fairing, untangling,
+// tips or metrics.
+QuadrangulateOptions per_patch_maps_only() {
+  QuadrangulateOptions options;
+  options.parameterize.smoothing_iterations = 0;
+  options.fairing.iterations = 0;
+  options.untangle.iterations = 0;
+  options.tips.enabled = false;
+  options.compute_metrics = false;
+  return options;
+}
+
 bool same_charts(const Parameterization& a, const Parameterization& b) {
   if (a.charts.size() != b.charts.size()) return false;
   for (size_t q = 0; q < a.charts.size(); ++q)
@@ -187,13 +199,8 @@ bool same_charts(const Parameterization& a, const Parameterization& b) {
 // in a row of rising stretch, so stopping there keeps every chart bit for
 // bit; stopping at the first rise loses a later best on ten of them.
 TEST(Parameterize, StoppingAfterFourRisesKeepsManBestRounds) {
-  QuadrangulateOptions options;
-  options.parameterize.smoothing_iterations = 0;
+  QuadrangulateOptions options = per_patch_maps_only();
   options.parameterize.stretch_stop_after_rises = 0;
-  options.fairing.iterations = 0;
-  options.untangle.iterations = 0;
-  options.tips.enabled = false;
-  options.compute_metrics = false;
   const QuadrangulationResult all_rounds = quadrangulate(testing::fixture_model("man", "man.json"), options);
   ASSERT_GT(all_rounds.parameterization.charts.size(), 100u);
   EXPECT_TRUE(same_charts(per_patch_maps_stopping_after(all_rounds.partition, 4), all_rounds.parameterization));
@@ -205,18 +212,15 @@ TEST(Parameterize, StoppingAfterFourRisesKeepsManBestRounds) {
 // valence 3 and 5, where both are used) its charts are bit for bit those of
 // recomputing them at every use.
 TEST(Parameterize, RelaxationKeepingImagesAndChartsMatchesRecomputingThem) {
-  QuadrangulateOptions options;
-  options.parameterize.smoothing_iterations = 0;
-  options.fairing.iterations = 0;
-  options.untangle.iterations = 0;
-  options.tips.enabled = false;
-  options.compute_metrics = false;
-  const QuadrangulationResult maps = quadrangulate(testing::fixture_model("man", "man.json"), options);
+  const QuadrangulationResult maps =
+      quadrangulate(testing::fixture_model("man", "man.json"), per_patch_maps_only());
   detail::RelaxOptions recompute;
   recompute.keep_known = false;
   const Parameterization kept = detail::relax_across_patches(maps.partition, maps.parameterization);
   EXPECT_FALSE(same_charts(kept, maps.parameterization));  // the sweeps did move vertices
-  EXPECT_TRUE(same_charts(kept, detail::relax_across_patches(maps.partition, maps.parameterization, recompute)));
+  const Parameterization recomputed =
+      detail::relax_across_patches(maps.partition, maps.parameterization, recompute);
+  EXPECT_TRUE(same_charts(kept, recomputed));
 }
 
 TEST(Parameterize, ReportsProgressAndCanBeCancelled) {

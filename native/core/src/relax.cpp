@@ -122,7 +122,10 @@ struct StretchParts {
   double Q = 0, D = 0;
 };
 
-[[gnu::always_inline]] inline StretchParts stretch_parts(const Triangle2& uv, const std::array<Eigen::Vector3d, 3>& x) {
+// Always inlined: GCC otherwise keeps it out of line, a call returning eight
+// doubles for each of the sweeps' millions of triangle evaluations.
+[[gnu::always_inline]] inline StretchParts stretch_parts(const Triangle2& uv,
+                                                         const std::array<Eigen::Vector3d, 3>& x) {
   const Vec2 &p = uv[0], &b = uv[1], &c = uv[2];
   StretchParts s;
   s.e = x[2] - x[1];
@@ -535,7 +538,8 @@ class Relaxer {
   tbb::enumerable_thread_specific<Ring> rings_;  // scratch of relax_vertex
 };
 
-Relaxer::Relaxer(const SurfacePartition& partition, const Parameterization& per_patch, const RelaxOptions& options)
+Relaxer::Relaxer(const SurfacePartition& partition, const Parameterization& per_patch,
+                 const RelaxOptions& options)
     : partition_(partition), layout_(build_layout(partition)), keep_known_(options.keep_known) {
   if (per_patch.charts.size() != layout_.corners.size())
     throw Error("relaxation: " + std::to_string(per_patch.charts.size()) + " charts for " +
@@ -806,10 +810,10 @@ std::optional<Placement> Relaxer::unpolar(int c, const Vec2& w) const {
 
 // corner_point and polar of w about c, from the memo when it has them.
 std::optional<PolarMemo::Image> Relaxer::polar_image(int c, int w, PolarMemo* memo) const {
-  if (memo) {
-    if (const PolarMemo::Image* known = memo->find(c, w)) return *known;
+  if (memo) {  // a neighbour's kept images first: a few entries, the memo's are many
     if (keep_known_ && w != memo->moving())
       if (const PolarMemo::Image* known = known_images_[w].find(c)) return *known;
+    if (const PolarMemo::Image* known = memo->find(c, w)) return *known;
   }
   const auto point = corner_point(c, w);
   if (!point) return std::nullopt;
