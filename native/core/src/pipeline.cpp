@@ -79,6 +79,11 @@ void sample_and_fair(QuadrangulationResult& r, const QuadrangulateOptions& optio
   r.untangling = timed(r.timings, "untangle", [&] {
     return untangle_quad_mesh(*r.polypipe.surface, r.quads.mesh, fixed, options.untangle);
   });
+  // Timed with untangling: it finishes that stage's work on what the
+  // untangler's scaled Jacobian cannot see.
+  r.turning_back = timed(r.timings, "untangle", [&] {
+    return turn_back_quads(*r.polypipe.surface, r.quads.mesh, fixed, options.turn_back);
+  });
 }
 
 void measure_and_finish(const ModelInput& model, QuadrangulationResult& r, const QuadrangulateOptions& options,

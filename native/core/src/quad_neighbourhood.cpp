@@ -65,14 +65,18 @@ double worst_jacobian(const QuadMesh& mesh, const std::vector<int>& quads) {
   return worst;
 }
 
-bool turned_over(const QuadMesh& mesh, int q, const std::vector<Eigen::Vector3d>& normal) {
+double facing_cosine(const QuadMesh& mesh, int q, const std::vector<Eigen::Vector3d>& normal) {
   std::array<Eigen::Vector3d, 4> p;
   Eigen::Vector3d under = Eigen::Vector3d::Zero();
   for (int k = 0; k < 4; ++k) {
     p[k] = mesh.V.row(mesh.Q(q, k)).transpose();
     under += normal[mesh.Q(q, k)];
   }
-  return quad_facing_cosine(p, under) < 0;
+  return quad_facing_cosine(p, under);
+}
+
+bool turned_over(const QuadMesh& mesh, int q, const std::vector<Eigen::Vector3d>& normal) {
+  return facing_cosine(mesh, q, normal) < 0;
 }
 
 int count_turned_over(const QuadMesh& mesh, const std::vector<int>& quads, const std::vector<Eigen::Vector3d>& normal) {

@@ -26,6 +26,11 @@ std::vector<int> quads_of(const std::vector<std::vector<int>>& quads_of_vertex, 
 // Smallest scaled Jacobian (metrics.h) over `quads`; 1 for none.
 double worst_jacobian(const QuadMesh& mesh, const std::vector<int>& quads);
 
+// Cosine between quad q's normal and the surface under it (metrics.h,
+// surface_facing), `normal` (#V) being the surface's unit normal under each
+// vertex.
+double facing_cosine(const QuadMesh& mesh, int q, const std::vector<Eigen::Vector3d>& normal);
+
 // Whether quad q faces against the surface under it (metrics.h,
 // surface_facing), `normal` (#V) being the surface's unit normal under each
 // vertex.

@@ -83,6 +83,12 @@ json untangle_json(const UntangleResult& u) {
           {"turned_over_quads_before", u.turned_over_before},
           {"turned_over_quads_after", u.turned_over_after}};
 }
+json turn_back_json(const TurnBackResult& t) {
+  return {{"passes", t.passes},
+          {"moves", t.moves},
+          {"turned_over_quads_before", t.turned_over_before},
+          {"turned_over_quads_after", t.turned_over_after}};
+}
 // Distances in mean quad edge lengths (tips.h).
 json tips_json(const TipResult& t) {
   return {{"candidates", t.candidates},
@@ -104,6 +110,7 @@ std::string quadrangulation_report_json(const QuadrangulationResult& r) {
   j["quad_mesh"] = {{"vertices", r.quads.mesh.V.rows()}, {"quads", r.quads.mesh.Q.rows()}};
   j["metrics"] = quality_json(r.metrics);
   j["untangling"] = untangle_json(r.untangling);
+  j["turning_back"] = turn_back_json(r.turning_back);
   if (r.group_untangling.sweeps > 0) j["group_untangling"] = untangle_json(r.group_untangling);
   j["tips"] = tips_json(r.tips);
   j["timings_seconds"] = r.timings;

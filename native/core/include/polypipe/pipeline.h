@@ -17,6 +17,7 @@
 #include "polypipe/resample.h"
 #include "polypipe/tips.h"
 #include "polypipe/untangle.h"
+#include "polypipe/unturn.h"
 
 namespace polypipe {
 
@@ -27,6 +28,7 @@ struct QuadrangulateOptions {
   ResampleOptions resample;
   FairingOptions fairing;
   UntangleOptions untangle;
+  TurnBackOptions turn_back;  // after each model's own untangling
   TipOptions tips;  // after untangling (in a group, after the group's)
   bool compute_metrics = true;
   SurfaceDistanceOptions distance;
@@ -51,6 +53,7 @@ struct QuadrangulationResult {
   ResampledMesh quads;             // sampled, then faired on the surface
   FairingResult fairing;
   UntangleResult untangling;        // the model's own quads
+  TurnBackResult turning_back;      // the quads turned over after the own untangling (unturn.h)
   UntangleResult group_untangling;  // in a group, again with the half-way blends (untangle.h)
   TipResult tips;                   // the tips reached last (tips.h)
   QualityReport metrics;           // filled when compute_metrics

@@ -1,0 +1,50 @@
+// Turning back the quads that untangling leaves turned over on the surface
+// (metrics.h, surface_facing): well shaped about their own normal, so the
+// untangler's max-min of the scaled Jacobian does not see them, but facing
+// against the surface they stand for. The vertices of each such quad (alone,
+// the quad's free corners together, each edge's two ends) make a compass
+// search along the surface whose objective is how far the quads round them
+// face the wrong way (the summed shortfall of their facing cosines below 0),
+// under the acceptance rule of reaching tips (tips.h): no quad's scaled
+// Jacobian may fall below min(its value before, target), no more of them may
+// be turned over, and they keep near where the vertices were and near the
+// surface. Only vertices of turned-over quads move; connectivity is unchanged
+// (a compatible group stays compatible); deterministic.
+#pragma once
+
+#include <vector>
+
+#include "polypipe/mesh.h"
+#include "polypipe/surface.h"
+
+namespace polypipe {
+
+struct TurnBackOptions {
+  int passes = 4;  // passes over the turned-over quads, while one moves something (0: off)
+  // A quad's smallest scaled Jacobian may not fall below min(its value
+  // before the move, this) (TipOptions::target).
+  double target = 0.1;
+  // How far, in its mean edge lengths, a vertex's quads may pass from where
+  // the vertex was before this step (FairingOptions::sample_drift).
+  double sample_drift = 0.25;
+  // Nor may the moved quads' centres and edge midpoints pass further from the
+  // surface than before the move or than this many mean edge lengths
+  // (UntangleOptions::surface_gap).
+  double surface_gap = 0.05;
+  int directions = 8;   // compass directions in the tangent plane
+  int step_levels = 6;  // trial steps 1/2, 1/4, ... of the vertices' mean edge length
+};
+
+struct TurnBackResult {
+  int passes = 0;
+  long moves = 0;               // accepted moves
+  int turned_over_before = 0;   // quads facing against the surface (metrics.h, surface_facing)
+  int turned_over_after = 0;
+};
+
+// Moves the free vertices (fixed[v] == 0, #V) of the quads of `mesh` turned
+// over on `surface` so that fewer of them face against it.
+TurnBackResult turn_back_quads(const SurfaceQuery& surface, QuadMesh& mesh, const std::vector<char>& fixed,
+                               const TurnBackOptions& options = {});
+
+}  // namespace polypipe

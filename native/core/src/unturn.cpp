@@ -1,0 +1,319 @@
+#include "polypipe/unturn.h"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <string>
+#include <utility>
+
+#include <Eigen/Geometry>
+
+#include "polypipe/errors.h"
+#include "polypipe/metrics.h"
+#include "quad_neighbourhood.h"
+
+namespace polypipe {
+
+namespace {
+
+// Smallest fall of the facing shortfall that counts as progress.
+constexpr double kMinGain = 1e-4;
+// Accepted moves per step length before the step is halved anyway.
+constexpr int kMovesPerLevel = 8;
+
+// How the quads round the moved vertices face: how many are turned over and
+// by how much in all their facing cosines fall below 0.
+struct Facing {
+  int turned_over = 0;
+  double shortfall = 0.0;
+};
+
+class TurnBack {
+ public:
+  TurnBack(const SurfaceQuery& surface, QuadMesh& mesh, const std::vector<char>& fixed, const TurnBackOptions& o)
+      : surface_(surface), mesh_(mesh), fixed_(fixed), options_(o), quads_(detail::quads_of_vertices(mesh)),
+        anchors_(mesh.V) {
+    for (Eigen::Index v = 0; v < mesh.V.rows(); ++v) {
+      const SurfacePoint p = surface.closest_point(mesh.V.row(v).transpose());
+      face_.push_back(p.face);
+      normal_.push_back(surface.face_normal(p.face));
+    }
+  }
+
+  int count_turned_over() const {
+    int turned = 0;
+    for (Eigen::Index q = 0; q < mesh_.Q.rows(); ++q) turned += detail::turned_over(mesh_, static_cast<int>(q), normal_);
+    return turned;
+  }
+
+  // One pass over the quads turned over now: their free corners alone, then
+  // together, then each edge's free ends. Accepted moves.
+  long pass() {
+    long moves = 0;
+    for (Eigen::Index q = 0; q < mesh_.Q.rows(); ++q) {
+      const int i = static_cast<int>(q);
+      if (!detail::turned_over(mesh_, i, normal_)) continue;
+      std::vector<int> free;
+      for (int k = 0; k < 4; ++k)
+        if (!fixed_[mesh_.Q(q, k)]) free.push_back(mesh_.Q(q, k));
+      moves += flip(i);
+      if (!detail::turned_over(mesh_, i, normal_)) continue;
+      for (int v : free) moves += improve({v});
+      if (!detail::turned_over(mesh_, i, normal_)) continue;
+      if (free.size() > 1) moves += improve(free);
+      for (int k = 0; k < 4; ++k) {
+        const int a = mesh_.Q(q, k), b = mesh_.Q(q, (k + 1) % 4);
+        if (!fixed_[a] && !fixed_[b] && detail::turned_over(mesh_, i, normal_)) moves += improve({a, b});
+      }
+    }
+    return moves;
+  }
+
+ private:
+  // A quad lying flat but turned over on the surface, between two folds of
+  // the grid, cannot turn back by small steps: on its way it would pass
+  // through a sliver. So first two of its corners jump to their mirror
+  // images: an edge's ends across the line of the opposite edge, or a
+  // diagonal's across the other diagonal (in the tangent plane), the mirror
+  // turning the quad the right way round. The first kept (as improve()
+  // judges) wins. Accepted moves (0 or 1).
+  long flip(int q) {
+    const auto corner = [&](int k) { return mesh_.Q(q, (k + 4) % 4); };
+    for (int k = 0; k < 4; ++k) {
+      const std::array<std::array<int, 4>, 2> pairs = {{{corner(k), corner(k + 1), corner(k + 3), corner(k + 2)},
+                                                        {corner(k), corner(k + 2), corner(k + 1), corner(k + 3)}}};
+      for (const auto& pr : pairs) {
+        if (fixed_[pr[0]] || fixed_[pr[1]]) continue;
+        if (jump({pr[0], pr[1]}, pr[2], pr[3])) return 1;
+      }
+    }
+    return 0;
+  }
+
+  // Moves `vertices` to their mirror images across the line through
+  // corners a and b in the tangent plane there, onto the surface, then
+  // reshapes the vertices of their quads (reshape(), each once); kept only
+  // if fewer of the quads round those are turned over, none is below
+  // min(its scaled Jacobian before, target), and the moved vertices keep the
+  // drift and surface guards; else all is put back.
+  bool jump(const std::vector<int>& vertices, int a, int b) {
+    const Eigen::Vector3d n = (normal_[a] + normal_[b]).normalized();
+    const Eigen::Vector3d pa = mesh_.V.row(a).transpose(), along = mesh_.V.row(b).transpose() - pa;
+    const Eigen::Vector3d u = (along - along.dot(n) * n).normalized();
+    if (!u.allFinite() || !n.allFinite()) return false;
+    std::vector<int> moved = detail::corners_of(mesh_, detail::quads_of(quads_, vertices));
+    moved.erase(std::remove_if(moved.begin(), moved.end(), [&](int v) { return fixed_[v] != 0; }), moved.end());
+    const std::vector<int> region = detail::quads_of(quads_, moved);
+    const int turned = facing(region).turned_over;
+    const std::vector<double> shape = shapes(region);
+    const double allowed = allowed_deviation(region, moved);
+    std::vector<SurfacePoint> before(moved.size());
+    for (size_t i = 0; i < moved.size(); ++i) {
+      before[i].position = mesh_.V.row(moved[i]).transpose();
+      before[i].face = face_[moved[i]];
+    }
+    for (int v : vertices) {
+      const Eigen::Vector3d r = mesh_.V.row(v).transpose() - pa;
+      const Eigen::Vector3d across = r - r.dot(u) * u - r.dot(n) * n;
+      put(v, surface_.closest_point(pa + r - 2 * across, face_[v]));
+    }
+    for (int round = 0; round < 2; ++round)
+      for (int v : moved) reshape({v});
+    const bool kept = facing(region).turned_over < turned && shapes_kept(region, shape) && near_anchors(moved) &&
+                      deviation(region, moved) <= allowed;
+    if (!kept)
+      for (size_t i = 0; i < moved.size(); ++i) put(moved[i], before[i]);
+    return kept;
+  }
+
+  Facing facing(const std::vector<int>& quads) const {
+    Facing f;
+    for (int q : quads) {
+      const double c = detail::facing_cosine(mesh_, q, normal_);
+      f.turned_over += c < 0;
+      f.shortfall += std::max(0.0, -c);
+    }
+    return f;
+  }
+
+  // Whether every quad keeps its scaled Jacobian at least min(before, target).
+  bool shapes_kept(const std::vector<int>& quads, const std::vector<double>& before) const {
+    for (size_t i = 0; i < quads.size(); ++i)
+      if (quad_min_scaled_jacobian(mesh_, quads[i]) < std::min(before[i], options_.target)) return false;
+    return true;
+  }
+
+  bool near_anchors(const std::vector<int>& vertices) const {
+    for (int v : vertices)
+      if (detail::distance_to_quads(mesh_, quads_[v], anchors_.row(v)) >
+          options_.sample_drift * detail::mean_edge_length(mesh_, v, quads_[v]))
+        return false;
+    return true;
+  }
+
+  // The largest distance to the surface of the quads' centres and the
+  // midpoints of their edges with an end among `vertices`.
+  double deviation(const std::vector<int>& quads, const std::vector<int>& vertices) const {
+    double worst = 0;
+    const auto moves = [&](int v) { return std::find(vertices.begin(), vertices.end(), v) != vertices.end(); };
+    for (int q : quads) {
+      Eigen::Vector3d centre = Eigen::Vector3d::Zero();
+      for (int k = 0; k < 4; ++k) {
+        const int a = mesh_.Q(q, k), b = mesh_.Q(q, (k + 1) % 4);
+        centre += mesh_.V.row(a).transpose() / 4;
+        if (moves(a) || moves(b))
+          worst = std::max(worst, surface_.closest_point(0.5 * (mesh_.V.row(a) + mesh_.V.row(b)).transpose(),
+                                                         face_[a]).distance);
+      }
+      worst = std::max(worst, surface_.closest_point(centre, face_[mesh_.Q(q, 0)]).distance);
+    }
+    return worst;
+  }
+
+  // Puts vertex v at surface point p. Its normal is that of the triangle
+  // closest to the point itself, as surface_facing takes it: a point on a
+  // surface edge may have been found from the other triangle.
+  void put(int v, const SurfacePoint& p) {
+    mesh_.V.row(v) = p.position.transpose();
+    face_[v] = surface_.closest_point(p.position, p.face).face;
+    normal_[v] = surface_.face_normal(face_[v]);
+  }
+
+  // Lowers the facing shortfall of the quads round `vertices` (search()),
+  // turning no more of them over and keeping the shape, drift and surface
+  // guards. Accepted moves.
+  long improve(const std::vector<int>& vertices) {
+    const std::vector<int> quads = detail::quads_of(quads_, vertices);
+    const Facing start = facing(quads);
+    if (start.turned_over == 0) return 0;
+    const std::vector<double> shape = shapes(quads);
+    const double allowed = allowed_deviation(quads, vertices);
+    return search(
+        vertices, [&] { return -facing(quads).shortfall; },
+        [&] {
+          return facing(quads).turned_over <= start.turned_over && shapes_kept(quads, shape) &&
+                 near_anchors(vertices) && deviation(quads, vertices) <= allowed;
+        });
+  }
+
+  // Raises the worst scaled Jacobian of the quads round `vertices`
+  // (search()), turning no more of them over, within the drift and surface
+  // guards: jump() follows a mirror with this. Accepted moves.
+  long reshape(const std::vector<int>& vertices) {
+    const std::vector<int> quads = detail::quads_of(quads_, vertices);
+    const int turned = facing(quads).turned_over;
+    const double allowed = allowed_deviation(quads, vertices);
+    return search(
+        vertices, [&] { return detail::worst_jacobian(mesh_, quads); },
+        [&] {
+          return facing(quads).turned_over <= turned && near_anchors(vertices) && deviation(quads, vertices) <= allowed;
+        });
+  }
+
+  std::vector<double> shapes(const std::vector<int>& quads) const {
+    std::vector<double> shape(quads.size());
+    for (size_t i = 0; i < quads.size(); ++i) shape[i] = quad_min_scaled_jacobian(mesh_, quads[i]);
+    return shape;
+  }
+
+  // How far the quads may pass from the surface: as far as now, or
+  // surface_gap of the vertices' mean edge length.
+  double allowed_deviation(const std::vector<int>& quads, const std::vector<int>& vertices) const {
+    double edge = 0;
+    for (int v : vertices) edge += detail::mean_edge_length(mesh_, v, quads_[v]) / vertices.size();
+    return std::max(deviation(quads, vertices), options_.surface_gap * edge);
+  }
+
+  // Compass search of `vertices` moved together in their mean tangent
+  // plane, plus the step towards each one's neighbour mean, each trial put
+  // onto the surface; the trial of the highest value() that admissible()
+  // allows is kept if it beats the current value by kMinGain, else the step
+  // is halved. Accepted moves.
+  template <class Value, class Admissible>
+  long search(const std::vector<int>& vertices, const Value& value, const Admissible& admissible) {
+    double edge = 0;
+    for (int v : vertices) edge += detail::mean_edge_length(mesh_, v, quads_[v]) / vertices.size();
+    std::vector<SurfacePoint> x(vertices.size()), trial(vertices.size()), best_positions;
+    const auto place = [&](const std::vector<SurfacePoint>& p) {
+      for (size_t i = 0; i < vertices.size(); ++i) put(vertices[i], p[i]);
+    };
+    double current = value(), best = current;
+    const auto try_positions = [&] {
+      place(trial);
+      const double f = value();
+      if (f > best + kMinGain && admissible()) {
+        best = f;
+        best_positions = trial;
+      }
+    };
+    long moves = 0;
+    double step = 0.5 * edge, fraction = 1.0;
+    for (int level = 0; level < options_.step_levels; ++level, step *= 0.5, fraction *= 0.5) {
+      for (int tries = 0; tries < kMovesPerLevel; ++tries) {
+        Eigen::Vector3d n = Eigen::Vector3d::Zero();
+        for (size_t i = 0; i < vertices.size(); ++i) {
+          x[i].position = mesh_.V.row(vertices[i]).transpose();
+          x[i].face = face_[vertices[i]];
+          n += normal_[vertices[i]];
+        }
+        if (n.norm() == 0) return moves;
+        n.normalize();
+        const Eigen::Vector3d e1 = n.unitOrthogonal(), e2 = n.cross(e1);
+        best = current;
+        best_positions = x;
+        for (int k = 0; k < options_.directions; ++k) {
+          const double a = 2 * EIGEN_PI * k / options_.directions;
+          const Eigen::Vector3d d = step * (std::cos(a) * e1 + std::sin(a) * e2);
+          for (size_t i = 0; i < x.size(); ++i) trial[i] = surface_.closest_point(x[i].position + d, x[i].face);
+          try_positions();
+        }
+        place(x);
+        for (size_t i = 0; i < x.size(); ++i) {
+          const Eigen::Vector3d mean = detail::neighbour_mean(mesh_, quads_[vertices[i]], vertices[i]);
+          trial[i] = surface_.closest_point(x[i].position + fraction * (mean - x[i].position), x[i].face);
+        }
+        try_positions();
+        place(best_positions);
+        if (best == current) break;
+        current = best;
+        ++moves;
+      }
+    }
+    return moves;
+  }
+
+  const SurfaceQuery& surface_;
+  QuadMesh& mesh_;
+  const std::vector<char>& fixed_;
+  const TurnBackOptions& options_;
+  const std::vector<std::vector<int>> quads_;
+  const RowMatrix3d anchors_;             // #V  positions before this step
+  std::vector<int> face_;                 // #V  triangle closest to each vertex
+  std::vector<Eigen::Vector3d> normal_;   // #V  its unit normal
+};
+
+}  // namespace
+
+TurnBackResult turn_back_quads(const SurfaceQuery& surface, QuadMesh& mesh, const std::vector<char>& fixed,
+                               const TurnBackOptions& options) {
+  if (static_cast<Eigen::Index>(fixed.size()) != mesh.V.rows())
+    throw Error("turning quads back: " + std::to_string(fixed.size()) + " fixed flags for " +
+                std::to_string(mesh.V.rows()) + " vertices");
+  if (options.passes < 0 || options.directions < 3 || options.step_levels < 1 || !(options.sample_drift >= 0) ||
+      !(options.surface_gap >= 0) || !(options.target <= 1))
+    throw Error("turning quads back: passes >= 0, directions >= 3, step_levels >= 1, sample_drift >= 0, "
+                "surface_gap >= 0 and target <= 1 are needed");
+  TurnBack t(surface, mesh, fixed, options);
+  TurnBackResult r;
+  r.turned_over_before = r.turned_over_after = t.count_turned_over();
+  while (r.passes < options.passes && r.turned_over_after > 0) {
+    ++r.passes;
+    const long m = t.pass();
+    r.moves += m;
+    r.turned_over_after = t.count_turned_over();
+    if (m == 0) break;
+  }
+  return r;
+}
+
+}  // namespace polypipe
