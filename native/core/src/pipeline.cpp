@@ -79,10 +79,13 @@ void sample_and_fair(QuadrangulationResult& r, const QuadrangulateOptions& optio
   r.untangling = timed(r.timings, "untangle", [&] {
     return untangle_quad_mesh(*r.polypipe.surface, r.quads.mesh, fixed, options.untangle);
   });
-  // Timed with untangling: it finishes that stage's work on what the
-  // untangler's scaled Jacobian cannot see.
+}
+
+// Timed with untangling: it finishes that stage's work on what the
+// untangler's scaled Jacobian cannot see.
+void turn_back(QuadrangulationResult& r, const TurnBackOptions& options) {
   r.turning_back = timed(r.timings, "untangle", [&] {
-    return turn_back_quads(*r.polypipe.surface, r.quads.mesh, fixed, options.turn_back);
+    return turn_back_quads(*r.polypipe.surface, r.quads.mesh, corner_flags(r), options);
   });
 }
 
@@ -160,6 +163,7 @@ QuadrangulationResult quadrangulate(const ModelInput& model, const Quadrangulate
     r.tips = timed(r.timings, "tips", [&] {
       return reach_tips(model.mesh, *r.polypipe.surface, r.quads.mesh, corner_flags(r), options.tips);
     });
+    turn_back(r, options.turn_back);
     measure_and_finish(model, r, options, rest);
   });
   return r;
