@@ -20,6 +20,8 @@ namespace {
 constexpr double kMinGain = 1e-4;
 // Accepted moves per step length before the step is halved anyway.
 constexpr int kMovesPerLevel = 8;
+// Turned-over quads beside one whose edge is mirrored (TurnBack::strip), each way at most.
+constexpr int kStripQuads = 3;
 
 // How the quads round the moved vertices face: how many are turned over and
 // by how much in all their facing cosines fall below 0.
@@ -72,22 +74,76 @@ class TurnBack {
  private:
   // A quad lying flat but turned over on the surface, between two folds of
   // the grid, cannot turn back by small steps: on its way it would pass
-  // through a sliver. So first two of its corners jump to their mirror
-  // images: an edge's ends across the line of the opposite edge, or a
-  // diagonal's across the other diagonal (in the tangent plane), the mirror
-  // turning the quad the right way round. The first kept (as improve()
-  // judges) wins. Accepted moves (0 or 1).
+  // through a sliver. So first some of its corners jump to their mirror
+  // images: an edge's ends across the line of the opposite edge (with the
+  // turned-over quads beside it in that strip, a pleat being a few quads
+  // wide), or a diagonal's across the other diagonal (in the tangent plane),
+  // the mirror turning the quads the right way round. The first kept
+  // (jump()) wins. Accepted moves (0 or 1).
   long flip(int q) {
     const auto corner = [&](int k) { return mesh_.Q(q, (k + 4) % 4); };
     for (int k = 0; k < 4; ++k) {
-      const std::array<std::array<int, 4>, 2> pairs = {{{corner(k), corner(k + 1), corner(k + 3), corner(k + 2)},
-                                                        {corner(k), corner(k + 2), corner(k + 1), corner(k + 3)}}};
-      for (const auto& pr : pairs) {
-        if (fixed_[pr[0]] || fixed_[pr[1]]) continue;
-        if (jump({pr[0], pr[1]}, pr[2], pr[3])) return 1;
+      std::vector<Mirror> mirrors = {{{corner(k), corner(k + 1)}, corner(k + 3), corner(k + 2)},
+                                     {{corner(k), corner(k + 2)}, corner(k + 1), corner(k + 3)}};
+      Mirror wide = strip(q, k);
+      if (wide.moving.size() > 2) mirrors.push_back(std::move(wide));
+      for (const Mirror& m : mirrors) {
+        if (std::any_of(m.moving.begin(), m.moving.end(), [&](int v) { return fixed_[v] != 0; })) continue;
+        if (jump(m.moving, m.a, m.b)) return 1;
       }
     }
     return 0;
+  }
+
+  // Vertices to mirror across the line through corners a and b.
+  struct Mirror {
+    std::vector<int> moving;
+    int a, b;
+  };
+
+  // Quad q's edge k (corners k, k + 1) across the line of its opposite edge,
+  // with the same edges of the turned-over quads beside it in the strip
+  // through its edges k + 1 and k + 3 (kStripQuads at most each way), the
+  // line then through the ends of their opposite edges.
+  Mirror strip(int q, int k) {
+    const auto corner = [&](int quad, int i) { return mesh_.Q(quad, (i % 4 + 4) % 4); };
+    std::vector<int> moving = {corner(q, k), corner(q, k + 1)}, still = {corner(q, k + 3), corner(q, k + 2)};
+    // Walks from quad q across side (m, s), m moving and s still: appends
+    // the next quads' moving and still corners.
+    const auto extend = [&](int m, int s, std::vector<int>& more_moving, std::vector<int>& more_still) {
+      int from = q;
+      for (int n = 0; n < kStripQuads; ++n) {
+        const int next = across(from, m, s);
+        if (next < 0 || !detail::turned_over(mesh_, next, normal_)) return;
+        const int next_m = other_neighbour(next, m, s), next_s = other_neighbour(next, s, m);
+        more_moving.push_back(next_m);
+        more_still.push_back(next_s);
+        from = next, m = next_m, s = next_s;
+      }
+    };
+    std::vector<int> forward_m, forward_s, backward_m, backward_s;
+    extend(corner(q, k + 1), corner(q, k + 2), forward_m, forward_s);
+    extend(corner(q, k), corner(q, k + 3), backward_m, backward_s);
+    moving.insert(moving.end(), forward_m.begin(), forward_m.end());
+    moving.insert(moving.end(), backward_m.begin(), backward_m.end());
+    const int a = backward_s.empty() ? still[0] : backward_s.back();
+    const int b = forward_s.empty() ? still[1] : forward_s.back();
+    return {moving, a, b};
+  }
+
+  // The quad other than q with edge (a, b), or -1.
+  int across(int q, int a, int b) const {
+    for (int other : quads_[a])
+      if (other != q && std::find(quads_[b].begin(), quads_[b].end(), other) != quads_[b].end()) return other;
+    return -1;
+  }
+
+  // The neighbour of corner v in quad q other than w (w a neighbour of v).
+  int other_neighbour(int q, int v, int w) const {
+    int k = 0;
+    while (mesh_.Q(q, k) != v) ++k;
+    const int before = mesh_.Q(q, (k + 3) % 4), after = mesh_.Q(q, (k + 1) % 4);
+    return before == w ? after : before;
   }
 
   // Moves `vertices` to their mirror images across the line through
