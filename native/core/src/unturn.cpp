@@ -22,6 +22,8 @@ constexpr double kMinGain = 1e-4;
 constexpr int kMovesPerLevel = 8;
 // Turned-over quads beside one whose edge is mirrored (TurnBack::strip), each way at most.
 constexpr int kStripQuads = 3;
+// Rounds of reshaping the vertices round a mirror (TurnBack::jump).
+constexpr int kReshapeRounds = 2;
 
 // How the quads round the moved vertices face: how many are turned over and
 // by how much in all their facing cosines fall below 0.
@@ -173,7 +175,7 @@ class TurnBack {
       const Eigen::Vector3d across = r - r.dot(u) * u - r.dot(n) * n;
       put(v, surface_.closest_point(pa + r - 2 * across, face_[v]));
     }
-    for (int round = 0; round < 2; ++round)
+    for (int round = 0; round < kReshapeRounds; ++round)
       for (int v : moved) reshape({v});
     const bool kept = facing(region).turned_over < turned && shapes_kept(region, shape) && near_anchors(moved) &&
                       deviation(region, moved) <= allowed;
