@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <numeric>
 #include <string>
 #include <utility>
 
@@ -32,11 +33,17 @@ struct Facing {
   double shortfall = 0.0;
 };
 
+std::vector<int> all_quads(const QuadMesh& mesh) {
+  std::vector<int> quads(mesh.Q.rows());
+  std::iota(quads.begin(), quads.end(), 0);
+  return quads;
+}
+
 class TurnBack {
  public:
   TurnBack(const SurfaceQuery& surface, QuadMesh& mesh, const std::vector<char>& fixed, const TurnBackOptions& o)
       : surface_(surface), mesh_(mesh), fixed_(fixed), options_(o), quads_(detail::quads_of_vertices(mesh)),
-        anchors_(mesh.V) {
+        anchors_(mesh.V), floor_(std::max(o.target, detail::worst_jacobian(mesh, all_quads(mesh)))) {
     for (Eigen::Index v = 0; v < mesh.V.rows(); ++v) {
       const SurfacePoint p = surface.closest_point(mesh.V.row(v).transpose());
       face_.push_back(p.face);
@@ -85,8 +92,8 @@ class TurnBack {
   long flip(int q) {
     const auto corner = [&](int k) { return mesh_.Q(q, (k + 4) % 4); };
     for (int k = 0; k < 4; ++k) {
-      std::vector<Mirror> mirrors = {{{corner(k), corner(k + 1)}, corner(k + 3), corner(k + 2)},
-                                     {{corner(k), corner(k + 2)}, corner(k + 1), corner(k + 3)}};
+      std::vector<Mirror> mirrors = {{{corner(k), corner(k + 1)}, corner(k + 3), corner(k + 2)}};
+      if (k < 2) mirrors.push_back({{corner(k), corner(k + 2)}, corner(k + 1), corner(k + 3)});  // k + 2's is the same
       Mirror wide = strip(q, k);
       if (wide.moving.size() > 2) mirrors.push_back(std::move(wide));
       for (const Mirror& m : mirrors) {
@@ -175,8 +182,10 @@ class TurnBack {
       const Eigen::Vector3d across = r - r.dot(u) * u - r.dot(n) * n;
       put(v, surface_.closest_point(pa + r - 2 * across, face_[v]));
     }
+    // Only the vertices of quads that fall short of the shape rule move.
     for (int round = 0; round < kReshapeRounds; ++round)
-      for (int v : moved) reshape({v});
+      for (int v : moved)
+        if (falls_short(v, region, shape)) reshape({v});
     const bool kept = facing(region).turned_over < turned && shapes_kept(region, shape) && near_anchors(moved) &&
                       deviation(region, moved) <= allowed;
     if (!kept)
@@ -194,10 +203,20 @@ class TurnBack {
     return f;
   }
 
+  // Whether a quad of v is below min(its value in `shape`, target), `shape`
+  // being that of `region` (which holds v's quads).
+  bool falls_short(int v, const std::vector<int>& region, const std::vector<double>& shape) const {
+    for (int q : quads_[v]) {
+      const size_t i = std::lower_bound(region.begin(), region.end(), q) - region.begin();
+      if (quad_min_scaled_jacobian(mesh_, q) < std::min(shape[i], floor_)) return true;
+    }
+    return false;
+  }
+
   // Whether every quad keeps its scaled Jacobian at least min(before, target).
   bool shapes_kept(const std::vector<int>& quads, const std::vector<double>& before) const {
     for (size_t i = 0; i < quads.size(); ++i)
-      if (quad_min_scaled_jacobian(mesh_, quads[i]) < std::min(before[i], options_.target)) return false;
+      if (quad_min_scaled_jacobian(mesh_, quads[i]) < std::min(before[i], floor_)) return false;
     return true;
   }
 
@@ -346,6 +365,9 @@ class TurnBack {
   const TurnBackOptions& options_;
   const std::vector<std::vector<int>> quads_;
   const RowMatrix3d anchors_;             // #V  positions before this step
+  // options_.target, or the mesh's worst scaled Jacobian if higher: the
+  // mesh's minimum never falls
+  const double floor_;
   std::vector<int> face_;                 // #V  triangle closest to each vertex
   std::vector<Eigen::Vector3d> normal_;   // #V  its unit normal
 };

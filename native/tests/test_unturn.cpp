@@ -1,0 +1,90 @@
+#include <gtest/gtest.h>
+
+#include <string>
+#include <vector>
+
+#include "polypipe/errors.h"
+#include "polypipe/metrics.h"
+#include "polypipe/pipeline.h"
+#include "polypipe/unturn.h"
+#include "planar_grid.h"
+#include "test_data.h"
+
+namespace polypipe {
+namespace {
+
+TEST(TurnBack, LeavesAGridFacingUpAlone) {
+  testing::PlanarGrid g = testing::planar_grid(4);
+  g.quads.V.row(g.id(2, 2)) << 2.3, 1.8, 0;
+  const QuadMesh start = g.quads;
+  const SurfaceQuery plane(g.plane);
+  const TurnBackResult r = turn_back_quads(plane, g.quads, g.fixed);
+  EXPECT_EQ(r.turned_over_before, 0);
+  EXPECT_EQ(r.moves, 0);
+  EXPECT_EQ(g.quads.V, start.V);
+}
+
+TEST(TurnBack, RejectsBadArguments) {
+  testing::PlanarGrid g = testing::planar_grid(3);
+  const SurfaceQuery plane(g.plane);
+  EXPECT_THROW(turn_back_quads(plane, g.quads, std::vector<char>(3, 0)), Error);
+  TurnBackOptions o;
+  o.directions = 2;
+  EXPECT_THROW(turn_back_quads(plane, g.quads, g.fixed, o), Error);
+  o = {};
+  o.passes = -1;
+  EXPECT_THROW(turn_back_quads(plane, g.quads, g.fixed, o), Error);
+}
+
+// A CGAL model quadrangulated at `quads` through reaching tips but without
+// turning quads back, then turned back as the pipeline does last: at most
+// `left` quads stay turned over (docs/quadrangulation.md, *Turning quads
+// back*), none gets inverted, the smallest scaled Jacobian does not fall, the
+// poly-pipe corners stay, and Hausdorff / RMS move by less than 0.02 / 0.002
+// points of the bounding-box diagonal.
+void expect_turned_back(const std::string& name, int quads, int at_least_before, int left) {
+  const ModelInput model = testing::fixture_model(name, name + ".json");
+  QuadrangulateOptions options;
+  options.resample.target_quads = quads;
+  // As scripts/results_table.py: with 100,000 camel's Hausdorff went 0.886 -> 0.908 % (the
+  // samples' noise; results.md's 200,000: 0.92 -> 0.92 %).
+  options.distance.samples = 200000;
+  options.turn_back.passes = 0;
+  QuadrangulationResult r = quadrangulate(model, options);
+  const QualityReport before = r.metrics;
+  ASSERT_GE(before.facing.turned_over_quads, at_least_before);  // else this test no longer tests anything
+  const QuadMesh start = r.quads.mesh;
+  std::vector<char> fixed(start.V.rows(), 0);
+  std::fill_n(fixed.begin(), r.partition.corner_vertex.size(), 1);
+
+  const TurnBackResult t = turn_back_quads(*r.polypipe.surface, r.quads.mesh, fixed);
+  const QualityReport after = measure(model.mesh, r, options.distance);
+  EXPECT_EQ(t.turned_over_before, before.facing.turned_over_quads);
+  EXPECT_EQ(t.turned_over_after, after.facing.turned_over_quads);
+  EXPECT_LE(after.facing.turned_over_quads, left);
+  EXPECT_EQ(after.quads.inverted_quads, 0);
+  EXPECT_GE(after.quads.min_scaled_jacobian, before.quads.min_scaled_jacobian);
+  EXPECT_LE(after.distance.hausdorff_relative, before.distance.hausdorff_relative + 0.0002);
+  EXPECT_LE(after.distance.rms_relative, before.distance.rms_relative + 0.00002);
+  EXPECT_EQ(r.quads.mesh.Q, start.Q);
+  for (Eigen::Index c = 0; c < r.partition.corner_vertex.size(); ++c)
+    EXPECT_EQ(r.quads.mesh.V.row(c), start.V.row(c)) << "corner " << c;
+  const double diagonal = bounding_box_diagonal(model.mesh.V);
+  for (Eigen::Index v = 0; v < start.V.rows(); ++v)
+    if (start.V.row(v) != r.quads.mesh.V.row(v))
+      EXPECT_LT(r.polypipe.surface->closest_point(r.quads.mesh.V.row(v).transpose()).distance, 1e-9 * diagonal) << v;
+}
+
+// Man's turned-over quads straddle fingers, armpits, ears and toes: the
+// facing search turns all but one back (21 before).
+TEST(TurnBack, ManAt8000QuadsTurnsAllButOneBack) { expect_turned_back("man", 8000, 15, 1); }
+
+// Camel's are mostly pleats on the flat tops of its upper legs, where only
+// mirroring a strip of the pleat helps (16 before, 10 after).
+TEST(TurnBack, CamelAt8000QuadsTurnsPleatsBack) { expect_turned_back("camel", 8000, 12, 10); }
+
+// refined_elephant's one turned-over quad turns back.
+TEST(TurnBack, RefinedElephantAt8000QuadsTurnsItsQuadBack) { expect_turned_back("refined_elephant", 8000, 1, 0); }
+
+}  // namespace
+}  // namespace polypipe
