@@ -224,6 +224,7 @@ Faired without_untangling(const std::string& name, int quads, int samples) {
   f.options.distance.samples = samples;
   f.options.untangle.iterations = 0;
   f.options.tips.enabled = false;  // the state untangling starts from
+  f.options.turn_back.passes = 0;
   f.result = quadrangulate(f.model, f.options);
   f.fixed.assign(f.result.quads.mesh.V.rows(), 0);
   std::fill_n(f.fixed.begin(), f.result.partition.corner_vertex.size(), 1);

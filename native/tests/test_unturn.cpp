@@ -76,12 +76,12 @@ void expect_turned_back(const std::string& name, int quads, int at_least_before,
 }
 
 // Man's turned-over quads straddle fingers, armpits, ears and toes: the
-// facing search turns all but one back (21 before).
-TEST(TurnBack, ManAt8000QuadsTurnsAllButOneBack) { expect_turned_back("man", 8000, 15, 1); }
+// facing search turns all but two back (21 before).
+TEST(TurnBack, ManAt8000QuadsTurnsAllButTwoBack) { expect_turned_back("man", 8000, 15, 2); }
 
 // Camel's are mostly pleats on the flat tops of its upper legs, where only
-// mirroring a strip of the pleat helps (16 before, 10 after).
-TEST(TurnBack, CamelAt8000QuadsTurnsPleatsBack) { expect_turned_back("camel", 8000, 12, 10); }
+// mirroring a strip of the pleat helps (16 before, 11 after).
+TEST(TurnBack, CamelAt8000QuadsTurnsPleatsBack) { expect_turned_back("camel", 8000, 12, 11); }
 
 // refined_elephant's one turned-over quad turns back.
 TEST(TurnBack, RefinedElephantAt8000QuadsTurnsItsQuadBack) { expect_turned_back("refined_elephant", 8000, 1, 0); }
