@@ -81,8 +81,11 @@ void sample_and_fair(QuadrangulationResult& r, const QuadrangulateOptions& optio
   });
 }
 
-// Timed with untangling: it finishes that stage's work on what the
-// untangler's scaled Jacobian cannot see.
+// Turns back what untangling and tips left turned over (unturn.h), last:
+// before the tips, they found fewer to reach (armadillo at 8000 quads:
+// Hausdorff 0.76 -> 0.86 %). Timed with untangling, whose work it finishes
+// on what the untangler's scaled Jacobian cannot see. Not in a group: with
+// the blends in the shape rule it turned back next to nothing there.
 void turn_back(QuadrangulationResult& r, const TurnBackOptions& options) {
   r.turning_back = timed(r.timings, "untangle", [&] {
     return turn_back_quads(*r.polypipe.surface, r.quads.mesh, corner_flags(r), options);

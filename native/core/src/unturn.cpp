@@ -57,8 +57,9 @@ class TurnBack {
     return turned;
   }
 
-  // One pass over the quads turned over now: their free corners alone, then
-  // together, then each edge's free ends. Accepted moves.
+  // One pass over the quads turned over now: mirrors (flip()), then, while
+  // the quad is still turned over, its free corners alone, together, and
+  // each edge's free ends (improve()). Accepted moves.
   long pass() {
     long moves = 0;
     for (Eigen::Index q = 0; q < mesh_.Q.rows(); ++q) {
@@ -157,10 +158,11 @@ class TurnBack {
 
   // Moves `vertices` to their mirror images across the line through
   // corners a and b in the tangent plane there, onto the surface, then
-  // reshapes the vertices of their quads (reshape(), each once); kept only
-  // if fewer of the quads round those are turned over, none is below
-  // min(its scaled Jacobian before, target), and the moved vertices keep the
-  // drift and surface guards; else all is put back.
+  // reshapes the free corners of their quads whose quads fall short of the
+  // shape rule (reshape(), kReshapeRounds times); kept only if fewer of the
+  // quads round those are turned over, none is below min(its scaled
+  // Jacobian before, floor_), and the moved vertices keep the drift and
+  // surface guards; else all is put back.
   bool jump(const std::vector<int>& vertices, int a, int b) {
     const Eigen::Vector3d n = (normal_[a] + normal_[b]).normalized();
     const Eigen::Vector3d pa = mesh_.V.row(a).transpose(), along = mesh_.V.row(b).transpose() - pa;
@@ -203,7 +205,7 @@ class TurnBack {
     return f;
   }
 
-  // Whether a quad of v is below min(its value in `shape`, target), `shape`
+  // Whether a quad of v is below min(its value in `shape`, floor_), `shape`
   // being that of `region` (which holds v's quads).
   bool falls_short(int v, const std::vector<int>& region, const std::vector<double>& shape) const {
     for (int q : quads_[v]) {
@@ -213,13 +215,15 @@ class TurnBack {
     return false;
   }
 
-  // Whether every quad keeps its scaled Jacobian at least min(before, target).
+  // Whether every quad keeps its scaled Jacobian at least min(before, floor_).
   bool shapes_kept(const std::vector<int>& quads, const std::vector<double>& before) const {
     for (size_t i = 0; i < quads.size(); ++i)
       if (quad_min_scaled_jacobian(mesh_, quads[i]) < std::min(before[i], floor_)) return false;
     return true;
   }
 
+  // Whether each vertex's quads pass within sample_drift of its edge from
+  // where it was before this step.
   bool near_anchors(const std::vector<int>& vertices) const {
     for (int v : vertices)
       if (detail::distance_to_quads(mesh_, quads_[v], anchors_.row(v)) >

@@ -28,7 +28,7 @@ struct QuadrangulateOptions {
   ResampleOptions resample;
   FairingOptions fairing;
   UntangleOptions untangle;
-  TurnBackOptions turn_back;  // after each model's own untangling
+  TurnBackOptions turn_back;  // last, after the tips (single models only: unturn.h)
   TipOptions tips;  // after untangling (in a group, after the group's)
   bool compute_metrics = true;
   SurfaceDistanceOptions distance;
@@ -53,9 +53,9 @@ struct QuadrangulationResult {
   ResampledMesh quads;             // sampled, then faired on the surface
   FairingResult fairing;
   UntangleResult untangling;        // the model's own quads
-  TurnBackResult turning_back;      // the quads turned over after the own untangling (unturn.h)
   UntangleResult group_untangling;  // in a group, again with the half-way blends (untangle.h)
-  TipResult tips;                   // the tips reached last (tips.h)
+  TipResult tips;                   // the tips reached (tips.h)
+  TurnBackResult turning_back;      // then the quads turned over turned back (unturn.h; not in a group)
   QualityReport metrics;           // filled when compute_metrics
   std::map<std::string, double> timings;  // seconds per stage
 };

@@ -1,15 +1,19 @@
-// Turning back the quads that untangling leaves turned over on the surface
-// (metrics.h, surface_facing): well shaped about their own normal, so the
-// untangler's max-min of the scaled Jacobian does not see them, but facing
-// against the surface they stand for. The vertices of each such quad (alone,
-// the quad's free corners together, each edge's two ends) make a compass
-// search along the surface whose objective is how far the quads round them
-// face the wrong way (the summed shortfall of their facing cosines below 0),
-// under the acceptance rule of reaching tips (tips.h): no quad's scaled
-// Jacobian may fall below min(its value before, target), no more of them may
-// be turned over, and they keep near where the vertices were and near the
-// surface. Only vertices of turned-over quads move; connectivity is unchanged
-// (a compatible group stays compatible); deterministic.
+// Turning back the quads that untangling and reaching tips leave turned over
+// on the surface (metrics.h, surface_facing): well shaped about their own
+// normal, so the untangler's max-min of the scaled Jacobian does not see
+// them, but facing against the surface they stand for. A flat quad between
+// two folds of the grid (a pleat) turns back only by a jump: first two of its
+// corners (or an edge of a strip of turned-over quads side by side) are
+// mirrored across the line of the opposite corners in the tangent plane, the
+// vertices round them reshaped; then its vertices (alone, the quad's free
+// corners together, each edge's two ends) make a compass search along the
+// surface lowering how far the quads round them face the wrong way (the
+// summed shortfall of their facing cosines below 0). Both under the
+// acceptance rule of reaching tips (tips.h): no quad's scaled Jacobian may
+// fall below min(its value before, target, the mesh's worst), no more of
+// them may be turned over, and they keep near where the vertices were and
+// near the surface. Only vertices round turned-over quads move;
+// connectivity is unchanged; deterministic.
 #pragma once
 
 #include <vector>
@@ -22,7 +26,8 @@ namespace polypipe {
 struct TurnBackOptions {
   int passes = 4;  // passes over the turned-over quads, while one moves something (0: off)
   // A quad's smallest scaled Jacobian may not fall below min(its value
-  // before the move, this) (TipOptions::target).
+  // before the move, this) (TipOptions::target), nor below the mesh's worst
+  // at the start.
   double target = 0.1;
   // How far, in its mean edge lengths, a vertex's quads may pass from where
   // the vertex was before this step (FairingOptions::sample_drift).
