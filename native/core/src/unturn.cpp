@@ -5,6 +5,7 @@
 #include <cmath>
 #include <numeric>
 #include <string>
+#include <unordered_map>
 #include <utility>
 
 #include <Eigen/Geometry>
@@ -60,28 +61,76 @@ class TurnBack {
   // One pass over the quads turned over now: mirrors (flip()), then, while
   // the quad is still turned over, its free corners alone, together, and
   // each edge's free ends (improve()). Accepted moves.
+  // A quad whose attempt kept nothing is not tried again until a vertex it
+  // reads has moved: it would find nothing again.
   long pass() {
     long moves = 0;
     for (Eigen::Index q = 0; q < mesh_.Q.rows(); ++q) {
       const int i = static_cast<int>(q);
-      if (!detail::turned_over(mesh_, i, normal_)) continue;
-      std::vector<int> free;
-      for (int k = 0; k < 4; ++k)
-        if (!fixed_[mesh_.Q(q, k)]) free.push_back(mesh_.Q(q, k));
-      moves += flip(i);
-      if (!detail::turned_over(mesh_, i, normal_)) continue;
-      for (int v : free) moves += improve({v});
-      if (!detail::turned_over(mesh_, i, normal_)) continue;
-      if (free.size() > 1) moves += improve(free);
-      for (int k = 0; k < 4; ++k) {
-        const int a = mesh_.Q(q, k), b = mesh_.Q(q, (k + 1) % 4);
-        if (!fixed_[a] && !fixed_[b] && detail::turned_over(mesh_, i, normal_)) moves += improve({a, b});
-      }
+      if (!detail::turned_over(mesh_, i, normal_) || unchanged_since_settled(i)) continue;
+      const long m = attempt(i);
+      moves += m;
+      if (m == 0)
+        settle(i);
+      else
+        settled_.erase(i);
     }
     return moves;
   }
 
  private:
+  // Where the vertices an attempt at quad q reads stood when it last kept
+  // nothing.
+  struct Settled {
+    std::vector<int> vertices;
+    RowMatrix3d at;
+  };
+
+  // The vertices an attempt at quad q reads: those within the strip's reach
+  // (kStripQuads) and the two rings round a mirror's moved vertices, and one
+  // ring more.
+  std::vector<int> read_by(int q) const {
+    std::vector<int> vertices = detail::corners_of(mesh_, {q});
+    for (int ring = 0; ring < kStripQuads + 3; ++ring)
+      vertices = detail::corners_of(mesh_, detail::quads_of(quads_, vertices));
+    return vertices;
+  }
+
+  void settle(int q) {
+    Settled& s = settled_[q];
+    s.vertices = read_by(q);
+    s.at.resize(static_cast<Eigen::Index>(s.vertices.size()), 3);
+    for (size_t k = 0; k < s.vertices.size(); ++k) s.at.row(static_cast<Eigen::Index>(k)) = mesh_.V.row(s.vertices[k]);
+  }
+
+  bool unchanged_since_settled(int q) const {
+    const auto found = settled_.find(q);
+    if (found == settled_.end()) return false;
+    const Settled& s = found->second;
+    for (size_t k = 0; k < s.vertices.size(); ++k)
+      if (s.at.row(static_cast<Eigen::Index>(k)) != mesh_.V.row(s.vertices[k])) return false;
+    return true;
+  }
+
+  // Quad q's mirrors (flip()), then, while it is still turned over, its free
+  // corners alone, together, and each edge's free ends (improve()). Accepted
+  // moves.
+  long attempt(int q) {
+    std::vector<int> free;
+    for (int k = 0; k < 4; ++k)
+      if (!fixed_[mesh_.Q(q, k)]) free.push_back(mesh_.Q(q, k));
+    long moves = flip(q);
+    if (!detail::turned_over(mesh_, q, normal_)) return moves;
+    for (int v : free) moves += improve({v});
+    if (!detail::turned_over(mesh_, q, normal_)) return moves;
+    if (free.size() > 1) moves += improve(free);
+    for (int k = 0; k < 4; ++k) {
+      const int a = mesh_.Q(q, k), b = mesh_.Q(q, (k + 1) % 4);
+      if (!fixed_[a] && !fixed_[b] && detail::turned_over(mesh_, q, normal_)) moves += improve({a, b});
+    }
+    return moves;
+  }
+
   // A quad lying flat but turned over on the surface, between two folds of
   // the grid, cannot turn back by small steps: on its way it would pass
   // through a sliver. So first some of its corners jump to their mirror
@@ -374,6 +423,7 @@ class TurnBack {
   const double floor_;
   std::vector<int> face_;                 // #V  triangle closest to each vertex
   std::vector<Eigen::Vector3d> normal_;   // #V  its unit normal
+  std::unordered_map<int, Settled> settled_;  // by quad: attempts that kept nothing
 };
 
 }  // namespace
