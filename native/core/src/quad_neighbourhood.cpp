@@ -119,6 +119,23 @@ double mean_edge_length(const QuadMesh& mesh, int v, const std::vector<int>& qua
   return count ? sum / count : 0.0;
 }
 
+double mean_edge_length_of(const QuadMesh& mesh, const std::vector<int>& vertices,
+                           const std::vector<std::vector<int>>& quads_of_vertex) {
+  double edge = 0;
+  for (int v : vertices) edge += mean_edge_length(mesh, v, quads_of_vertex[v]) / vertices.size();
+  return edge;
+}
+
+std::vector<Eigen::Vector3d> compass_steps(const Eigen::Vector3d& n, double step, int directions) {
+  const Eigen::Vector3d e1 = n.unitOrthogonal(), e2 = n.cross(e1);
+  std::vector<Eigen::Vector3d> steps;
+  for (int k = 0; k < directions; ++k) {
+    const double a = 2 * EIGEN_PI * k / directions;
+    steps.push_back(step * (std::cos(a) * e1 + std::sin(a) * e2));
+  }
+  return steps;
+}
+
 std::vector<RowMatrix3d> blend_partners(const std::vector<QuadMesh*>& meshes, int reference, size_t i) {
   // Alignments again for each model: the moves before change them a little.
   std::vector<Eigen::Matrix4d> onto_reference(meshes.size());

@@ -55,6 +55,15 @@ Eigen::Vector3d neighbour_mean(const QuadMesh& mesh, const std::vector<int>& qua
 // Mean length of the edges of `quads` that leave v.
 double mean_edge_length(const QuadMesh& mesh, int v, const std::vector<int>& quads);
 
+// mean_edge_length averaged over `vertices` (`quads_of_vertex` from
+// quads_of_vertices): the scale of a move of those vertices together.
+double mean_edge_length_of(const QuadMesh& mesh, const std::vector<int>& vertices,
+                           const std::vector<std::vector<int>>& quads_of_vertex);
+
+// `directions` steps of length `step` evenly round the plane normal to the
+// unit vector n: the trial moves of a compass search in a tangent plane.
+std::vector<Eigen::Vector3d> compass_steps(const Eigen::Vector3d& n, double step, int directions);
+
 // The other meshes of a compatible group in the frame of meshes[i], each
 // brought onto meshes[reference] by its least-squares similarity (Umeyama
 // 1991), as the add-on's morph object does: the half-way blend with mesh j

@@ -382,8 +382,7 @@ class Untangler {
     const Score before = score(quads);
     const std::vector<std::pair<int, int>> quad_edges = edges_of(quads);
     const double gap = settled_deviation(quads, quad_edges);
-    double edge = 0;
-    for (int v : inside) edge += detail::mean_edge_length(mesh_, v, quads_[v]) / inside.size();
+    const double edge = detail::mean_edge_length_of(mesh_, inside, quads_);
     std::vector<SurfacePoint> saved(n);
     for (size_t i = 0; i < n; ++i) {
       saved[i].position = mesh_.V.row(vertices[i]).transpose();
@@ -611,8 +610,7 @@ class Untangler {
     const std::vector<int> quads = detail::quads_of(quads_, vertices);
     Score current = score(quads);
     if (current.worst >= options_.target) return 0;
-    double edge = 0;
-    for (int v : vertices) edge += detail::mean_edge_length(mesh_, v, quads_[v]) / vertices.size();
+    const double edge = detail::mean_edge_length_of(mesh_, vertices, quads_);
     std::vector<SurfacePoint> x(vertices.size()), trial(vertices.size()), best_positions;
     const auto place = [&](const std::vector<SurfacePoint>& p) {
       for (size_t i = 0; i < vertices.size(); ++i) put(vertices[i], p[i]);
@@ -644,12 +642,9 @@ class Untangler {
         }
         if (n.norm() == 0) return moves;
         n.normalize();
-        const Eigen::Vector3d e1 = n.unitOrthogonal(), e2 = n.cross(e1);
         best = current;
         best_positions = x;
-        for (int k = 0; k < options_.directions; ++k) {
-          const double a = 2 * EIGEN_PI * k / options_.directions;
-          const Eigen::Vector3d d = step * (std::cos(a) * e1 + std::sin(a) * e2);
+        for (const Eigen::Vector3d& d : detail::compass_steps(n, step, options_.directions)) {
           for (size_t i = 0; i < x.size(); ++i) trial[i] = closest_near(x[i].position + d, {vertices[i]});
           try_positions();
         }

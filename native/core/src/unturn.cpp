@@ -349,8 +349,7 @@ class TurnBack {
   // How far the quads may pass from the surface: as far as now, or
   // surface_gap of the vertices' mean edge length.
   double allowed_deviation(const std::vector<int>& quads, const std::vector<int>& vertices) const {
-    double edge = 0;
-    for (int v : vertices) edge += detail::mean_edge_length(mesh_, v, quads_[v]) / vertices.size();
+    const double edge = detail::mean_edge_length_of(mesh_, vertices, quads_);
     return std::max(deviation(quads, vertices), options_.surface_gap * edge);
   }
 
@@ -361,8 +360,7 @@ class TurnBack {
   // is halved. Accepted moves.
   template <class Value, class Admissible>
   long search(const std::vector<int>& vertices, const Value& value, const Admissible& admissible) {
-    double edge = 0;
-    for (int v : vertices) edge += detail::mean_edge_length(mesh_, v, quads_[v]) / vertices.size();
+    const double edge = detail::mean_edge_length_of(mesh_, vertices, quads_);
     std::vector<SurfacePoint> x(vertices.size()), trial(vertices.size()), best_positions;
     const auto place = [&](const std::vector<SurfacePoint>& p) {
       for (size_t i = 0; i < vertices.size(); ++i) put(vertices[i], p[i]);
@@ -388,12 +386,9 @@ class TurnBack {
         }
         if (n.norm() == 0) return moves;
         n.normalize();
-        const Eigen::Vector3d e1 = n.unitOrthogonal(), e2 = n.cross(e1);
         best = current;
         best_positions = x;
-        for (int k = 0; k < options_.directions; ++k) {
-          const double a = 2 * EIGEN_PI * k / options_.directions;
-          const Eigen::Vector3d d = step * (std::cos(a) * e1 + std::sin(a) * e2);
+        for (const Eigen::Vector3d& d : detail::compass_steps(n, step, options_.directions)) {
           for (size_t i = 0; i < x.size(); ++i) trial[i] = surface_.closest_point(x[i].position + d, x[i].face);
           try_positions();
         }
