@@ -346,8 +346,9 @@ def check_options(options=None, model="", **overrides):
       also those inverted in a half-way morph), 0..100000 (0: off; see docs/quadrangulation.md);
     * ``reach_tips`` -- bool, default True: move quad vertices onto the tips of protrusions narrower
       than a quad that the samples miss (see docs/quadrangulation.md);
-    * ``adapt_counts`` -- bool, default True: sample a second time with more segments on the chords
-      whose quads missed the surface (kept if it does better; see docs/quadrangulation.md);
+    * ``adapt_counts`` -- bool, default True: in a group, sample a second time with more segments on the
+      chords whose quads missed the surface (kept if it does better; see docs/quadrangulation.md; a
+      single model is sampled once);
     * ``target_quads`` -- wanted output quad count, 1..MAX_QUADS, default 8000;
     * ``target_edge_length`` -- wanted edge length in mesh units, >= 0 (0: use ``target_quads``);
     * ``compute_metrics`` -- bool, default True;

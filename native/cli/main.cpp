@@ -42,8 +42,10 @@ options:
   --smoothing N             sweeps of cross-patch smoothing (default 20)
   --fairing N               sweeps of fairing the quads on the surface (default 10)
   --untangle N              sweeps of untangling inverted quads on the surface (default 20)
+  --turn-back N             passes of turning back quads turned over on the surface (default 4, 0: off)
   --no-tips                 keep the quads off the tips their samples miss (tips.h)
-  --no-adapt                sample once, from surface widths only (no second sampling where the quads miss, adapt.h)
+  --no-adapt                group: sample once, from surface widths only (no second sampling where the quads miss, adapt.h)
+  --adapt                   quad: sample a second time where the quads miss, as a group does (slower)
   --merge-tolerance F       joints closer than F x bounding-box diagonal merge (default 0.005)
   --reference NAME          group: model whose poly-pipe structure all use (default: the first)
   --polypipe-only           group: stop after the poly-pipes
@@ -84,10 +86,12 @@ Arguments parse(int argc, char** argv) {
     else if (arg == "--smoothing") a.options.parameterize.smoothing_iterations = polypipe::cli::number_of<int>(arg, value());
     else if (arg == "--fairing") a.options.fairing.iterations = polypipe::cli::number_of<int>(arg, value());
     else if (arg == "--untangle") a.options.untangle.iterations = polypipe::cli::number_of<int>(arg, value());
+    else if (arg == "--turn-back") a.options.turn_back.passes = polypipe::cli::number_of<int>(arg, value());
     else if (arg == "--merge-tolerance") a.options.polypipe.merge_tolerance = polypipe::cli::number_of<double>(arg, value());
     else if (arg == "--polypipe-only") a.polypipe_only = true;
     else if (arg == "--no-tips") a.options.tips.enabled = false;
     else if (arg == "--no-adapt") a.options.adapt.enabled = false;
+    else if (arg == "--adapt") a.options.adapt.single_models = true;
     else if (arg == "--no-metrics") a.options.compute_metrics = false;
     else throw std::invalid_argument("unknown option '" + arg + "'");
   }

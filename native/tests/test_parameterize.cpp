@@ -9,6 +9,7 @@
 
 #include <gtest/gtest.h>
 
+#include "../core/src/relax.h"
 #include "polypipe/errors.h"
 #include "polypipe/metrics.h"
 #include "polypipe/parameterize.h"
@@ -175,6 +176,18 @@ Parameterization per_patch_maps_stopping_after(const SurfacePartition& partition
   return parameterize(partition, options);
 }
 
+// The pipeline up to the per-patch maps: no relaxation, fairing, untangling,
+// tips or metrics.
+QuadrangulateOptions per_patch_maps_only() {
+  QuadrangulateOptions options;
+  options.parameterize.smoothing_iterations = 0;
+  options.fairing.iterations = 0;
+  options.untangle.iterations = 0;
+  options.tips.enabled = false;
+  options.compute_metrics = false;
+  return options;
+}
+
 bool same_charts(const Parameterization& a, const Parameterization& b) {
   if (a.charts.size() != b.charts.size()) return false;
   for (size_t q = 0; q < a.charts.size(); ++q)
@@ -186,17 +199,28 @@ bool same_charts(const Parameterization& a, const Parameterization& b) {
 // in a row of rising stretch, so stopping there keeps every chart bit for
 // bit; stopping at the first rise loses a later best on ten of them.
 TEST(Parameterize, StoppingAfterFourRisesKeepsManBestRounds) {
-  QuadrangulateOptions options;
-  options.parameterize.smoothing_iterations = 0;
+  QuadrangulateOptions options = per_patch_maps_only();
   options.parameterize.stretch_stop_after_rises = 0;
-  options.fairing.iterations = 0;
-  options.untangle.iterations = 0;
-  options.tips.enabled = false;
-  options.compute_metrics = false;
   const QuadrangulationResult all_rounds = quadrangulate(testing::fixture_model("man", "man.json"), options);
   ASSERT_GT(all_rounds.parameterization.charts.size(), 100u);
   EXPECT_TRUE(same_charts(per_patch_maps_stopping_after(all_rounds.partition, 4), all_rounds.parameterization));
   EXPECT_FALSE(same_charts(per_patch_maps_stopping_after(all_rounds.partition, 1), all_rounds.parameterization));
+}
+
+// The relaxation keeps each vertex's polar images and each triangle's chart
+// between visits (RelaxOptions::keep_known). On man (194 patches, corners of
+// valence 3 and 5, where both are used) its charts are bit for bit those of
+// recomputing them at every use.
+TEST(Parameterize, RelaxationKeepingImagesAndChartsMatchesRecomputingThem) {
+  const QuadrangulationResult maps =
+      quadrangulate(testing::fixture_model("man", "man.json"), per_patch_maps_only());
+  detail::RelaxOptions recompute;
+  recompute.keep_known = false;
+  const Parameterization kept = detail::relax_across_patches(maps.partition, maps.parameterization);
+  EXPECT_FALSE(same_charts(kept, maps.parameterization));  // the sweeps did move vertices
+  const Parameterization recomputed =
+      detail::relax_across_patches(maps.partition, maps.parameterization, recompute);
+  EXPECT_TRUE(same_charts(kept, recomputed));
 }
 
 TEST(Parameterize, ReportsProgressAndCanBeCancelled) {

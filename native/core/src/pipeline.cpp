@@ -90,6 +90,17 @@ Eigen::MatrixX2d misses_of(const ModelInput& model, QuadrangulationResult& r) {
   });
 }
 
+// Turns back what untangling and tips left turned over (unturn.h), last:
+// before the tips, they found fewer to reach (armadillo at 8000 quads:
+// Hausdorff 0.76 -> 0.86 %). Timed with untangling, whose work it finishes
+// on what the untangler's scaled Jacobian cannot see. Not in a group: with
+// the blends in the shape rule it turned back next to nothing there.
+void turn_back(QuadrangulationResult& r, const TurnBackOptions& options) {
+  r.turning_back = timed(r.timings, "untangle", [&] {
+    return turn_back_quads(*r.polypipe.surface, r.quads.mesh, corner_flags(r), options);
+  });
+}
+
 void measure_and_finish(const ModelInput& model, QuadrangulationResult& r, const QuadrangulateOptions& options,
                         const Progress& progress) {
   progress.report("metrics", kResampleEnd);
@@ -161,17 +172,19 @@ void place_group_quads(const std::vector<ModelInput>& models, std::vector<Quadra
   reach_group_tips(models, results, reference, options.tips);
 }
 
-// What one sampling made of a model: the fields sample_and_fair and the tips fill.
+// What one sampling made of a model: the fields sample_and_fair, the tips
+// and turning back fill.
 struct Sampling {
   Eigen::VectorXi edge_segments;
   ResampledMesh quads;
   FairingResult fairing;
   UntangleResult untangling, group_untangling;
   TipResult tips;
+  TurnBackResult turning_back;
 };
 
 Sampling sampling_of(const QuadrangulationResult& r) {
-  return {r.edge_segments, r.quads, r.fairing, r.untangling, r.group_untangling, r.tips};
+  return {r.edge_segments, r.quads, r.fairing, r.untangling, r.group_untangling, r.tips, r.turning_back};
 }
 
 void restore(QuadrangulationResult& r, Sampling s) {
@@ -181,6 +194,7 @@ void restore(QuadrangulationResult& r, Sampling s) {
   r.untangling = s.untangling;
   r.group_untangling = s.group_untangling;
   r.tips = s.tips;
+  r.turning_back = s.turning_back;
 }
 
 // How a sampling of the models does, the worst over them: first whether it
@@ -244,10 +258,11 @@ QuadrangulationResult quadrangulate(const ModelInput& model, const Quadrangulate
     r.tips = timed(r.timings, "tips", [&] {
       return reach_tips(model.mesh, *r.polypipe.surface, r.quads.mesh, corner_flags(r), options.tips);
     });
+    turn_back(r, options.turn_back);
   };
   for_model(model, [&] {
     place_quads(r.edge_segments);
-    if (options.adapt.enabled) resample_where_missed({&model}, {&r}, options.adapt, place_quads);
+    if (options.adapt.enabled && options.adapt.single_models) resample_where_missed({&model}, {&r}, options.adapt, place_quads);
     measure_and_finish(model, r, options, rest);
   });
   return r;

@@ -65,14 +65,18 @@ double worst_jacobian(const QuadMesh& mesh, const std::vector<int>& quads) {
   return worst;
 }
 
-bool turned_over(const QuadMesh& mesh, int q, const std::vector<Eigen::Vector3d>& normal) {
+double facing_cosine(const QuadMesh& mesh, int q, const std::vector<Eigen::Vector3d>& normal) {
   std::array<Eigen::Vector3d, 4> p;
   Eigen::Vector3d under = Eigen::Vector3d::Zero();
   for (int k = 0; k < 4; ++k) {
     p[k] = mesh.V.row(mesh.Q(q, k)).transpose();
     under += normal[mesh.Q(q, k)];
   }
-  return quad_facing_cosine(p, under) < 0;
+  return quad_facing_cosine(p, under);
+}
+
+bool turned_over(const QuadMesh& mesh, int q, const std::vector<Eigen::Vector3d>& normal) {
+  return facing_cosine(mesh, q, normal) < 0;
 }
 
 int count_turned_over(const QuadMesh& mesh, const std::vector<int>& quads, const std::vector<Eigen::Vector3d>& normal) {
@@ -113,6 +117,23 @@ double mean_edge_length(const QuadMesh& mesh, int v, const std::vector<int>& qua
         count += 2;
       }
   return count ? sum / count : 0.0;
+}
+
+double mean_edge_length_of(const QuadMesh& mesh, const std::vector<int>& vertices,
+                           const std::vector<std::vector<int>>& quads_of_vertex) {
+  double edge = 0;
+  for (int v : vertices) edge += mean_edge_length(mesh, v, quads_of_vertex[v]) / vertices.size();
+  return edge;
+}
+
+std::vector<Eigen::Vector3d> compass_steps(const Eigen::Vector3d& n, double step, int directions) {
+  const Eigen::Vector3d e1 = n.unitOrthogonal(), e2 = n.cross(e1);
+  std::vector<Eigen::Vector3d> steps;
+  for (int k = 0; k < directions; ++k) {
+    const double a = 2 * EIGEN_PI * k / directions;
+    steps.push_back(step * (std::cos(a) * e1 + std::sin(a) * e2));
+  }
+  return steps;
 }
 
 std::vector<RowMatrix3d> blend_partners(const std::vector<QuadMesh*>& meshes, int reference, size_t i) {

@@ -26,6 +26,11 @@ std::vector<int> quads_of(const std::vector<std::vector<int>>& quads_of_vertex, 
 // Smallest scaled Jacobian (metrics.h) over `quads`; 1 for none.
 double worst_jacobian(const QuadMesh& mesh, const std::vector<int>& quads);
 
+// Cosine between quad q's normal and the surface under it (metrics.h,
+// surface_facing), `normal` (#V) being the surface's unit normal under each
+// vertex.
+double facing_cosine(const QuadMesh& mesh, int q, const std::vector<Eigen::Vector3d>& normal);
+
 // Whether quad q faces against the surface under it (metrics.h,
 // surface_facing), `normal` (#V) being the surface's unit normal under each
 // vertex.
@@ -49,6 +54,15 @@ Eigen::Vector3d neighbour_mean(const QuadMesh& mesh, const std::vector<int>& qua
 
 // Mean length of the edges of `quads` that leave v.
 double mean_edge_length(const QuadMesh& mesh, int v, const std::vector<int>& quads);
+
+// mean_edge_length averaged over `vertices` (`quads_of_vertex` from
+// quads_of_vertices): the scale of a move of those vertices together.
+double mean_edge_length_of(const QuadMesh& mesh, const std::vector<int>& vertices,
+                           const std::vector<std::vector<int>>& quads_of_vertex);
+
+// `directions` steps of length `step` evenly round the plane normal to the
+// unit vector n: the trial moves of a compass search in a tangent plane.
+std::vector<Eigen::Vector3d> compass_steps(const Eigen::Vector3d& n, double step, int directions);
 
 // The other meshes of a compatible group in the frame of meshes[i], each
 // brought onto meshes[reference] by its least-squares similarity (Umeyama

@@ -122,7 +122,10 @@ struct StretchParts {
   double Q = 0, D = 0;
 };
 
-StretchParts stretch_parts(const Triangle2& uv, const std::array<Eigen::Vector3d, 3>& x) {
+// Always inlined: GCC otherwise keeps it out of line, a call returning eight
+// doubles for each of the sweeps' millions of triangle evaluations.
+[[gnu::always_inline]] inline StretchParts stretch_parts(const Triangle2& uv,
+                                                         const std::array<Eigen::Vector3d, 3>& x) {
   const Vec2 &p = uv[0], &b = uv[1], &c = uv[2];
   StretchParts s;
   s.e = x[2] - x[1];
@@ -328,9 +331,9 @@ struct CornerPoint {
 // mesh, so made once per vertex.
 struct RingFace {
   int t = -1;
-  int first = 0;            // the vertex's corner in row t of F
-  std::array<int, 3> at{};  // its corners as entries of the ring (0: the vertex), the vertex first
-  double weight = 0;        // 3D area times energy weight
+  std::array<int, 3> at{};   // its corners as entries of the ring (0: the vertex), the vertex first
+  std::array<int, 3> row{};  // the same entries in the order of row t of F
+  double weight = 0;         // 3D area times energy weight
 };
 
 // The ring faces of one vertex, in vertex_faces_ order.
@@ -361,7 +364,12 @@ class PolarMemo {
     CornerPoint point;
     Vec2 polar = Vec2::Zero();
   };
-  void clear() { size_ = 0; }
+  // `moving`: the vertex being relaxed, the only one whose images change.
+  void clear(int moving) {
+    size_ = 0;
+    moving_ = moving;
+  }
+  int moving() const { return moving_; }
   void forget(int w) {
     int kept = 0;
     for (int i = 0; i < size_; ++i)
@@ -376,6 +384,12 @@ class PolarMemo {
   void add(int c, int w, const Image& image) {
     if (size_ < static_cast<int>(entries_.size())) entries_[size_++] = {w, c, image};
   }
+  // f(c, image) for each image of w.
+  template <class F>
+  void for_each_of(int w, const F& f) const {
+    for (int i = 0; i < size_; ++i)
+      if (entries_[i].w == w) f(entries_[i].c, entries_[i].image);
+  }
 
  private:
   struct Entry {
@@ -383,6 +397,31 @@ class PolarMemo {
     Image image;
   };
   std::array<Entry, 48> entries_;
+  int size_ = 0;
+  int moving_ = -1;
+};
+
+// A vertex's polar images about the corners its visits needed, at its
+// current placement, for its neighbours' visits to read: written only while
+// the vertex itself is relaxed (never while a neighbour is: they have other
+// colours) and emptied whenever it moves. Full: later images are not kept.
+class KnownImages {
+ public:
+  void clear() { size_ = 0; }
+  const PolarMemo::Image* find(int c) const {
+    for (int i = 0; i < size_; ++i)
+      if (corners_[i] == c) return &images_[i];
+    return nullptr;
+  }
+  void add(int c, const PolarMemo::Image& image) {
+    if (find(c) || size_ == static_cast<int>(corners_.size())) return;
+    corners_[size_] = c;
+    images_[size_++] = image;
+  }
+
+ private:
+  std::array<int, 3> corners_{};
+  std::array<PolarMemo::Image, 3> images_{};
   int size_ = 0;
 };
 
@@ -400,7 +439,7 @@ struct Ring {
 
 class Relaxer {
  public:
-  Relaxer(const SurfacePartition& partition, const Parameterization& per_patch, int area_blend_rings);
+  Relaxer(const SurfacePartition& partition, const Parameterization& per_patch, const RelaxOptions& options);
 
   // One Gauss-Seidel sweep over the free vertices; the largest move.
   double sweep(const RelaxOptions& options, RelaxStats& stats);
@@ -420,9 +459,9 @@ class Relaxer {
   bool corner_fits(int c, const VertexSet& set, int q) const;
   int common_corner(const VertexSet& set, int q) const;
   template <class Ids>
-  int wrapping_corner(const Ids& ids, const VertexSet& set, int q) const;
+  int wrapping_corner(const Ids& ids, const VertexSet& set, int q, bool* by_position = nullptr) const;
   template <class Ids>
-  Chart choose_chart(const Ids& ids, const VertexSet& set, int preferred) const;
+  Chart choose_chart(const Ids& ids, const VertexSet& set, int preferred, bool* by_position = nullptr) const;
 
   std::optional<Vec2> star_position(int q, int w) const;
   std::optional<CornerPoint> corner_point(int c, int w) const;
@@ -439,10 +478,11 @@ class Relaxer {
   bool included(const std::array<int, 3>& tri, int q, const Triangle2& uv) const;
   std::optional<Triangle2> representative_uv(const std::array<int, 3>& tri, const Chart& chart,
                                              PolarMemo* memo = nullptr) const;
-  Chart triangle_chart(const std::array<int, 3>& tri) const;
+  Chart triangle_chart(const std::array<int, 3>& tri, bool* by_position = nullptr) const;
+  Chart face_chart(int t, const std::array<int, 3>& tri);
   template <class Ids>
   int shared_square(const Ids& ids) const;
-  double triangle_energy(Ring& ring, const RingFace& face) const;
+  double triangle_energy(Ring& ring, const RingFace& face);
   double ring_energy(Ring& ring, bool reuse);
 
   bool build_ring(int v, Ring& ring) const;
@@ -453,6 +493,7 @@ class Relaxer {
   double try_step(Ring& ring, const Vec2& step, double energy_before, const RelaxOptions& options,
                   RelaxStats& stats);
   double relax_vertex(int v, Ring& ring, const RelaxOptions& options, RelaxStats& stats);
+  void publish_images(const Ring& ring);
   std::vector<int> nearby_quads(int q) const;
 
   const SurfacePartition& partition_;
@@ -467,6 +508,17 @@ class Relaxer {
   // until one of them moves (and then the move's evaluation is stored).
   std::vector<double> face_energy_;
   std::vector<char> active_;  // #V  visited in the next sweep
+  const bool keep_known_;  // RelaxOptions::keep_known
+  std::vector<KnownImages> known_images_;  // #V
+  // #F  triangle_chart of a triangle, with its corners' homes it was chosen
+  // for: it depends on those alone (layout corners have none and stay put)
+  // unless wrapping_corner scored corners by the vertices' positions (then
+  // it is not kept). Written like face_energy_, by one ring at a time.
+  struct KnownChart {
+    std::array<int, 3> homes{-2, -2, -2};  // -2: none chosen yet
+    Chart chart;
+  };
+  std::vector<KnownChart> known_charts_;
   // The free vertices by colour: no two of one colour are neighbours.
   std::vector<std::vector<int>> colours_;
   // Each free vertex's ring as the sweeps read it, laid out colour by colour
@@ -486,8 +538,9 @@ class Relaxer {
   tbb::enumerable_thread_specific<Ring> rings_;  // scratch of relax_vertex
 };
 
-Relaxer::Relaxer(const SurfacePartition& partition, const Parameterization& per_patch, int area_blend_rings)
-    : partition_(partition), layout_(build_layout(partition)) {
+Relaxer::Relaxer(const SurfacePartition& partition, const Parameterization& per_patch,
+                 const RelaxOptions& options)
+    : partition_(partition), layout_(build_layout(partition)), keep_known_(options.keep_known) {
   if (per_patch.charts.size() != layout_.corners.size())
     throw Error("relaxation: " + std::to_string(per_patch.charts.size()) + " charts for " +
                 std::to_string(layout_.corners.size()) + " quads");
@@ -503,8 +556,10 @@ Relaxer::Relaxer(const SurfacePartition& partition, const Parameterization& per_
   });
   place_from_charts(per_patch);
   compute_mean_value_weights();
-  compute_energy_weights(area_blend_rings);
+  compute_energy_weights(options.area_blend_rings);
   face_energy_.assign(F.rows(), std::numeric_limits<double>::quiet_NaN());
+  known_images_.resize(place_.size());
+  known_charts_.resize(F.rows());
   colour_vertices();
   make_rings();
 }
@@ -650,7 +705,7 @@ int Relaxer::common_corner(const VertexSet& set, int q) const {
 // third (its vertices on that wedge's sides): only the corner's chart shows
 // it whole, the rigid star would tear it.
 template <class Ids>
-int Relaxer::wrapping_corner(const Ids& ids, const VertexSet& set, int q) const {
+int Relaxer::wrapping_corner(const Ids& ids, const VertexSet& set, int q, bool* by_position) const {
   SmallSet squares = set.homes;
   if (q >= 0) squares.insert(q);
   if (squares.size < 2) return -1;
@@ -659,6 +714,7 @@ int Relaxer::wrapping_corner(const Ids& ids, const VertexSet& set, int q) const 
   for (int c : layout_.corners[squares.items[0]])
     if (layout_.valence[c] != 4 && corner_fits(c, set, q)) fitting[num_fitting++] = c;
   if (num_fitting == 1) return fitting[0];  // nothing to choose: skip the scores' square roots
+  if (by_position && num_fitting > 1) *by_position = true;
   int best = -1;
   double best_score = std::numeric_limits<double>::infinity();
   for (int i = 0; i < num_fitting; ++i) {
@@ -680,9 +736,9 @@ int Relaxer::wrapping_corner(const Ids& ids, const VertexSet& set, int q) const 
 // plain (rigid) star of the preferred square or of another square nearby,
 // else the chart of a valence-4 corner they all touch.
 template <class Ids>
-Chart Relaxer::choose_chart(const Ids& ids, const VertexSet& set, int preferred) const {
+Chart Relaxer::choose_chart(const Ids& ids, const VertexSet& set, int preferred, bool* by_position) const {
   if (set.unplaced || set.homes.overflow || set.corners.overflow || preferred < 0) return {};
-  const int wrapped = wrapping_corner(ids, set, -1);
+  const int wrapped = wrapping_corner(ids, set, -1, by_position);
   if (wrapped >= 0) return {Chart::Kind::kCorner, -1, wrapped};
   SmallSet bases;
   bases.insert(preferred);
@@ -754,8 +810,11 @@ std::optional<Placement> Relaxer::unpolar(int c, const Vec2& w) const {
 
 // corner_point and polar of w about c, from the memo when it has them.
 std::optional<PolarMemo::Image> Relaxer::polar_image(int c, int w, PolarMemo* memo) const {
-  if (memo)
+  if (memo) {  // a neighbour's kept images first: a few entries, the memo's are many
+    if (keep_known_ && w != memo->moving())
+      if (const PolarMemo::Image* known = known_images_[w].find(c)) return *known;
     if (const PolarMemo::Image* known = memo->find(c, w)) return *known;
+  }
   const auto point = corner_point(c, w);
   if (!point) return std::nullopt;
   const PolarMemo::Image image{*point, polar(c, *point)};
@@ -877,10 +936,23 @@ std::optional<Triangle2> Relaxer::representative_uv(const std::array<int, 3>& tr
   return unfold_about(chart.corner, i, *view);  // wedge i is quad fan[i]
 }
 
-Chart Relaxer::triangle_chart(const std::array<int, 3>& tri) const {
+Chart Relaxer::triangle_chart(const std::array<int, 3>& tri, bool* by_position) const {
   const VertexSet set = gather(tri);
   if (set.homes.size == 0) return {};
-  return choose_chart(tri, set, set.homes.items[0]);
+  return choose_chart(tri, set, set.homes.items[0], by_position);
+}
+
+// triangle_chart of triangle t (corners tri), from known_charts_ when its
+// corners' homes are the ones it was chosen for.
+Chart Relaxer::face_chart(int t, const std::array<int, 3>& tri) {
+  if (!keep_known_) return triangle_chart(tri);
+  const std::array<int, 3> homes{place_[tri[0]].home, place_[tri[1]].home, place_[tri[2]].home};
+  KnownChart& known = known_charts_[t];
+  if (known.homes == homes) return known.chart;
+  bool by_position = false;
+  const Chart chart = triangle_chart(tri, &by_position);
+  if (!by_position) known = {homes, chart};
+  return chart;
 }
 
 // L2(T)^2 A3(T) of triangle t where it is represented (what the output's
@@ -890,17 +962,12 @@ Chart Relaxer::triangle_chart(const std::array<int, 3>& tri) const {
 // one test keeps the triangle unflipped everywhere.
 // Of a triangle of the ring: its corners and 3D points are taken from the
 // ring, in the triangle's own order (row of F), not from the mesh.
-double Relaxer::triangle_energy(Ring& ring, const RingFace& face) const {
-  std::array<int, 3> tri;
-  std::array<Eigen::Vector3d, 3> x;
-  for (int c = 0; c < 3; ++c) {
-    const int k = (c + 3 - face.first) % 3;
-    tri[c] = ring.ids[face.at[k]];
-    x[c] = ring.x[face.at[k]];
-  }
+double Relaxer::triangle_energy(Ring& ring, const RingFace& face) {
+  const std::array<int, 3> tri{ring.ids[face.row[0]], ring.ids[face.row[1]], ring.ids[face.row[2]]};
+  const std::array<Eigen::Vector3d, 3> x{ring.x[face.row[0]], ring.x[face.row[1]], ring.x[face.row[2]]};
   const int q = shared_square(tri);
   const auto uv = q >= 0 ? Triangle2{place_[tri[0]].uv, place_[tri[1]].uv, place_[tri[2]].uv}
-                         : representative_uv(tri, triangle_chart(tri), &ring.memo);
+                         : representative_uv(tri, face_chart(face.t, tri), &ring.memo);
   if (!uv || !(signed_area(*uv) > kMinArea)) return std::numeric_limits<double>::infinity();
   return stretch_energy(*uv, x, face.weight);
 }
@@ -1009,18 +1076,30 @@ double Relaxer::try_step(Ring& ring, const Vec2& step, double energy_before, con
 double Relaxer::relax_vertex(int v, Ring& ring, const RelaxOptions& options, RelaxStats& stats) {
   if (!build_ring(v, ring)) return 0.0;
   const double energy = ring_energy(ring, true);
+  publish_images(ring);  // those of the placement v has now
   if (!std::isfinite(energy)) return 0.0;
   double moved = try_step(ring, stretch_step(ring), energy, options, stats);
   if (moved == 0.0) moved = try_step(ring, mean_value_step(ring), energy, options, stats);
   if (moved == 0.0) ++stats.rejected;
+  else {
+    known_images_[v].clear();
+    publish_images(ring);  // those of the new placement
+  }
   return moved;
+}
+
+// The ring's own vertex's images in the memo (all at its current placement)
+// into known_images_.
+void Relaxer::publish_images(const Ring& ring) {
+  KnownImages& known = known_images_[ring.ids[0]];
+  ring.memo.for_each_of(ring.ids[0], [&known](int c, const PolarMemo::Image& image) { known.add(c, image); });
 }
 
 // v's ring in its local chart; false where no chart holds it all.
 bool Relaxer::build_ring(int v, Ring& ring) const {
   const RingSpan& span = ring_span_[v];
   ring.ids.assign(ring_ids_.begin() + span.ids, ring_ids_.begin() + span.ids + span.num_ids);
-  ring.memo.clear();  // the neighbours may have moved since the memo was filled
+  ring.memo.clear(v);  // the neighbours may have moved since the memo was filled
   const int q = shared_square(ring.ids);
   ring.chart = q >= 0 ? Chart{Chart::Kind::kStar, q, -1}
                        : choose_chart(ring.ids, gather(ring.ids), place_[v].home);
@@ -1069,12 +1148,14 @@ void Relaxer::make_rings() {
     for (int t : vertex_faces_[v]) {
       face->t = t;
       face->weight = area_3d_[t] * energy_weight_[t];
-      while (F(t, face->first) != v) ++face->first;
+      int first = 0;  // v's corner in row t
+      while (F(t, first) != v) ++first;
       for (int k = 1; k < 3; ++k) {  // neighbour i is entry i + 1 of the ring
-        const int w = F(t, (face->first + k) % 3);
+        const int w = F(t, (first + k) % 3);
         const auto entry = std::find_if(n.begin(), n.end(), [w](const auto& e) { return e.first == w; });
         face->at[k] = 1 + static_cast<int>(entry - n.begin());
       }
+      for (int k = 0; k < 3; ++k) face->row[(first + k) % 3] = face->at[k];
       ++face;
     }
   });
@@ -1243,7 +1324,7 @@ Parameterization relax_across_patches(const SurfacePartition& partition, const P
                                       const RelaxOptions& options, const Progress& progress,
                                       RelaxStats* stats) {
   if (!is_closed_layout(partition)) return per_patch;
-  Relaxer relaxer(partition, per_patch, options.area_blend_rings);
+  Relaxer relaxer(partition, per_patch, options);
   RelaxStats local;
   RelaxStats& s = stats ? *stats : local;
   s = RelaxStats{};

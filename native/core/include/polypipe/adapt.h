@@ -21,6 +21,11 @@ struct AdaptOptions {
   // missed, and keep the better of the two (pipeline.h); off: one sampling
   // from surface widths only (CLI --no-adapt, add-on adapt_counts).
   bool enabled = true;
+  // For a single model as well (quadrangulate(); CLI --adapt). Off: single
+  // models meet issue #3's bounds with one sampling (docs/results.md), and the
+  // second costs about 0.7 s on bunny00 at 10,000 quads (1.0 -> 1.7 s), against
+  // issue #5's 1 s target; a group needs it for its bounds (docs/fixtures.md).
+  bool single_models = false;
   // A chord missed the surface where a patch it crosses misses by more than
   // this fraction of the input's bounding-box diagonal (below the issue's 1 %
   // Hausdorff bound, so a chord near it is given samples too).

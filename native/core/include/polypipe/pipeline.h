@@ -18,6 +18,7 @@
 #include "polypipe/resample.h"
 #include "polypipe/tips.h"
 #include "polypipe/untangle.h"
+#include "polypipe/unturn.h"
 
 namespace polypipe {
 
@@ -28,6 +29,7 @@ struct QuadrangulateOptions {
   ResampleOptions resample;
   FairingOptions fairing;
   UntangleOptions untangle;
+  TurnBackOptions turn_back;  // last, after the tips (single models only: unturn.h)
   TipOptions tips;  // after untangling (in a group, after the group's)
   AdaptOptions adapt;  // after the tips: sampled again where the quads missed
   bool compute_metrics = true;
@@ -54,7 +56,8 @@ struct QuadrangulationResult {
   FairingResult fairing;
   UntangleResult untangling;        // the model's own quads
   UntangleResult group_untangling;  // in a group, again with the half-way blends (untangle.h)
-  TipResult tips;                   // the tips reached last (tips.h)
+  TipResult tips;                   // the tips reached (tips.h)
+  TurnBackResult turning_back;      // then the quads turned over turned back (unturn.h; not in a group)
   QualityReport metrics;           // filled when compute_metrics
   std::map<std::string, double> timings;  // seconds per stage
 };

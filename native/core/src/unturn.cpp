@@ -1,0 +1,448 @@
+#include "polypipe/unturn.h"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <numeric>
+#include <string>
+#include <unordered_map>
+#include <utility>
+
+#include <Eigen/Geometry>
+
+#include "polypipe/errors.h"
+#include "polypipe/metrics.h"
+#include "quad_neighbourhood.h"
+
+namespace polypipe {
+
+namespace {
+
+// Smallest fall of the facing shortfall that counts as progress.
+constexpr double kMinGain = 1e-4;
+// Accepted moves per step length before the step is halved anyway.
+constexpr int kMovesPerLevel = 8;
+// Turned-over quads beside one whose edge is mirrored (TurnBack::strip), each way at most.
+constexpr int kStripQuads = 3;
+// Rounds of reshaping the vertices round a mirror (TurnBack::jump).
+constexpr int kReshapeRounds = 2;
+
+// How the quads round the moved vertices face: how many are turned over and
+// by how much in all their facing cosines fall below 0.
+struct Facing {
+  int turned_over = 0;
+  double shortfall = 0.0;
+};
+
+std::vector<int> all_quads(const QuadMesh& mesh) {
+  std::vector<int> quads(mesh.Q.rows());
+  std::iota(quads.begin(), quads.end(), 0);
+  return quads;
+}
+
+class TurnBack {
+ public:
+  TurnBack(const SurfaceQuery& surface, QuadMesh& mesh, const std::vector<char>& fixed, const TurnBackOptions& o)
+      : surface_(surface), mesh_(mesh), fixed_(fixed), options_(o), quads_(detail::quads_of_vertices(mesh)),
+        anchors_(mesh.V), floor_(std::max(o.target, detail::worst_jacobian(mesh, all_quads(mesh)))) {
+    for (Eigen::Index v = 0; v < mesh.V.rows(); ++v) {
+      const SurfacePoint p = surface.closest_point(mesh.V.row(v).transpose());
+      face_.push_back(p.face);
+      normal_.push_back(surface.face_normal(p.face));
+    }
+  }
+
+  int count_turned_over() const {
+    int turned = 0;
+    for (Eigen::Index q = 0; q < mesh_.Q.rows(); ++q) turned += detail::turned_over(mesh_, static_cast<int>(q), normal_);
+    return turned;
+  }
+
+  // One pass over the quads turned over now: mirrors (flip()), then, while
+  // the quad is still turned over, its free corners alone, together, and
+  // each edge's free ends (improve()). Accepted moves.
+  // A quad whose attempt kept nothing is not tried again until a vertex it
+  // reads has moved: it would find nothing again.
+  long pass() {
+    long moves = 0;
+    for (Eigen::Index q = 0; q < mesh_.Q.rows(); ++q) {
+      const int i = static_cast<int>(q);
+      if (!detail::turned_over(mesh_, i, normal_) || unchanged_since_settled(i)) continue;
+      const long m = attempt(i);
+      moves += m;
+      if (m == 0)
+        settle(i);
+      else
+        settled_.erase(i);
+    }
+    return moves;
+  }
+
+ private:
+  // Where the vertices an attempt at quad q reads stood when it last kept
+  // nothing.
+  struct Settled {
+    std::vector<int> vertices;
+    RowMatrix3d at;
+  };
+
+  // The vertices an attempt at quad q reads: those within the strip's reach
+  // (kStripQuads) and the two rings round a mirror's moved vertices, and one
+  // ring more.
+  std::vector<int> read_by(int q) const {
+    std::vector<int> vertices = detail::corners_of(mesh_, {q});
+    for (int ring = 0; ring < kStripQuads + 3; ++ring)
+      vertices = detail::corners_of(mesh_, detail::quads_of(quads_, vertices));
+    return vertices;
+  }
+
+  void settle(int q) {
+    Settled& s = settled_[q];
+    s.vertices = read_by(q);
+    s.at.resize(static_cast<Eigen::Index>(s.vertices.size()), 3);
+    for (size_t k = 0; k < s.vertices.size(); ++k) s.at.row(static_cast<Eigen::Index>(k)) = mesh_.V.row(s.vertices[k]);
+  }
+
+  bool unchanged_since_settled(int q) const {
+    const auto found = settled_.find(q);
+    if (found == settled_.end()) return false;
+    const Settled& s = found->second;
+    for (size_t k = 0; k < s.vertices.size(); ++k)
+      if (s.at.row(static_cast<Eigen::Index>(k)) != mesh_.V.row(s.vertices[k])) return false;
+    return true;
+  }
+
+  // Quad q's mirrors (flip()), then, while it is still turned over, its free
+  // corners alone, together, and each edge's free ends (improve()). Accepted
+  // moves.
+  long attempt(int q) {
+    std::vector<int> free;
+    for (int k = 0; k < 4; ++k)
+      if (!fixed_[mesh_.Q(q, k)]) free.push_back(mesh_.Q(q, k));
+    long moves = flip(q);
+    if (!detail::turned_over(mesh_, q, normal_)) return moves;
+    for (int v : free) moves += improve({v});
+    if (!detail::turned_over(mesh_, q, normal_)) return moves;
+    if (free.size() > 1) moves += improve(free);
+    for (int k = 0; k < 4; ++k) {
+      const int a = mesh_.Q(q, k), b = mesh_.Q(q, (k + 1) % 4);
+      if (!fixed_[a] && !fixed_[b] && detail::turned_over(mesh_, q, normal_)) moves += improve({a, b});
+    }
+    return moves;
+  }
+
+  // A quad lying flat but turned over on the surface, between two folds of
+  // the grid, cannot turn back by small steps: on its way it would pass
+  // through a sliver. So first some of its corners jump to their mirror
+  // images: an edge's ends across the line of the opposite edge (with the
+  // turned-over quads beside it in that strip, a pleat being a few quads
+  // wide), or a diagonal's across the other diagonal (in the tangent plane),
+  // the mirror turning the quads the right way round. The first kept
+  // (jump()) wins. Accepted moves (0 or 1).
+  long flip(int q) {
+    const auto corner = [&](int k) { return mesh_.Q(q, (k + 4) % 4); };
+    for (int k = 0; k < 4; ++k) {
+      std::vector<Mirror> mirrors = {{{corner(k), corner(k + 1)}, corner(k + 3), corner(k + 2)}};
+      if (k < 2) mirrors.push_back({{corner(k), corner(k + 2)}, corner(k + 1), corner(k + 3)});  // k + 2's is the same
+      Mirror wide = strip(q, k);
+      if (wide.moving.size() > 2) mirrors.push_back(std::move(wide));
+      for (const Mirror& m : mirrors) {
+        if (std::any_of(m.moving.begin(), m.moving.end(), [&](int v) { return fixed_[v] != 0; })) continue;
+        if (jump(m.moving, m.a, m.b)) return 1;
+      }
+    }
+    return 0;
+  }
+
+  // Vertices to mirror across the line through corners a and b.
+  struct Mirror {
+    std::vector<int> moving;
+    int a, b;
+  };
+
+  // Quad q's edge k (corners k, k + 1) across the line of its opposite edge,
+  // with the same edges of the turned-over quads beside it in the strip
+  // through its edges k + 1 and k + 3 (kStripQuads at most each way), the
+  // line then through the ends of their opposite edges.
+  Mirror strip(int q, int k) {
+    const auto corner = [&](int quad, int i) { return mesh_.Q(quad, (i % 4 + 4) % 4); };
+    std::vector<int> moving = {corner(q, k), corner(q, k + 1)}, still = {corner(q, k + 3), corner(q, k + 2)};
+    // Walks from quad q across side (m, s), m moving and s still: appends
+    // the next quads' moving and still corners.
+    const auto extend = [&](int m, int s, std::vector<int>& more_moving, std::vector<int>& more_still) {
+      int from = q;
+      for (int n = 0; n < kStripQuads; ++n) {
+        const int next = across(from, m, s);
+        if (next < 0 || !detail::turned_over(mesh_, next, normal_)) return;
+        const int next_m = other_neighbour(next, m, s), next_s = other_neighbour(next, s, m);
+        more_moving.push_back(next_m);
+        more_still.push_back(next_s);
+        from = next, m = next_m, s = next_s;
+      }
+    };
+    std::vector<int> forward_m, forward_s, backward_m, backward_s;
+    extend(corner(q, k + 1), corner(q, k + 2), forward_m, forward_s);
+    extend(corner(q, k), corner(q, k + 3), backward_m, backward_s);
+    moving.insert(moving.end(), forward_m.begin(), forward_m.end());
+    moving.insert(moving.end(), backward_m.begin(), backward_m.end());
+    const int a = backward_s.empty() ? still[0] : backward_s.back();
+    const int b = forward_s.empty() ? still[1] : forward_s.back();
+    return {moving, a, b};
+  }
+
+  // The quad other than q with edge (a, b), or -1.
+  int across(int q, int a, int b) const {
+    for (int other : quads_[a])
+      if (other != q && std::find(quads_[b].begin(), quads_[b].end(), other) != quads_[b].end()) return other;
+    return -1;
+  }
+
+  // The neighbour of corner v in quad q other than w (w a neighbour of v).
+  int other_neighbour(int q, int v, int w) const {
+    int k = 0;
+    while (mesh_.Q(q, k) != v) ++k;
+    const int before = mesh_.Q(q, (k + 3) % 4), after = mesh_.Q(q, (k + 1) % 4);
+    return before == w ? after : before;
+  }
+
+  // Moves `vertices` to their mirror images across the line through
+  // corners a and b in the tangent plane there, onto the surface, then
+  // reshapes the free corners of their quads whose quads fall short of the
+  // shape rule (reshape(), kReshapeRounds times); kept only if fewer of the
+  // quads round those are turned over, none is below min(its scaled
+  // Jacobian before, floor_), and the moved vertices keep the drift and
+  // surface guards; else all is put back.
+  bool jump(const std::vector<int>& vertices, int a, int b) {
+    const Eigen::Vector3d n = (normal_[a] + normal_[b]).normalized();
+    const Eigen::Vector3d pa = mesh_.V.row(a).transpose(), along = mesh_.V.row(b).transpose() - pa;
+    const Eigen::Vector3d u = (along - along.dot(n) * n).normalized();
+    if (!u.allFinite() || !n.allFinite()) return false;
+    std::vector<int> moved = detail::corners_of(mesh_, detail::quads_of(quads_, vertices));
+    moved.erase(std::remove_if(moved.begin(), moved.end(), [&](int v) { return fixed_[v] != 0; }), moved.end());
+    const std::vector<int> region = detail::quads_of(quads_, moved);
+    const int turned = facing(region).turned_over;
+    const std::vector<double> shape = shapes(region);
+    const double allowed = allowed_deviation(region, moved);
+    std::vector<SurfacePoint> before(moved.size());
+    for (size_t i = 0; i < moved.size(); ++i) {
+      before[i].position = mesh_.V.row(moved[i]).transpose();
+      before[i].face = face_[moved[i]];
+    }
+    for (int v : vertices) {
+      const Eigen::Vector3d r = mesh_.V.row(v).transpose() - pa;
+      const Eigen::Vector3d across = r - r.dot(u) * u - r.dot(n) * n;
+      put(v, surface_.closest_point(pa + r - 2 * across, face_[v]));
+    }
+    // Only the vertices of quads that fall short of the shape rule move.
+    for (int round = 0; round < kReshapeRounds; ++round)
+      for (int v : moved)
+        if (falls_short(v, region, shape)) reshape({v});
+    const bool kept = facing(region).turned_over < turned && shapes_kept(region, shape) && near_anchors(moved) &&
+                      deviation(region, moved) <= allowed;
+    if (!kept)
+      for (size_t i = 0; i < moved.size(); ++i) put(moved[i], before[i]);
+    return kept;
+  }
+
+  Facing facing(const std::vector<int>& quads) const {
+    Facing f;
+    for (int q : quads) {
+      const double c = detail::facing_cosine(mesh_, q, normal_);
+      f.turned_over += c < 0;
+      f.shortfall += std::max(0.0, -c);
+    }
+    return f;
+  }
+
+  // Whether a quad of v is below min(its value in `shape`, floor_), `shape`
+  // being that of `region` (which holds v's quads).
+  bool falls_short(int v, const std::vector<int>& region, const std::vector<double>& shape) const {
+    for (int q : quads_[v]) {
+      const size_t i = std::lower_bound(region.begin(), region.end(), q) - region.begin();
+      if (quad_min_scaled_jacobian(mesh_, q) < std::min(shape[i], floor_)) return true;
+    }
+    return false;
+  }
+
+  // Whether every quad keeps its scaled Jacobian at least min(before, floor_).
+  bool shapes_kept(const std::vector<int>& quads, const std::vector<double>& before) const {
+    for (size_t i = 0; i < quads.size(); ++i)
+      if (quad_min_scaled_jacobian(mesh_, quads[i]) < std::min(before[i], floor_)) return false;
+    return true;
+  }
+
+  // Whether each vertex's quads pass within sample_drift of its edge from
+  // where it was before this step.
+  bool near_anchors(const std::vector<int>& vertices) const {
+    for (int v : vertices)
+      if (detail::distance_to_quads(mesh_, quads_[v], anchors_.row(v)) >
+          options_.sample_drift * detail::mean_edge_length(mesh_, v, quads_[v]))
+        return false;
+    return true;
+  }
+
+  // The largest distance to the surface of the quads' centres and the
+  // midpoints of their edges with an end among `vertices`.
+  double deviation(const std::vector<int>& quads, const std::vector<int>& vertices) const {
+    double worst = 0;
+    const auto moves = [&](int v) { return std::find(vertices.begin(), vertices.end(), v) != vertices.end(); };
+    for (int q : quads) {
+      Eigen::Vector3d centre = Eigen::Vector3d::Zero();
+      for (int k = 0; k < 4; ++k) {
+        const int a = mesh_.Q(q, k), b = mesh_.Q(q, (k + 1) % 4);
+        centre += mesh_.V.row(a).transpose() / 4;
+        if (moves(a) || moves(b))
+          worst = std::max(worst, surface_.closest_point(0.5 * (mesh_.V.row(a) + mesh_.V.row(b)).transpose(),
+                                                         face_[a]).distance);
+      }
+      worst = std::max(worst, surface_.closest_point(centre, face_[mesh_.Q(q, 0)]).distance);
+    }
+    return worst;
+  }
+
+  // Puts vertex v at surface point p. Its normal is that of the triangle
+  // closest to the point itself, as surface_facing takes it: a point on a
+  // surface edge may have been found from the other triangle.
+  void put(int v, const SurfacePoint& p) {
+    mesh_.V.row(v) = p.position.transpose();
+    face_[v] = surface_.closest_point(p.position, p.face).face;
+    normal_[v] = surface_.face_normal(face_[v]);
+  }
+
+  // Lowers the facing shortfall of the quads round `vertices` (search()),
+  // turning no more of them over and keeping the shape, drift and surface
+  // guards. Accepted moves.
+  long improve(const std::vector<int>& vertices) {
+    const std::vector<int> quads = detail::quads_of(quads_, vertices);
+    const Facing start = facing(quads);
+    if (start.turned_over == 0) return 0;
+    const std::vector<double> shape = shapes(quads);
+    const double allowed = allowed_deviation(quads, vertices);
+    return search(
+        vertices, [&] { return -facing(quads).shortfall; },
+        [&] {
+          return facing(quads).turned_over <= start.turned_over && shapes_kept(quads, shape) &&
+                 near_anchors(vertices) && deviation(quads, vertices) <= allowed;
+        });
+  }
+
+  // Raises the worst scaled Jacobian of the quads round `vertices`
+  // (search()), turning no more of them over, within the drift and surface
+  // guards: jump() follows a mirror with this. Accepted moves.
+  long reshape(const std::vector<int>& vertices) {
+    const std::vector<int> quads = detail::quads_of(quads_, vertices);
+    const int turned = facing(quads).turned_over;
+    const double allowed = allowed_deviation(quads, vertices);
+    return search(
+        vertices, [&] { return detail::worst_jacobian(mesh_, quads); },
+        [&] {
+          return facing(quads).turned_over <= turned && near_anchors(vertices) && deviation(quads, vertices) <= allowed;
+        });
+  }
+
+  std::vector<double> shapes(const std::vector<int>& quads) const {
+    std::vector<double> shape(quads.size());
+    for (size_t i = 0; i < quads.size(); ++i) shape[i] = quad_min_scaled_jacobian(mesh_, quads[i]);
+    return shape;
+  }
+
+  // How far the quads may pass from the surface: as far as now, or
+  // surface_gap of the vertices' mean edge length.
+  double allowed_deviation(const std::vector<int>& quads, const std::vector<int>& vertices) const {
+    const double edge = detail::mean_edge_length_of(mesh_, vertices, quads_);
+    return std::max(deviation(quads, vertices), options_.surface_gap * edge);
+  }
+
+  // Compass search of `vertices` moved together in their mean tangent
+  // plane, plus the step towards each one's neighbour mean, each trial put
+  // onto the surface; the trial of the highest value() that admissible()
+  // allows is kept if it beats the current value by kMinGain, else the step
+  // is halved. Accepted moves.
+  template <class Value, class Admissible>
+  long search(const std::vector<int>& vertices, const Value& value, const Admissible& admissible) {
+    const double edge = detail::mean_edge_length_of(mesh_, vertices, quads_);
+    std::vector<SurfacePoint> x(vertices.size()), trial(vertices.size()), best_positions;
+    const auto place = [&](const std::vector<SurfacePoint>& p) {
+      for (size_t i = 0; i < vertices.size(); ++i) put(vertices[i], p[i]);
+    };
+    double current = value(), best = current;
+    const auto try_positions = [&] {
+      place(trial);
+      const double f = value();
+      if (f > best + kMinGain && admissible()) {
+        best = f;
+        best_positions = trial;
+      }
+    };
+    long moves = 0;
+    double step = 0.5 * edge, fraction = 1.0;
+    for (int level = 0; level < options_.step_levels; ++level, step *= 0.5, fraction *= 0.5) {
+      for (int tries = 0; tries < kMovesPerLevel; ++tries) {
+        Eigen::Vector3d n = Eigen::Vector3d::Zero();
+        for (size_t i = 0; i < vertices.size(); ++i) {
+          x[i].position = mesh_.V.row(vertices[i]).transpose();
+          x[i].face = face_[vertices[i]];
+          n += normal_[vertices[i]];
+        }
+        if (n.norm() == 0) return moves;
+        n.normalize();
+        best = current;
+        best_positions = x;
+        for (const Eigen::Vector3d& d : detail::compass_steps(n, step, options_.directions)) {
+          for (size_t i = 0; i < x.size(); ++i) trial[i] = surface_.closest_point(x[i].position + d, x[i].face);
+          try_positions();
+        }
+        place(x);
+        for (size_t i = 0; i < x.size(); ++i) {
+          const Eigen::Vector3d mean = detail::neighbour_mean(mesh_, quads_[vertices[i]], vertices[i]);
+          trial[i] = surface_.closest_point(x[i].position + fraction * (mean - x[i].position), x[i].face);
+        }
+        try_positions();
+        place(best_positions);
+        if (best == current) break;
+        current = best;
+        ++moves;
+      }
+    }
+    return moves;
+  }
+
+  const SurfaceQuery& surface_;
+  QuadMesh& mesh_;
+  const std::vector<char>& fixed_;
+  const TurnBackOptions& options_;
+  const std::vector<std::vector<int>> quads_;
+  const RowMatrix3d anchors_;             // #V  positions before this step
+  // options_.target, or the mesh's worst scaled Jacobian if higher: the
+  // mesh's minimum never falls
+  const double floor_;
+  std::vector<int> face_;                 // #V  triangle closest to each vertex
+  std::vector<Eigen::Vector3d> normal_;   // #V  its unit normal
+  std::unordered_map<int, Settled> settled_;  // by quad: attempts that kept nothing
+};
+
+}  // namespace
+
+TurnBackResult turn_back_quads(const SurfaceQuery& surface, QuadMesh& mesh, const std::vector<char>& fixed,
+                               const TurnBackOptions& options) {
+  if (static_cast<Eigen::Index>(fixed.size()) != mesh.V.rows())
+    throw Error("turning quads back: " + std::to_string(fixed.size()) + " fixed flags for " +
+                std::to_string(mesh.V.rows()) + " vertices");
+  if (options.passes < 0 || options.directions < 3 || options.step_levels < 1 || !(options.sample_drift >= 0) ||
+      !(options.surface_gap >= 0) || !(options.target <= 1))
+    throw Error("turning quads back: passes >= 0, directions >= 3, step_levels >= 1, sample_drift >= 0, "
+                "surface_gap >= 0 and target <= 1 are needed");
+  TurnBack t(surface, mesh, fixed, options);
+  TurnBackResult r;
+  r.turned_over_before = r.turned_over_after = t.count_turned_over();
+  while (r.passes < options.passes && r.turned_over_after > 0) {
+    ++r.passes;
+    const long m = t.pass();
+    r.moves += m;
+    r.turned_over_after = t.count_turned_over();
+    if (m == 0) break;
+  }
+  return r;
+}
+
+}  // namespace polypipe
