@@ -24,6 +24,18 @@ TEST(TurnBack, LeavesAGridFacingUpAlone) {
   EXPECT_EQ(g.quads.V, start.V);
 }
 
+TEST(TurnBack, LeavesAGridTurnedOverAsAWholeAlone) {
+  testing::PlanarGrid g = testing::planar_grid(4);
+  g.quads.Q = g.quads.Q.rowwise().reverse().eval();
+  const QuadMesh start = g.quads;
+  const SurfaceQuery plane(g.plane);
+  const TurnBackResult r = turn_back_quads(plane, g.quads, g.fixed);
+  EXPECT_EQ(r.turned_over_before, 16);
+  EXPECT_TRUE(r.too_many);
+  EXPECT_EQ(r.passes, 0);
+  EXPECT_EQ(g.quads.V, start.V);
+}
+
 TEST(TurnBack, RejectsBadArguments) {
   testing::PlanarGrid g = testing::planar_grid(3);
   const SurfaceQuery plane(g.plane);
@@ -33,6 +45,9 @@ TEST(TurnBack, RejectsBadArguments) {
   EXPECT_THROW(turn_back_quads(plane, g.quads, g.fixed, o), Error);
   o = {};
   o.passes = -1;
+  EXPECT_THROW(turn_back_quads(plane, g.quads, g.fixed, o), Error);
+  o = {};
+  o.max_turned_fraction = -0.1;
   EXPECT_THROW(turn_back_quads(plane, g.quads, g.fixed, o), Error);
 }
 

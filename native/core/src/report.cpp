@@ -87,6 +87,7 @@ json turn_back_json(const TurnBackResult& t) {
   return {{"passes", t.passes},
           {"moves", t.moves},
           {"turned_over_quads_before", t.turned_over_before},
+          {"too_many_turned_over", t.too_many},
           {"turned_over_quads_after", t.turned_over_after}};
 }
 // Distances in mean quad edge lengths (tips.h).

@@ -429,13 +429,14 @@ TurnBackResult turn_back_quads(const SurfaceQuery& surface, QuadMesh& mesh, cons
     throw Error("turning quads back: " + std::to_string(fixed.size()) + " fixed flags for " +
                 std::to_string(mesh.V.rows()) + " vertices");
   if (options.passes < 0 || options.directions < 3 || options.step_levels < 1 || !(options.sample_drift >= 0) ||
-      !(options.surface_gap >= 0) || !(options.target <= 1))
+      !(options.surface_gap >= 0) || !(options.target <= 1) || !(options.max_turned_fraction >= 0))
     throw Error("turning quads back: passes >= 0, directions >= 3, step_levels >= 1, sample_drift >= 0, "
-                "surface_gap >= 0 and target <= 1 are needed");
+                "surface_gap >= 0, target <= 1 and max_turned_fraction >= 0 are needed");
   TurnBack t(surface, mesh, fixed, options);
   TurnBackResult r;
   r.turned_over_before = r.turned_over_after = t.count_turned_over();
-  while (r.passes < options.passes && r.turned_over_after > 0) {
+  r.too_many = r.turned_over_before > options.max_turned_fraction * mesh.Q.rows();
+  while (!r.too_many && r.passes < options.passes && r.turned_over_after > 0) {
     ++r.passes;
     const long m = t.pass();
     r.moves += m;

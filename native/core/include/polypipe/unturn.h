@@ -25,6 +25,11 @@ namespace polypipe {
 
 struct TurnBackOptions {
   int passes = 4;  // passes over the turned-over quads, while one moves something (0: off)
+  // Left alone when more than this fraction of the quads is turned over: the
+  // step is for the few a fitting skeleton leaves (man at 8000 quads 0.26 %,
+  // camel at 5000 0.46 %); the cow's 312 of 8018 (3.9 %, horns and tail tuft
+  // without bones) took it 28 s to bring to 245.
+  double max_turned_fraction = 0.01;
   // A quad's smallest scaled Jacobian may not fall below min(its value
   // before the move, this) (TipOptions::target), nor below the mesh's worst
   // at the start.
@@ -45,6 +50,7 @@ struct TurnBackResult {
   long moves = 0;               // accepted moves
   int turned_over_before = 0;   // quads facing against the surface (metrics.h, surface_facing)
   int turned_over_after = 0;
+  bool too_many = false;        // more than max_turned_fraction turned over: left as they were
 };
 
 // Moves the free vertices (fixed[v] == 0, #V) of the quads of `mesh` turned
