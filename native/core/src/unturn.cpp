@@ -52,11 +52,7 @@ class TurnBack {
     }
   }
 
-  int count_turned_over() const {
-    int turned = 0;
-    for (Eigen::Index q = 0; q < mesh_.Q.rows(); ++q) turned += detail::turned_over(mesh_, static_cast<int>(q), normal_);
-    return turned;
-  }
+  int count_turned_over() const { return detail::count_turned_over(mesh_, all_quads(mesh_), normal_); }
 
   // One pass over the quads turned over now: mirrors (flip()), then, while
   // the quad is still turned over, its free corners alone, together, and
