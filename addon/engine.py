@@ -256,6 +256,7 @@ QUAD_DEFAULTS = {
     "target_edge_length": 0.0,
     "compute_metrics": True,
     "distance_samples": 200000,
+    "job_arena": True,
 }
 
 
@@ -324,6 +325,7 @@ _OPTION_CHECKS = {
                                        what="mesh units; 0 uses target_quads"),
     "compute_metrics": _bool_option("compute_metrics"),
     "distance_samples": _int_option("distance_samples", 0, 100000000),
+    "job_arena": _bool_option("job_arena"),
 }
 
 
@@ -352,7 +354,10 @@ def check_options(options=None, model="", **overrides):
     * ``target_quads`` -- wanted output quad count, 1..MAX_QUADS, default 8000;
     * ``target_edge_length`` -- wanted edge length in mesh units, >= 0 (0: use ``target_quads``);
     * ``compute_metrics`` -- bool, default True;
-    * ``distance_samples`` -- random points per surface for the Hausdorff/RMS distance, 0..1e8."""
+    * ``distance_samples`` -- random points per surface for the Hausdorff/RMS distance, 0..1e8;
+    * ``job_arena`` -- bool, default True: where the process's malloc is jemalloc 5 (Blender's), the
+      core's memory comes from an arena of its own backed by transparent huge pages (job_arena.h;
+      False for A/B measurements; the results are the same either way)."""
     if options is None:
         options = {}
     if not isinstance(options, dict):

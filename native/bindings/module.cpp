@@ -8,6 +8,7 @@
 #include <pybind11/stl.h>
 
 #include "polypipe/errors.h"
+#include "polypipe/job_arena.h"
 #include "polypipe/mesh.h"
 #include "polypipe/metrics.h"
 #include "polypipe/pipeline.h"
@@ -70,8 +71,16 @@ QuadrangulateOptions options_from_dict(const py::dict& d) {
     else if (k == "target_edge_length") o.resample.target_edge_length = py::cast<double>(value);
     else if (k == "compute_metrics") o.compute_metrics = py::cast<bool>(value);
     else if (k == "distance_samples") o.distance.samples = py::cast<int>(value);
+    else if (k == "job_arena") continue;  // the bindings' own (job_arena_from)
     else throw py::value_error("unknown option '" + k + "'");
   }
+  return o;
+}
+
+// Where the job's memory comes from (job_arena.h); not a core option.
+JobArenaOptions job_arena_from(const py::dict& d) {
+  JobArenaOptions o;
+  if (d.contains("job_arena")) o.enabled = py::cast<bool>(d["job_arena"]);
   return o;
 }
 
@@ -169,17 +178,18 @@ py::dict quadrangulation_to_dict(const QuadrangulationResult& r) {
 }
 
 // Parses the options, runs `compute` with the GIL released (the progress
-// callback takes it back for each call) and converts the result with the
-// GIL held.
+// callback takes it back for each call) in the job's memory arena and
+// converts the result with the GIL held.
 template <typename Convert, typename Compute>
 py::object run_without_gil(const py::dict& options, const py::object& progress, Convert convert,
                            Compute compute) {
   const QuadrangulateOptions o = options_from_dict(options);
+  const JobArenaOptions memory = job_arena_from(options);
   const Progress pr = progress_from(progress);
   decltype(compute(o, pr)) result;
   {
     py::gil_scoped_release release;
-    result = compute(o, pr);
+    run_in_job_arena([&] { result = compute(o, pr); }, memory);
   }
   return convert(result);
 }
