@@ -67,6 +67,7 @@ class BenchRows(unittest.TestCase):
             self.assertGreater(row["before_mb"], 10.0, row)
             self.assertGreaterEqual(row["peak_mb"], row["before_mb"], row)
             self.assertGreater(row["cpu_seconds"], 0.0, row)
+            self.assertGreater(row["minor_faults"], 0, row)
 
     def test_report_has_both_rows_and_the_targets(self):
         class Args:
@@ -78,6 +79,25 @@ class BenchRows(unittest.TestCase):
         self.assertIn("| %s | PolyPipe | %d | yes |" % (MODEL, TARGET), text)
         self.assertIn("| %s | QuadriFlow | %d |" % (MODEL, TARGET), text)
         self.assertIn("## Targets (issue #5)", text)
+
+
+class JobArena(unittest.TestCase):
+    """The core's memory in Blender comes from the job arena's huge pages (job_arena.h): the same job in
+    two fresh Blenders, with and without it, faults far fewer pages with it and makes the same quads."""
+
+    def test_fewer_page_faults_and_the_same_quads(self):
+        helpers.require_native(self)
+        with open("/sys/kernel/mm/transparent_hugepage/enabled") as fh:
+            if "[never]" in fh.read():
+                self.skipTest("transparent huge pages are off")
+        source = {"mesh": helpers.require_mesh(self, MODEL + ".off"),
+                  "skeleton": os.path.join(helpers.SKELETON_DIR, MODEL + ".json")}
+        on, off = (bench.job(bench.OURS, MODEL, source, TARGET, SAMPLES, timeout=600, job_arena=arena)
+                   for arena in (True, False))
+        self.assertEqual((on["result"], off["result"]), ("yes", "yes"), (on, off))
+        self.assertLess(on["minor_faults"], off["minor_faults"] / 2, (on, off))   # eight: 547 -> 101 in the core
+        self.assertEqual(on["quads"], off["quads"])
+        self.assertEqual(on["metrics"]["distance"], off["metrics"]["distance"])   # same surface, bit for bit
 
 
 class IsolatedJobs(unittest.TestCase):

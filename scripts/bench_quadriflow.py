@@ -5,8 +5,8 @@
     blender -b --factory-startup --python scripts/bench_quadriflow.py -- [the same options] [--zip ZIP]
 
 For every model (CGAL meshes in data/meshes/ with a skeleton fixture in data/skeletons/) and quad count,
-two jobs run on the same input object, each in a child forked from this Blender (scripts/benchlib.py:
-peak memory and CPU seconds):
+two jobs run on the same input object, each in a background Blender of its own started from this one
+(scripts/benchlib.py: peak memory and CPU seconds):
 
 * ours, as the Quadrangulate operator runs in the background: read the mesh and the armature from
   Blender (``operators.read_targets``), ``engine.quadrangulate`` without metrics, write the ``.quads``
@@ -71,6 +71,8 @@ def parse_args(argv):
     p.add_argument("--out", help="report (default docs/benchmarks-quadriflow.md; quick: out/bench/...)")
     p.add_argument("--zip", default=os.path.join(ROOT, "build", "polypipe_blender.zip"))
     p.add_argument("--no-install", action="store_true", help="use the add-on already enabled here")
+    p.add_argument("--no-job-arena", action="store_true",
+                   help="our core's memory from Blender's own jemalloc arenas (A/B of the job arena)")
     p.add_argument("--job", help=argparse.SUPPRESS)       # JSON: run one job (the benchmark's own use)
     p.add_argument("--result", help=argparse.SUPPRESS)    # where that job writes its row
     args = p.parse_args(argv)
@@ -145,8 +147,9 @@ def scene_input(name, V, F, bones):
 
 # ----------------------------------------------------------------------------------------- jobs (bpy)
 
-def run_ours(state, target):
-    """Our pipeline as the Quadrangulate operator runs it in the background, each step timed."""
+def run_ours(state, target, job_arena=True):
+    """Our pipeline as the Quadrangulate operator runs it in the background, each step timed
+    (``job_arena``: the engine option of that name, True as in the add-on)."""
     import bpy
     engine, operators = addon("engine"), addon("operators")
     settings = bpy.context.scene.polypipe
@@ -156,7 +159,7 @@ def run_ours(state, target):
     start = time.perf_counter()
     V, F, bones = operators.read_targets(state["mesh"], state["armature"], settings)
     read = time.perf_counter()
-    options = engine.check_options(settings.quad_options(), state["name"])
+    options = engine.check_options(settings.quad_options(), state["name"], job_arena=job_arena)
     result = engine.quadrangulate(V, F, bones, model=state["name"], options=options)
     core = time.perf_counter()
     obj = operators.quads_to_object(state["mesh"], result, armature=state["armature"], options=options)
@@ -224,17 +227,22 @@ def run_job(spec, result_path):
     import addon_utils
     if addon_utils.enable(demo_blender.ADDON, default_set=False) is None:
         raise BenchError("the add-on is not installed in this Blender's user scripts")
-    runner = run_ours if spec["tool"] == OURS else run_quadriflow
     demo_blender.empty_scene()
+    if spec["tool"] == OURS:
+        def runner(state, target):
+            return run_ours(state, target, job_arena=spec["job_arena"])
+    else:
+        runner = run_quadriflow
     benchlib.measure(lambda: scene_input(spec["name"], *job_input(spec["source"])),
                      lambda state: runner(state, spec["target"]),
                      lambda state, measured: score(state, measured, spec["samples"]), result_path)
 
 
-def job(tool, name, source, target, samples, timeout):
+def job(tool, name, source, target, samples, timeout, job_arena=True):
     """One job in a background Blender of its own (this script with ``--job``); returns the row."""
     import bpy
-    spec = {"tool": tool, "name": name, "source": source, "target": target, "samples": samples}
+    spec = {"tool": tool, "name": name, "source": source, "target": target, "samples": samples,
+            "job_arena": job_arena}
 
     def command(result):
         return [bpy.app.binary_path, "-b", "--factory-startup", "--python", os.path.abspath(__file__), "--",
@@ -279,9 +287,10 @@ def run(args):
             for tool in (OURS, QUADRIFLOW):
                 mesh, skeleton = model_files(model)
                 comparison.append(job(tool, model, {"mesh": mesh, "skeleton": skeleton}, target, args.samples,
-                                      args.timeout))
+                                      args.timeout, not args.no_job_arena))
     scaling = [job(OURS, "%s %s" % (args.scaling_model, size_label(size)),
-                   {"scale": args.scaling_model, "triangles": size}, SCALING_QUADS, args.samples, args.timeout)
+                   {"scale": args.scaling_model, "triangles": size}, SCALING_QUADS, args.samples, args.timeout,
+                   not args.no_job_arena)
                for size in args.scaling_triangles]
     env["load_after"] = os.getloadavg()
     return bench_report.report(args, env, comparison, scaling)

@@ -2,7 +2,7 @@
 speed ratios, our per-stage seconds, scaling with growth exponents, and issue #5's targets.
 
 A row is a dict: ``model``, ``tool``, ``target``, ``result`` ("yes" or "no: ..."), ``quads``,
-``wall_seconds``, ``cpu_seconds``, ``peak_mb``, ``before_mb``, ``metrics`` (the core's figures, or None),
+``wall_seconds``, ``cpu_seconds``, ``minor_faults``, ``peak_mb``, ``before_mb``, ``metrics`` (the core's figures, or None),
 ``stages`` (ours: seconds per stage), ``triangles``, ``vertices_in``; ``error`` when the job failed.
 """
 
@@ -54,9 +54,10 @@ def figures(row):
 
 def row_line(row):
     """One line of progress for the log."""
-    return "%s %s %s: %s quads, %s s wall, %s s CPU, peak %s MB, %s" % (
+    return "%s %s %s: %s quads, %s s wall, %s s CPU, %s page faults, peak %s MB, %s" % (
         row["model"], row["tool"], row["target"], row.get("quads", "-"), fmt(row.get("wall_seconds"), "%.2f"),
-        fmt(row.get("cpu_seconds"), "%.2f"), fmt(row.get("peak_mb"), "%.0f"), row.get("result", "?"))
+        fmt(row.get("cpu_seconds"), "%.2f"), fmt(row.get("minor_faults"), "%d"), fmt(row.get("peak_mb"), "%.0f"),
+        row.get("result", "?"))
 
 
 def _percent(value):
@@ -184,14 +185,15 @@ def targets(comparison, scaling):
 
 
 HOW = """\
-Each job runs in a child process forked from the one Blender session
-(`scripts/benchlib.py`), so every job starts from the same state and one job's memory cannot be
-counted against another's. The child first builds its input (the mesh as a Blender object, with its
+Each job runs in a background Blender of its own, started by the one Blender session
+(`scripts/benchlib.py`; a fork would inherit the session's thread pools without their threads), so every
+job starts from the same state and one job's memory cannot be counted against another's. The job's
+process first builds its input (the mesh as a Blender object, with its
 armature; not timed), resets its resident-set high-water mark (`/proc/self/clear_refs`), runs the timed
 work and reads `VmHWM` from `/proc/self/status`: **peak RSS** is the largest resident set of the process
 during the work, Blender and the input mesh included; **RSS before** is its `VmRSS` just before the work
 (what Blender and the input already held), so peak minus before is what the work added. **CPU** is the
-child's user plus system seconds over the work (all threads); on a shared machine it says more than the
+process's user plus system seconds over the work (all threads); on a shared machine it says more than the
 wall time.
 
 *PolyPipe* is timed as the add-on's Quadrangulate operator runs in a background Blender, with the panel's

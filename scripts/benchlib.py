@@ -9,7 +9,8 @@ its allocator kept from that to the system, resets its high-water mark (``/proc/
 runs the timed work and then reads ``VmHWM`` from ``/proc/self/status``: the largest resident set the
 process had during the work, Blender itself and the input included.  ``VmRSS`` just before the work is
 reported beside it; their difference is what the work added.  The process also reports the CPU seconds
-(user + system, all threads) of the work: on a shared machine they say more than wall seconds do.
+(user + system, all threads) of the work, which on a shared machine say more than wall seconds do, and
+its minor page faults, which the load does not move at all.
 """
 
 import contextlib
@@ -45,6 +46,11 @@ def cpu_seconds():
     return usage.ru_utime + usage.ru_stime
 
 
+def minor_faults():
+    """Minor page faults of this process so far (a first touch of a page, 4 kB or huge), all threads."""
+    return resource.getrusage(resource.RUSAGE_SELF).ru_minflt
+
+
 def release_free_memory():
     """Hand memory the allocator keeps after ``free`` back to the system, so that the resident set is
     the live data: Blender links jemalloc, which keeps freed pages for seconds (its arenas are purged
@@ -67,20 +73,20 @@ def reset_peak():
 
 def measure(setup, work, finish, result_path):
     """The job process's side of :func:`run_isolated`: ``state = setup()`` (not measured), then
-    ``work(state)`` with its peak memory and CPU seconds, then ``finish(state, measured)`` (a dict; not
-    measured either, it may compute metrics); writes that dict with ``peak_mb``, ``before_mb`` and
-    ``cpu_seconds`` as JSON to ``result_path``; a failure is written as ``{"error": ...}``."""
+    ``work(state)`` with its peak memory, CPU seconds and page faults, then ``finish(state, measured)`` (a
+    dict; not measured either, it may compute metrics); writes that dict with ``peak_mb``, ``before_mb``,
+    ``cpu_seconds`` and ``minor_faults`` as JSON to ``result_path``; a failure is written as ``{"error": ...}``."""
     try:
         state = setup()
         release_free_memory()
         reset_peak()
         before = status_kb("VmRSS")
-        cpu = cpu_seconds()
+        cpu, faults = cpu_seconds(), minor_faults()
         measured = work(state)
-        cpu = cpu_seconds() - cpu
+        cpu, faults = cpu_seconds() - cpu, minor_faults() - faults
         peak = status_kb("VmHWM")
         row = finish(state, measured)
-        row.update(peak_mb=peak / 1024.0, before_mb=before / 1024.0, cpu_seconds=cpu)
+        row.update(peak_mb=peak / 1024.0, before_mb=before / 1024.0, cpu_seconds=cpu, minor_faults=faults)
     except Exception as exc:  # noqa: BLE001 - a failed run is a row of the table, not the end of the run
         traceback.print_exc()
         text = str(exc).strip()
