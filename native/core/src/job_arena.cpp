@@ -55,13 +55,15 @@ bool control(Mallctl mallctl, const char* name, void* old_value, std::size_t old
   return mallctl(name, old_value, old_value ? &size : nullptr, new_value, new_size) == 0;
 }
 
-// Binds the thread to `arena` and returns the arena it was on before. The
-// thread's cache is emptied first: its blocks belong to the arena left.
-unsigned swap_thread_arena(Mallctl mallctl, unsigned arena) {
-  unsigned previous = arena;
+// Binds the thread to `arena` and returns the arena it was on before, or -1
+// if it stays where it was. The thread's cache is emptied first: its blocks
+// belong to the arena left.
+int swap_thread_arena(Mallctl mallctl, unsigned arena) {
   control(mallctl, "thread.tcache.flush", nullptr, 0, nullptr, 0);
-  control(mallctl, "thread.arena", &previous, sizeof previous, &arena, sizeof arena);
-  return previous;
+  unsigned previous = 0;
+  return control(mallctl, "thread.arena", &previous, sizeof previous, &arena, sizeof arena)
+             ? static_cast<int>(previous)
+             : -1;
 }
 
 // Every thread that joins the job's task arena allocates from the job's
@@ -74,12 +76,16 @@ class BindThreads : public tbb::task_scheduler_observer {
     observe(true);
   }
   void on_scheduler_entry(bool) override { previous_.local() = swap_thread_arena(mallctl_, arena_); }
-  void on_scheduler_exit(bool) override { swap_thread_arena(mallctl_, previous_.local()); }
+  void on_scheduler_exit(bool) override {
+    int& previous = previous_.local();
+    if (previous >= 0) swap_thread_arena(mallctl_, static_cast<unsigned>(previous));
+    previous = -1;
+  }
 
  private:
   Mallctl mallctl_;
   unsigned arena_;
-  tbb::enumerable_thread_specific<unsigned> previous_;
+  tbb::enumerable_thread_specific<int> previous_{-1};  // per thread: its own arena, -1 while unbound
 };
 
 struct JobArena {
