@@ -47,6 +47,9 @@ TEST(TurnBack, RejectsBadArguments) {
   o.passes = -1;
   EXPECT_THROW(turn_back_quads(plane, g.quads, g.fixed, o), Error);
   o = {};
+  o.relaxed_target = 1.5;
+  EXPECT_THROW(turn_back_quads(plane, g.quads, g.fixed, o), Error);
+  o = {};
   o.max_turned_fraction = -0.1;
   EXPECT_THROW(turn_back_quads(plane, g.quads, g.fixed, o), Error);
 }
@@ -95,8 +98,17 @@ void expect_turned_back(const std::string& name, int quads, int at_least_before,
 TEST(TurnBack, ManAt8000QuadsTurnsAllButTwoBack) { expect_turned_back("man", 8000, 15, 2); }
 
 // Camel's are mostly pleats on the flat tops of its upper legs, where only
-// mirroring a strip of the pleat helps (16 before, 11 after).
-TEST(TurnBack, CamelAt8000QuadsTurnsPleatsBack) { expect_turned_back("camel", 8000, 12, 11); }
+// mirroring a strip of the pleat helps, and then for three of them only
+// with the floor lowered to TurnBackOptions::relaxed_target (16 before; 11
+// with the floor at 0.1 alone).
+TEST(TurnBack, CamelAt8000QuadsTurnsPleatsBack) { expect_turned_back("camel", 8000, 12, 8); }
+
+// Armadillo's pleats at the arms: 9 before; 6 with the floor at 0.1 alone.
+TEST(TurnBack, ArmadilloAt8000QuadsTurnsPleatsBack) { expect_turned_back("armadillo", 8000, 7, 2); }
+
+// At 10,000 quads unfolding a pleat's grid lines turns one more back on
+// camel than the mirrors do (19 before; 11 without unfolding).
+TEST(TurnBack, CamelAt10000QuadsUnfoldsAPleat) { expect_turned_back("camel", 10000, 15, 10); }
 
 // refined_elephant's one turned-over quad turns back.
 TEST(TurnBack, RefinedElephantAt8000QuadsTurnsItsQuadBack) { expect_turned_back("refined_elephant", 8000, 1, 0); }

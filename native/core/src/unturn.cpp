@@ -26,6 +26,8 @@ constexpr int kMovesPerLevel = 8;
 constexpr int kStripQuads = 3;
 // Rounds of reshaping the vertices round a mirror (TurnBack::jump).
 constexpr int kReshapeRounds = 2;
+// Grid vertices beyond a pleat's strip each way that unfolding it moves, at most (TurnBack::unfolded).
+constexpr int kUnfoldReach = 3;
 
 // How the quads round the moved vertices face: how many are turned over and
 // by how much in all their facing cosines fall below 0.
@@ -44,7 +46,8 @@ class TurnBack {
  public:
   TurnBack(const SurfaceQuery& surface, QuadMesh& mesh, const std::vector<char>& fixed, const TurnBackOptions& o)
       : surface_(surface), mesh_(mesh), fixed_(fixed), options_(o), quads_(detail::quads_of_vertices(mesh)),
-        anchors_(mesh.V), floor_(std::max(o.target, detail::worst_jacobian(mesh, all_quads(mesh)))) {
+        anchors_(mesh.V), worst_at_start_(detail::worst_jacobian(mesh, all_quads(mesh))),
+        floor_(std::max(o.target, worst_at_start_)) {
     for (Eigen::Index v = 0; v < mesh.V.rows(); ++v) {
       const SurfacePoint p = surface.closest_point(mesh.V.row(v).transpose());
       face_.push_back(p.face);
@@ -53,6 +56,14 @@ class TurnBack {
   }
 
   int count_turned_over() const { return detail::count_turned_over(mesh_, all_quads(mesh_), normal_); }
+
+  // From now on a quad may fall to `target` (never below the mesh's worst at
+  // the start); every quad is tried again.
+  void lower_floor(double target) {
+    floor_ = std::max(target, worst_at_start_);
+    lowered_ = true;
+    settled_.clear();
+  }
 
   // One pass over the quads turned over now: mirrors (flip()), then, while
   // the quad is still turned over, its free corners alone, together, and
@@ -83,11 +94,11 @@ class TurnBack {
   };
 
   // The vertices an attempt at quad q reads: those within the strip's reach
-  // (kStripQuads) and the two rings round a mirror's moved vertices, and one
-  // ring more.
+  // (kStripQuads, or an unfolded line's, kUnfoldReach + 1) and the two rings
+  // round a mirror's moved vertices, and one ring more.
   std::vector<int> read_by(int q) const {
     std::vector<int> vertices = detail::corners_of(mesh_, {q});
-    for (int ring = 0; ring < kStripQuads + 3; ++ring)
+    for (int ring = 0; ring < std::max(kStripQuads, kUnfoldReach + 1) + 3; ++ring)
       vertices = detail::corners_of(mesh_, detail::quads_of(quads_, vertices));
     return vertices;
   }
@@ -138,21 +149,28 @@ class TurnBack {
   long flip(int q) {
     const auto corner = [&](int k) { return mesh_.Q(q, (k + 4) % 4); };
     for (int k = 0; k < 4; ++k) {
-      std::vector<Mirror> mirrors = {{{corner(k), corner(k + 1)}, corner(k + 3), corner(k + 2)}};
-      if (k < 2) mirrors.push_back({{corner(k), corner(k + 2)}, corner(k + 1), corner(k + 3)});  // k + 2's is the same
+      std::vector<Mirror> mirrors = {{{corner(k), corner(k + 1)}, {corner(k + 3), corner(k + 2)}, corner(k + 3), corner(k + 2)}};
+      if (k < 2) mirrors.push_back({{corner(k), corner(k + 2)}, {}, corner(k + 1), corner(k + 3)});  // k + 2's is the same
       Mirror wide = strip(q, k);
       if (wide.moving.size() > 2) mirrors.push_back(std::move(wide));
       for (const Mirror& m : mirrors) {
         if (std::any_of(m.moving.begin(), m.moving.end(), [&](int v) { return fixed_[v] != 0; })) continue;
-        if (jump(m.moving, m.a, m.b)) return 1;
+        if (jump(m.moving, mirrored(m.moving, m.a, m.b))) return 1;
       }
     }
+    for (int reach = 1; lowered_ && reach <= kUnfoldReach; ++reach)
+      for (int k = 0; k < 2; ++k) {
+        std::vector<int> vertices;
+        std::vector<SurfacePoint> to;
+        if (unfolded(strip(q, k), reach, vertices, to) && jump(vertices, to)) return 1;
+      }
     return 0;
   }
 
   // Vertices to mirror across the line through corners a and b.
   struct Mirror {
     std::vector<int> moving;
+    std::vector<int> still;  // each moving vertex's partner across the strip (none for a diagonal)
     int a, b;
   };
 
@@ -183,7 +201,9 @@ class TurnBack {
     moving.insert(moving.end(), backward_m.begin(), backward_m.end());
     const int a = backward_s.empty() ? still[0] : backward_s.back();
     const int b = forward_s.empty() ? still[1] : forward_s.back();
-    return {moving, a, b};
+    still.insert(still.end(), forward_s.begin(), forward_s.end());
+    still.insert(still.end(), backward_s.begin(), backward_s.end());
+    return {moving, still, a, b};
   }
 
   // The quad other than q with edge (a, b), or -1.
@@ -208,11 +228,98 @@ class TurnBack {
   // quads round those are turned over, none is below min(its scaled
   // Jacobian before, floor_), and the moved vertices keep the drift and
   // surface guards; else all is put back.
-  bool jump(const std::vector<int>& vertices, int a, int b) {
+  std::vector<SurfacePoint> mirrored(const std::vector<int>& vertices, int a, int b) const {
     const Eigen::Vector3d n = (normal_[a] + normal_[b]).normalized();
     const Eigen::Vector3d pa = mesh_.V.row(a).transpose(), along = mesh_.V.row(b).transpose() - pa;
     const Eigen::Vector3d u = (along - along.dot(n) * n).normalized();
-    if (!u.allFinite() || !n.allFinite()) return false;
+    if (!u.allFinite() || !n.allFinite()) return {};
+    std::vector<SurfacePoint> to;
+    for (int v : vertices) {
+      const Eigen::Vector3d r = mesh_.V.row(v).transpose() - pa;
+      const Eigen::Vector3d across = r - r.dot(u) * u - r.dot(n) * n;
+      to.push_back(surface_.closest_point(pa + r - 2 * across, face_[v]));
+    }
+    return to;
+  }
+
+  // The grid line through vertex `from` beyond it, away from its edge
+  // neighbour `back`: up to `steps` vertices, each the neighbour opposite
+  // the one before across a vertex of four quads; it stops before a fixed
+  // vertex or one of another valence.
+  std::vector<int> line_beyond(int from, int back, int steps) const {
+    std::vector<int> line;
+    for (int i = 0; i < steps; ++i) {
+      const int next = opposite(from, back);
+      if (next < 0 || fixed_[next]) break;
+      line.push_back(next);
+      back = from, from = next;
+    }
+    return line;
+  }
+
+  // The edge neighbour of v opposite its neighbour w (v of four quads), or -1.
+  int opposite(int v, int w) const {
+    if (quads_[v].size() != 4) return -1;
+    std::vector<int> sides;
+    for (int q : quads_[v]) {
+      int k = 0;
+      while (mesh_.Q(q, k) != v) ++k;
+      const int before = mesh_.Q(q, (k + 3) % 4), after = mesh_.Q(q, (k + 1) % 4);
+      if (before == w || after == w) continue;
+      sides.push_back(before);
+      sides.push_back(after);
+    }
+    if (sides.size() != 4) return -1;
+    for (int i = 0; i < 2; ++i)
+      for (int j = 2; j < 4; ++j)
+        if (sides[i] == sides[j]) return sides[i];
+    return -1;
+  }
+
+  // A pleat unfolded: each grid line across the strip `m` (through each
+  // moving vertex and its still partner, `reach` vertices further each
+  // way) has its inner vertices spaced along the chord between its two
+  // ends in the order of the line, by its edge lengths in the tangent
+  // plane, each keeping its offset across the chord. A grid folded back on
+  // itself across the line comes out in order. False if no line has inner
+  // vertices.
+  bool unfolded(const Mirror& m, int reach, std::vector<int>& vertices, std::vector<SurfacePoint>& to) const {
+    for (size_t i = 0; i < m.still.size(); ++i) {
+      if (fixed_[m.moving[i]] || fixed_[m.still[i]]) continue;
+      std::vector<int> line = line_beyond(m.still[i], m.moving[i], reach + 1);
+      std::reverse(line.begin(), line.end());
+      line.push_back(m.still[i]);
+      line.push_back(m.moving[i]);
+      const std::vector<int> further = line_beyond(m.moving[i], m.still[i], reach + 1);
+      line.insert(line.end(), further.begin(), further.end());
+      if (line.size() < 3) continue;
+      Eigen::Vector3d n = Eigen::Vector3d::Zero();
+      for (int v : line) n += normal_[v];
+      const Eigen::Vector3d p0 = mesh_.V.row(line.front()).transpose();
+      const Eigen::Vector3d chord = mesh_.V.row(line.back()).transpose() - p0;
+      n.normalize();
+      const Eigen::Vector3d u = (chord - chord.dot(n) * n).normalized();
+      if (!n.allFinite() || !u.allFinite()) continue;
+      std::vector<double> along(line.size(), 0.0);
+      for (size_t j = 1; j < line.size(); ++j) {
+        const Eigen::Vector3d d = mesh_.V.row(line[j]).transpose() - mesh_.V.row(line[j - 1]).transpose();
+        along[j] = along[j - 1] + (d - d.dot(n) * n).norm();
+      }
+      const double length = chord.dot(u);
+      for (size_t j = 1; j + 1 < line.size(); ++j) {
+        const int v = line[j];
+        if (std::find(vertices.begin(), vertices.end(), v) != vertices.end()) return false;
+        const Eigen::Vector3d r = mesh_.V.row(v).transpose() - p0;
+        const Eigen::Vector3d target = p0 + r + (length * along[j] / along.back() - r.dot(u)) * u;
+        vertices.push_back(v);
+        to.push_back(surface_.closest_point(target, face_[v]));
+      }
+    }
+    return !vertices.empty();
+  }
+
+  bool jump(const std::vector<int>& vertices, const std::vector<SurfacePoint>& to) {
+    if (to.empty()) return false;
     std::vector<int> moved = detail::corners_of(mesh_, detail::quads_of(quads_, vertices));
     moved.erase(std::remove_if(moved.begin(), moved.end(), [&](int v) { return fixed_[v] != 0; }), moved.end());
     const std::vector<int> region = detail::quads_of(quads_, moved);
@@ -224,11 +331,7 @@ class TurnBack {
       before[i].position = mesh_.V.row(moved[i]).transpose();
       before[i].face = face_[moved[i]];
     }
-    for (int v : vertices) {
-      const Eigen::Vector3d r = mesh_.V.row(v).transpose() - pa;
-      const Eigen::Vector3d across = r - r.dot(u) * u - r.dot(n) * n;
-      put(v, surface_.closest_point(pa + r - 2 * across, face_[v]));
-    }
+    for (size_t i = 0; i < vertices.size(); ++i) put(vertices[i], to[i]);
     // Only the vertices of quads that fall short of the shape rule move.
     for (int round = 0; round < kReshapeRounds; ++round)
       for (int v : moved)
@@ -409,9 +512,11 @@ class TurnBack {
   const TurnBackOptions& options_;
   const std::vector<std::vector<int>> quads_;
   const RowMatrix3d anchors_;             // #V  positions before this step
-  // options_.target, or the mesh's worst scaled Jacobian if higher: the
-  // mesh's minimum never falls
-  const double floor_;
+  const double worst_at_start_;           // the mesh's smallest scaled Jacobian before this step
+  // options_.target (then relaxed_target), or worst_at_start_ if higher:
+  // the mesh's minimum never falls
+  double floor_;
+  bool lowered_ = false;  // lower_floor() called: pleats are unfolded too
   std::vector<int> face_;                 // #V  triangle closest to each vertex
   std::vector<Eigen::Vector3d> normal_;   // #V  its unit normal
   std::unordered_map<int, Settled> settled_;  // by quad: attempts that kept nothing
@@ -425,19 +530,27 @@ TurnBackResult turn_back_quads(const SurfaceQuery& surface, QuadMesh& mesh, cons
     throw Error("turning quads back: " + std::to_string(fixed.size()) + " fixed flags for " +
                 std::to_string(mesh.V.rows()) + " vertices");
   if (options.passes < 0 || options.directions < 3 || options.step_levels < 1 || !(options.sample_drift >= 0) ||
-      !(options.surface_gap >= 0) || !(options.target <= 1) || !(options.max_turned_fraction >= 0))
+      !(options.surface_gap >= 0) || !(options.target <= 1) || !(options.relaxed_target <= 1) ||
+      !(options.max_turned_fraction >= 0))
     throw Error("turning quads back: passes >= 0, directions >= 3, step_levels >= 1, sample_drift >= 0, "
-                "surface_gap >= 0, target <= 1 and max_turned_fraction >= 0 are needed");
+                "surface_gap >= 0, target <= 1, relaxed_target <= 1 and max_turned_fraction >= 0 are needed");
   TurnBack t(surface, mesh, fixed, options);
   TurnBackResult r;
   r.turned_over_before = r.turned_over_after = t.count_turned_over();
   r.too_many = r.turned_over_before > options.max_turned_fraction * mesh.Q.rows();
-  while (!r.too_many && r.passes < options.passes && r.turned_over_after > 0) {
-    ++r.passes;
-    const long m = t.pass();
-    r.moves += m;
-    r.turned_over_after = t.count_turned_over();
-    if (m == 0) break;
+  const auto passes = [&] {
+    for (int p = 0; !r.too_many && p < options.passes && r.turned_over_after > 0; ++p) {
+      ++r.passes;
+      const long m = t.pass();
+      r.moves += m;
+      r.turned_over_after = t.count_turned_over();
+      if (m == 0) break;
+    }
+  };
+  passes();
+  if (options.relaxed_target < options.target && r.turned_over_after > 0) {
+    t.lower_floor(options.relaxed_target);
+    passes();
   }
   return r;
 }

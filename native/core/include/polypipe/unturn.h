@@ -34,6 +34,12 @@ struct TurnBackOptions {
   // before the move, this) (TipOptions::target), nor below the mesh's worst
   // at the start.
   double target = 0.1;
+  // Then, for the quads still turned over, the same passes again with this
+  // in place of target (still never below the mesh's worst at the start):
+  // a pleat's mirror or unfolding that leaves a quad beside it between 0.05
+  // and 0.1 (camel at 8000 quads: 11 -> 8 turned over). Not below target:
+  // no second round.
+  double relaxed_target = 0.05;
   // How far, in its mean edge lengths, a vertex's quads may pass from where
   // the vertex was before this step (FairingOptions::sample_drift).
   double sample_drift = 0.25;
