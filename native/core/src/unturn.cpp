@@ -144,8 +144,9 @@ class TurnBack {
   // images: an edge's ends across the line of the opposite edge (with the
   // turned-over quads beside it in that strip, a pleat being a few quads
   // wide), or a diagonal's across the other diagonal (in the tangent plane),
-  // the mirror turning the quads the right way round. The first kept
-  // (jump()) wins. Accepted moves (0 or 1).
+  // the mirror turning the quads the right way round. Once the floor is
+  // lowered, also the grid lines across such a strip unfolded (unfolded()).
+  // The first kept (jump()) wins. Accepted moves (0 or 1).
   long flip(int q) {
     const auto corner = [&](int k) { return mesh_.Q(q, (k + 4) % 4); };
     for (int k = 0; k < 4; ++k) {
@@ -221,13 +222,9 @@ class TurnBack {
     return before == w ? after : before;
   }
 
-  // Moves `vertices` to their mirror images across the line through
-  // corners a and b in the tangent plane there, onto the surface, then
-  // reshapes the free corners of their quads whose quads fall short of the
-  // shape rule (reshape(), kReshapeRounds times); kept only if fewer of the
-  // quads round those are turned over, none is below min(its scaled
-  // Jacobian before, floor_), and the moved vertices keep the drift and
-  // surface guards; else all is put back.
+  // The mirror images of `vertices` across the line through corners a and
+  // b in the tangent plane there, on the surface (none if that plane is
+  // undefined).
   std::vector<SurfacePoint> mirrored(const std::vector<int>& vertices, int a, int b) const {
     const Eigen::Vector3d n = (normal_[a] + normal_[b]).normalized();
     const Eigen::Vector3d pa = mesh_.V.row(a).transpose(), along = mesh_.V.row(b).transpose() - pa;
@@ -282,7 +279,7 @@ class TurnBack {
   // ends in the order of the line, by its edge lengths in the tangent
   // plane, each keeping its offset across the chord. A grid folded back on
   // itself across the line comes out in order. False if no line has inner
-  // vertices.
+  // vertices or two lines share one.
   bool unfolded(const Mirror& m, int reach, std::vector<int>& vertices, std::vector<SurfacePoint>& to) const {
     for (size_t i = 0; i < m.still.size(); ++i) {
       if (fixed_[m.moving[i]] || fixed_[m.still[i]]) continue;
@@ -318,6 +315,11 @@ class TurnBack {
     return !vertices.empty();
   }
 
+  // Moves `vertices` to `to`, then reshapes the free corners of their quads
+  // whose quads fall short of the shape rule (reshape(), kReshapeRounds
+  // times); kept only if fewer of the quads round those are turned over,
+  // none is below min(its scaled Jacobian before, floor_), and the moved
+  // vertices keep the drift and surface guards; else all is put back.
   bool jump(const std::vector<int>& vertices, const std::vector<SurfacePoint>& to) {
     if (to.empty()) return false;
     std::vector<int> moved = detail::corners_of(mesh_, detail::quads_of(quads_, vertices));

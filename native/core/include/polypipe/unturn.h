@@ -12,7 +12,9 @@
 // acceptance rule of reaching tips (tips.h): no quad's scaled Jacobian may
 // fall below min(its value before, target, the mesh's worst), no more of
 // them may be turned over, and they keep near where the vertices were and
-// near the surface. Only vertices round turned-over quads move;
+// near the surface. What is still turned over then gets the same passes
+// with the floor lowered (relaxed_target), a pleat's grid lines also
+// unfolded along their chords. Only vertices round turned-over quads move;
 // connectivity is unchanged; deterministic.
 #pragma once
 
@@ -37,8 +39,8 @@ struct TurnBackOptions {
   // Then, for the quads still turned over, the same passes again with this
   // in place of target (still never below the mesh's worst at the start):
   // a pleat's mirror or unfolding that leaves a quad beside it between 0.05
-  // and 0.1 (camel at 8000 quads: 11 -> 8 turned over). Not below target:
-  // no second round.
+  // and 0.1 (camel at 8000 quads: 11 -> 8 turned over). At or above
+  // target: no second round.
   double relaxed_target = 0.05;
   // How far, in its mean edge lengths, a vertex's quads may pass from where
   // the vertex was before this step (FairingOptions::sample_drift).
