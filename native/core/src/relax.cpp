@@ -320,6 +320,13 @@ struct Chart {
   int corner = -1;
 };
 
+// The irregular corners a set of vertices fits round (wrapping_corner),
+// when there are several: the one they crowd depends on their positions.
+struct FittingCorners {
+  std::array<int, 4> corners{};
+  int size = 0;
+};
+
 // A vertex seen from a poly-pipe corner: its wedge and its coordinates in
 // that wedge's corner frame (sector -1: the corner itself).
 struct CornerPoint {
@@ -432,6 +439,7 @@ struct Ring {
   Chart chart;
   std::vector<Vec2> uv;        // per entry of ids, in chart
   std::vector<Eigen::Vector3d> x;  // per entry of ids, its 3D point
+  const double* weights = nullptr;  // per entry of ids, its mean-value weight
   RingFaces faces;
   std::vector<double> energy;  // per face: its energy at the last evaluation
   PolarMemo memo;
@@ -449,7 +457,7 @@ class Relaxer {
   void place_from_charts(const Parameterization& per_patch);
   void compute_mean_value_weights();
   void compute_energy_weights(int blend_rings);
-  void colour_vertices();
+  std::vector<std::vector<int>> colour_vertices() const;
 
   std::array<int, 3> triangle(int t) const;
   template <class Ids>
@@ -459,9 +467,11 @@ class Relaxer {
   bool corner_fits(int c, const VertexSet& set, int q) const;
   int common_corner(const VertexSet& set, int q) const;
   template <class Ids>
-  int wrapping_corner(const Ids& ids, const VertexSet& set, int q, bool* by_position = nullptr) const;
+  int wrapping_corner(const Ids& ids, const VertexSet& set, int q, FittingCorners* by_position = nullptr) const;
   template <class Ids>
-  Chart choose_chart(const Ids& ids, const VertexSet& set, int preferred, bool* by_position = nullptr) const;
+  int most_crowded(const Ids& ids, const FittingCorners& fitting) const;
+  template <class Ids>
+  Chart choose_chart(const Ids& ids, const VertexSet& set, int preferred, FittingCorners* by_position = nullptr) const;
 
   std::optional<Vec2> star_position(int q, int w) const;
   std::optional<CornerPoint> corner_point(int c, int w) const;
@@ -478,21 +488,22 @@ class Relaxer {
   bool included(const std::array<int, 3>& tri, int q, const Triangle2& uv) const;
   std::optional<Triangle2> representative_uv(const std::array<int, 3>& tri, const Chart& chart,
                                              PolarMemo* memo = nullptr) const;
-  Chart triangle_chart(const std::array<int, 3>& tri, bool* by_position = nullptr) const;
+  Chart triangle_chart(const std::array<int, 3>& tri, FittingCorners* by_position = nullptr) const;
   Chart face_chart(int t, const std::array<int, 3>& tri);
   template <class Ids>
   int shared_square(const Ids& ids) const;
   double triangle_energy(Ring& ring, const RingFace& face);
   double ring_energy(Ring& ring, bool reuse);
 
-  bool build_ring(int v, Ring& ring) const;
+  struct RingSpan;
+  bool build_ring(const RingSpan& span, Ring& ring) const;
   static Triangle2 local_triangle(const Ring& ring, const RingFace& face);
-  void make_rings();
+  void make_rings(const std::vector<std::vector<int>>& colours);
   static Vec2 stretch_step(const Ring& ring);
   Vec2 mean_value_step(const Ring& ring) const;
   double try_step(Ring& ring, const Vec2& step, double energy_before, const RelaxOptions& options,
                   RelaxStats& stats);
-  double relax_vertex(int v, Ring& ring, const RelaxOptions& options, RelaxStats& stats);
+  double relax_vertex(const RingSpan& span, Ring& ring, const RelaxOptions& options, RelaxStats& stats);
   void publish_images(const Ring& ring);
   std::vector<int> nearby_quads(int q) const;
 
@@ -513,14 +524,14 @@ class Relaxer {
   // #F  triangle_chart of a triangle, with its corners' homes it was chosen
   // for: it depends on those alone (layout corners have none and stay put)
   // unless wrapping_corner scored corners by the vertices' positions (then
-  // it is not kept). Written like face_energy_, by one ring at a time.
+  // the corners it scored are kept, which depend on the homes alone).
+  // Written like face_energy_, by one ring at a time.
   struct KnownChart {
     std::array<int, 3> homes{-2, -2, -2};  // -2: none chosen yet
     Chart chart;
+    FittingCorners by_position;  // empty: chart is the choice
   };
   std::vector<KnownChart> known_charts_;
-  // The free vertices by colour: no two of one colour are neighbours.
-  std::vector<std::vector<int>> colours_;
   // Each free vertex's ring as the sweeps read it, laid out colour by colour
   // in sweep order (a sweep then streams through memory rather than
   // hopping across the mesh, which is what its time went into):
@@ -531,7 +542,10 @@ class Relaxer {
     size_t ids = 0, faces = 0;     // first entries in ring_ids_ and ring_faces_
     int num_ids = 0, num_faces = 0;
   };
-  std::vector<RingSpan> ring_span_;  // #V  (empty for layout corners and unplaced vertices)
+  // The free vertices' rings by colour (no two vertices of one colour are
+  // neighbours), in sweep order: the sweep reads them in turn, not by
+  // vertex id across the mesh. The vertex is the first of its ring's ids.
+  std::vector<std::vector<RingSpan>> rings_by_colour_;
   std::vector<int> ring_ids_;
   std::vector<double> ring_weights_;
   std::vector<RingFace> ring_faces_;
@@ -560,8 +574,7 @@ Relaxer::Relaxer(const SurfacePartition& partition, const Parameterization& per_
   face_energy_.assign(F.rows(), std::numeric_limits<double>::quiet_NaN());
   known_images_.resize(place_.size());
   known_charts_.resize(F.rows());
-  colour_vertices();
-  make_rings();
+  make_rings(colour_vertices());
 }
 
 // Triangle t's stretch counts with weight (mean patch area / area of its
@@ -703,23 +716,32 @@ int Relaxer::common_corner(const VertexSet& set, int q) const {
 // if >= 0; at least two squares) are wedges of, the one they crowd, or -1.
 // Two wedges of such a corner can hold between them a triangle lying in a
 // third (its vertices on that wedge's sides): only the corner's chart shows
-// it whole, the rigid star would tear it.
+// it whole, the rigid star would tear it. Where several fit, the choice is
+// by position, and they go into *by_position if that is given.
 template <class Ids>
-int Relaxer::wrapping_corner(const Ids& ids, const VertexSet& set, int q, bool* by_position) const {
+int Relaxer::wrapping_corner(const Ids& ids, const VertexSet& set, int q, FittingCorners* by_position) const {
   SmallSet squares = set.homes;
   if (q >= 0) squares.insert(q);
   if (squares.size < 2) return -1;
-  std::array<int, 4> fitting{};
-  int num_fitting = 0;
+  FittingCorners fitting;
   for (int c : layout_.corners[squares.items[0]])
-    if (layout_.valence[c] != 4 && corner_fits(c, set, q)) fitting[num_fitting++] = c;
-  if (num_fitting == 1) return fitting[0];  // nothing to choose: skip the scores' square roots
-  if (by_position && num_fitting > 1) *by_position = true;
+    if (layout_.valence[c] != 4 && corner_fits(c, set, q)) fitting.corners[fitting.size++] = c;
+  if (fitting.size == 1) return fitting.corners[0];  // nothing to choose: skip the scores' square roots
+  if (by_position && fitting.size > 1) *by_position = fitting;
+  return most_crowded(ids, fitting);
+}
+
+// Of the fitting corners, the one the vertices crowd: one of them is that
+// corner (a set holding the corner is round it), else their distances to it
+// in their squares sum least; -1 if none fits.
+template <class Ids>
+int Relaxer::most_crowded(const Ids& ids, const FittingCorners& fitting) const {
   int best = -1;
   double best_score = std::numeric_limits<double>::infinity();
-  for (int i = 0; i < num_fitting; ++i) {
-    const int c = fitting[i];
-    double score = set.corners.contains(c) ? -1.0 : 0.0;  // a set holding the corner is round it
+  for (int i = 0; i < fitting.size; ++i) {
+    const int c = fitting.corners[i];
+    const bool holds = std::any_of(ids.begin(), ids.end(), [&](int w) { return layout_.layout_vertex[w] == c; });
+    double score = holds ? -1.0 : 0.0;
     if (score == 0)
       for (int w : ids)
         if (layout_.layout_vertex[w] < 0)
@@ -736,7 +758,7 @@ int Relaxer::wrapping_corner(const Ids& ids, const VertexSet& set, int q, bool* 
 // plain (rigid) star of the preferred square or of another square nearby,
 // else the chart of a valence-4 corner they all touch.
 template <class Ids>
-Chart Relaxer::choose_chart(const Ids& ids, const VertexSet& set, int preferred, bool* by_position) const {
+Chart Relaxer::choose_chart(const Ids& ids, const VertexSet& set, int preferred, FittingCorners* by_position) const {
   if (set.unplaced || set.homes.overflow || set.corners.overflow || preferred < 0) return {};
   const int wrapped = wrapping_corner(ids, set, -1, by_position);
   if (wrapped >= 0) return {Chart::Kind::kCorner, -1, wrapped};
@@ -936,22 +958,27 @@ std::optional<Triangle2> Relaxer::representative_uv(const std::array<int, 3>& tr
   return unfold_about(chart.corner, i, *view);  // wedge i is quad fan[i]
 }
 
-Chart Relaxer::triangle_chart(const std::array<int, 3>& tri, bool* by_position) const {
+Chart Relaxer::triangle_chart(const std::array<int, 3>& tri, FittingCorners* by_position) const {
   const VertexSet set = gather(tri);
   if (set.homes.size == 0) return {};
   return choose_chart(tri, set, set.homes.items[0], by_position);
 }
 
 // triangle_chart of triangle t (corners tri), from known_charts_ when its
-// corners' homes are the ones it was chosen for.
+// corners' homes are the ones it was chosen for: the chart itself, or the
+// corners it is chosen from by the positions. (The homes are compared one by
+// one: as arrays GCC compared them with a call to memcmp.)
 Chart Relaxer::face_chart(int t, const std::array<int, 3>& tri) {
   if (!keep_known_) return triangle_chart(tri);
   const std::array<int, 3> homes{place_[tri[0]].home, place_[tri[1]].home, place_[tri[2]].home};
   KnownChart& known = known_charts_[t];
-  if (known.homes == homes) return known.chart;
-  bool by_position = false;
+  if (known.homes[0] == homes[0] && known.homes[1] == homes[1] && known.homes[2] == homes[2]) {
+    if (known.by_position.size == 0) return known.chart;
+    return {Chart::Kind::kCorner, -1, most_crowded(tri, known.by_position)};
+  }
+  FittingCorners by_position;
   const Chart chart = triangle_chart(tri, &by_position);
-  if (!by_position) known = {homes, chart};
+  known = {homes, chart, by_position};
   return chart;
 }
 
@@ -1030,7 +1057,7 @@ Vec2 Relaxer::stretch_step(const Ring& ring) {
 
 // Towards the mean-value average of the neighbours (a convex combination).
 Vec2 Relaxer::mean_value_step(const Ring& ring) const {
-  const double* weights = ring_weights_.data() + ring_span_[ring.ids[0]].ids;
+  const double* weights = ring.weights;
   Vec2 sum = Vec2::Zero();
   double total = 0.0;
   for (size_t i = 1; i < ring.ids.size(); ++i) {
@@ -1069,12 +1096,13 @@ double Relaxer::try_step(Ring& ring, const Vec2& step, double energy_before, con
   return 0.0;
 }
 
-// One local step for v: lower the stretch of its 1-ring (Sander et al.
-// 2001, as Praun et al. 2001 do across patches), falling back on the
-// mean-value average; both only ever lower it, so the sweeps cannot undo
-// bijectivity or raise the total stretch.
-double Relaxer::relax_vertex(int v, Ring& ring, const RelaxOptions& options, RelaxStats& stats) {
-  if (!build_ring(v, ring)) return 0.0;
+// One local step for span's vertex v: lower the stretch of its 1-ring
+// (Sander et al. 2001, as Praun et al. 2001 do across patches), falling back
+// on the mean-value average; both only ever lower it, so the sweeps cannot
+// undo bijectivity or raise the total stretch.
+double Relaxer::relax_vertex(const RingSpan& span, Ring& ring, const RelaxOptions& options, RelaxStats& stats) {
+  if (!build_ring(span, ring)) return 0.0;
+  const int v = ring.ids[0];
   const double energy = ring_energy(ring, true);
   publish_images(ring);  // those of the placement v has now
   if (!std::isfinite(energy)) return 0.0;
@@ -1095,9 +1123,9 @@ void Relaxer::publish_images(const Ring& ring) {
   ring.memo.for_each_of(ring.ids[0], [&known](int c, const PolarMemo::Image& image) { known.add(c, image); });
 }
 
-// v's ring in its local chart; false where no chart holds it all.
-bool Relaxer::build_ring(int v, Ring& ring) const {
-  const RingSpan& span = ring_span_[v];
+// The ring of span's vertex in its local chart; false where no chart holds it all.
+bool Relaxer::build_ring(const RingSpan& span, Ring& ring) const {
+  const int v = ring_ids_[span.ids];
   ring.ids.assign(ring_ids_.begin() + span.ids, ring_ids_.begin() + span.ids + span.num_ids);
   ring.memo.clear(v);  // the neighbours may have moved since the memo was filled
   const int q = shared_square(ring.ids);
@@ -1113,6 +1141,7 @@ bool Relaxer::build_ring(int v, Ring& ring) const {
   }
   ring.x.resize(ring.ids.size());
   for (size_t i = 0; i < ring.ids.size(); ++i) ring.x[i] = partition_.mesh.V.row(ring.ids[i]).transpose();
+  ring.weights = ring_weights_.data() + span.ids;
   ring.faces = {ring_faces_.data() + span.faces, ring_faces_.data() + span.faces + span.num_faces};
   ring.energy.resize(ring.faces.size());
   return true;
@@ -1120,23 +1149,25 @@ bool Relaxer::build_ring(int v, Ring& ring) const {
 
 // Spans colour by colour in sweep order, then each vertex's entries (in
 // parallel: every vertex writes only its own).
-void Relaxer::make_rings() {
+void Relaxer::make_rings(const std::vector<std::vector<int>>& colours) {
   const auto& F = partition_.mesh.F;
-  ring_span_.assign(place_.size(), RingSpan{});
+  std::vector<int> order;  // the vertex of each span, in sweep order
+  std::vector<RingSpan> spans;
   size_t num_ids = 0, num_faces = 0;
-  for (const std::vector<int>& colour : colours_)
+  for (const std::vector<int>& colour : colours)
     for (int v : colour) {
-      ring_span_[v] = {num_ids, num_faces, static_cast<int>(1 + neighbours_[v].size()),
-                       static_cast<int>(vertex_faces_[v].size())};
-      num_ids += ring_span_[v].num_ids;
-      num_faces += ring_span_[v].num_faces;
+      order.push_back(v);
+      spans.push_back({num_ids, num_faces, static_cast<int>(1 + neighbours_[v].size()),
+                       static_cast<int>(vertex_faces_[v].size())});
+      num_ids += spans.back().num_ids;
+      num_faces += spans.back().num_faces;
     }
   ring_ids_.resize(num_ids);
   ring_weights_.resize(num_ids);
   ring_faces_.resize(num_faces);
-  for_each_index(static_cast<int>(place_.size()), [&](int v) {
-    const RingSpan& span = ring_span_[v];
-    if (span.num_ids == 0) return;  // not free
+  for_each_index(order.size(), [&](size_t i) {
+    const int v = order[i];
+    const RingSpan& span = spans[i];
     const auto& n = neighbours_[v];
     ring_ids_[span.ids] = v;
     ring_weights_[span.ids] = 0.0;
@@ -1159,6 +1190,11 @@ void Relaxer::make_rings() {
       ++face;
     }
   });
+  auto next = spans.begin();
+  for (const std::vector<int>& colour : colours) {
+    rings_by_colour_.emplace_back(next, next + static_cast<std::ptrdiff_t>(colour.size()));
+    next += static_cast<std::ptrdiff_t>(colour.size());
+  }
 }
 
 // Only vertices that moved, or whose neighbour moved, by more than
@@ -1174,7 +1210,7 @@ double Relaxer::sweep(const RelaxOptions& options, RelaxStats& stats) {
   if (active_.empty()) active_.assign(place_.size(), 1);
   std::vector<double> moved(place_.size(), 0.0);
   tbb::enumerable_thread_specific<RelaxStats> counts;
-  for (const std::vector<int>& colour : colours_)
+  for (const std::vector<RingSpan>& colour : rings_by_colour_)
     tbb::parallel_for(tbb::blocked_range<size_t>(0, colour.size()), [&](const tbb::blocked_range<size_t>& r) {
       Ring& ring = rings_.local();
       RelaxStats& local = counts.local();
@@ -1185,16 +1221,18 @@ double Relaxer::sweep(const RelaxOptions& options, RelaxStats& stats) {
         // the sweeps otherwise wait on memory most of their time. (Here in
         // the loop: GCC drops a function made only of prefetches.)
         if (i + kPrefetchAhead < r.end()) {
-          const RingSpan& span = ring_span_[colour[i + kPrefetchAhead]];
+          const RingSpan& span = colour[i + kPrefetchAhead];
           for (int k = 0; k < span.num_ids; ++k) {
             const int w = ring_ids_[span.ids + k];
             __builtin_prefetch(&place_[w]);
             __builtin_prefetch(&partition_.mesh.V(w, 0));
+            __builtin_prefetch(&layout_.layout_vertex[w]);
           }
           for (int k = 0; k < span.num_faces; ++k)
             __builtin_prefetch(&face_energy_[ring_faces_[span.faces + k].t]);
         }
-        if (active_[colour[i]]) moved[colour[i]] = relax_vertex(colour[i], ring, options, local);
+        const int v = ring_ids_[colour[i].ids];
+        if (active_[v]) moved[v] = relax_vertex(colour[i], ring, options, local);
       }
     });
   for (const RelaxStats& local : counts) {
@@ -1217,19 +1255,21 @@ double Relaxer::sweep(const RelaxOptions& options, RelaxStats& stats) {
 
 // Greedy colouring of the free vertices (not layout corners, placed) in
 // index order, each the smallest colour none of its neighbours has.
-void Relaxer::colour_vertices() {
+std::vector<std::vector<int>> Relaxer::colour_vertices() const {
+  std::vector<std::vector<int>> colours;
   std::vector<int> colour(place_.size(), -1);
   std::vector<char> taken;
   for (size_t v = 0; v < place_.size(); ++v) {
     if (layout_.layout_vertex[v] >= 0 || place_[v].home < 0) continue;
-    taken.assign(colours_.size() + 1, 0);
+    taken.assign(colours.size() + 1, 0);
     for (const auto& [w, weight] : neighbours_[v])
       if (colour[w] >= 0) taken[colour[w]] = 1;
     const int c = static_cast<int>(std::find(taken.begin(), taken.end(), 0) - taken.begin());
-    if (c == static_cast<int>(colours_.size())) colours_.emplace_back();
+    if (c == static_cast<int>(colours.size())) colours.emplace_back();
     colour[v] = c;
-    colours_[c].push_back(static_cast<int>(v));
+    colours[c].push_back(static_cast<int>(v));
   }
+  return colours;
 }
 
 // q, its side neighbours and every quad round its corners: the only squares
