@@ -8,6 +8,7 @@
 #include <vector>
 
 #include <gtest/gtest.h>
+#include <tbb/task_arena.h>
 
 #include "../core/src/relax.h"
 #include "polypipe/errors.h"
@@ -221,6 +222,20 @@ TEST(Parameterize, RelaxationKeepingImagesAndChartsMatchesRecomputingThem) {
   const Parameterization recomputed =
       detail::relax_across_patches(maps.partition, maps.parameterization, recompute);
   EXPECT_TRUE(same_charts(kept, recomputed));
+}
+
+// The sweeps move each colour's vertices in parallel and wake the next
+// sweep's in parallel. On refined_elephant (44,000 vertices, corners of
+// valence 3 and 5, triangles whose corner chart is chosen by position) the
+// relaxed charts are bit for bit the same on one thread as on two.
+TEST(Parameterize, RelaxationIsTheSameOnOneThreadAsOnTwo) {
+  const QuadrangulationResult maps = quadrangulate(
+      testing::fixture_model("refined_elephant", "refined_elephant.json"), per_patch_maps_only());
+  Parameterization one, two;
+  tbb::task_arena(1).execute([&] { one = detail::relax_across_patches(maps.partition, maps.parameterization); });
+  tbb::task_arena(2).execute([&] { two = detail::relax_across_patches(maps.partition, maps.parameterization); });
+  EXPECT_FALSE(same_charts(one, maps.parameterization));  // the sweeps did move vertices
+  EXPECT_TRUE(same_charts(one, two));
 }
 
 TEST(Parameterize, ReportsProgressAndCanBeCancelled) {

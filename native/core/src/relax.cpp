@@ -1240,17 +1240,16 @@ double Relaxer::sweep(const RelaxOptions& options, RelaxStats& stats) {
     stats.rejected += local.rejected;
     stats.rehomed += local.rehomed;
   }
+  // Each vertex wakes if it or a neighbour moved (neighbours are mutual), in
+  // parallel: each writes only its own flag.
   std::vector<char> next(place_.size(), 0);
-  double largest = 0.0;
-  for (size_t v = 0; v < place_.size(); ++v) {
-    largest = std::max(largest, moved[v]);
-    if (moved[v] > options.wake_distance) {
-      next[v] = 1;
-      for (const auto& [w, weight] : neighbours_[v]) next[w] = 1;
-    }
-  }
+  const auto woken = [&](size_t v) { return moved[v] > options.wake_distance; };
+  for_each_index(place_.size(), [&](size_t v) {
+    next[v] = woken(v) || std::any_of(neighbours_[v].begin(), neighbours_[v].end(),
+                                      [&](const auto& n) { return woken(static_cast<size_t>(n.first)); });
+  });
   active_.swap(next);
-  return largest;
+  return moved.empty() ? 0.0 : *std::max_element(moved.begin(), moved.end());
 }
 
 // Greedy colouring of the free vertices (not layout corners, placed) in
