@@ -14,6 +14,7 @@
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
 
+#include "grouped_by_key.h"
 #include "polypipe/errors.h"
 #include "quad_layout.h"
 
@@ -343,15 +344,20 @@ struct RingFace {
   double weight = 0;         // 3D area times energy weight
 };
 
-// The ring faces of one vertex, in vertex_faces_ order.
-struct RingFaces {
-  const RingFace* first = nullptr;
-  const RingFace* last = nullptr;
-  const RingFace* begin() const { return first; }
-  const RingFace* end() const { return last; }
+// A run of consecutive entries of an array.
+template <class T>
+struct Span {
+  const T* first = nullptr;
+  const T* last = nullptr;
+  const T* begin() const { return first; }
+  const T* end() const { return last; }
   size_t size() const { return static_cast<size_t>(last - first); }
-  const RingFace& operator[](size_t i) const { return first[i]; }
+  bool empty() const { return first == last; }
+  const T& operator[](size_t i) const { return first[i]; }
 };
+
+using FaceIds = Span<int>;         // the triangles at one vertex (Relaxer::faces_at), in index order
+using RingFaces = Span<RingFace>;  // the ring faces of one vertex, in vertex_faces_ order
 
 // A triangle seen from a poly-pipe corner: its corners' wedges and corner
 // frame coordinates, and the direction of the centroid of their polar images
@@ -506,12 +512,18 @@ class Relaxer {
   double relax_vertex(const RingSpan& span, Ring& ring, const RelaxOptions& options, RelaxStats& stats);
   void publish_images(const Ring& ring);
   std::vector<int> nearby_quads(int q) const;
+  FaceIds faces_at(size_t v) const {
+    const int* values = vertex_faces_.values.data();
+    return {values + vertex_faces_.start[v], values + vertex_faces_.start[v + 1]};
+  }
 
   const SurfacePartition& partition_;
   Layout layout_;
   std::vector<Placement> place_;                                // #V
   std::vector<std::vector<std::pair<int, double>>> neighbours_;  // #V  (vertex, mean-value weight)
-  std::vector<std::vector<int>> vertex_faces_;                  // #V
+  // The triangles at each vertex, in index order (a triangle holding a vertex
+  // twice is listed twice): grouped by a counting sort, not a vector per vertex.
+  Grouped<int> vertex_faces_;
   std::vector<double> area_3d_;                                 // #F
   std::vector<double> energy_weight_;                           // #F
   // #F  triangle_energy at the current placements, NaN where not known yet:
@@ -559,9 +571,10 @@ Relaxer::Relaxer(const SurfacePartition& partition, const Parameterization& per_
     throw Error("relaxation: " + std::to_string(per_patch.charts.size()) + " charts for " +
                 std::to_string(layout_.corners.size()) + " quads");
   const auto& F = partition_.mesh.F;
-  vertex_faces_.resize(partition_.mesh.V.rows());
-  for (Eigen::Index t = 0; t < F.rows(); ++t)
-    for (int c = 0; c < 3; ++c) vertex_faces_.at(F(t, c)).push_back(static_cast<int>(t));
+  vertex_faces_ = grouped_by_key<int>(partition_.mesh.V.rows(), [&](auto&& emit) {
+    for (Eigen::Index t = 0; t < F.rows(); ++t)
+      for (int c = 0; c < 3; ++c) emit(F(t, c), static_cast<int>(t));
+  });
   area_3d_.resize(F.rows());
   for_each_index(F.rows(), [&](Eigen::Index t) {
     area_3d_[t] = 0.5 * (partition_.mesh.V.row(F(t, 1)) - partition_.mesh.V.row(F(t, 0)))
@@ -592,8 +605,9 @@ void Relaxer::compute_energy_weights(int blend_rings) {
   // Per vertex: mean log scale of its triangles, then Jacobi-smoothed.
   std::vector<double> log_scale(place_.size(), 0.0), next(place_.size());
   for_each_index(place_.size(), [&](size_t v) {
-    for (int t : vertex_faces_[v]) log_scale[v] += std::log(mean_area / patch_area[partition_.face_patch[t]]);
-    if (!vertex_faces_[v].empty()) log_scale[v] /= vertex_faces_[v].size();
+    const FaceIds faces = faces_at(v);
+    for (int t : faces) log_scale[v] += std::log(mean_area / patch_area[partition_.face_patch[t]]);
+    if (!faces.empty()) log_scale[v] /= faces.size();
   });
   for (int round = 0; round < blend_rings; ++round) {
     for_each_index(place_.size(), [&](size_t v) {
@@ -641,7 +655,7 @@ void Relaxer::compute_mean_value_weights() {
         }
       n.emplace_back(j, w);
     };
-    const std::vector<int>& faces = vertex_faces_[i];
+    const FaceIds faces = faces_at(i);
     for (size_t f = 0; f < faces.size(); ++f) {
       const int t = faces[f];
       if (f > 0 && faces[f - 1] == t) continue;  // a triangle listed twice (i twice in it): done
@@ -1158,7 +1172,7 @@ void Relaxer::make_rings(const std::vector<std::vector<int>>& colours) {
     for (int v : colour) {
       order.push_back(v);
       spans.push_back({num_ids, num_faces, static_cast<int>(1 + neighbours_[v].size()),
-                       static_cast<int>(vertex_faces_[v].size())});
+                       static_cast<int>(faces_at(v).size())});
       num_ids += spans.back().num_ids;
       num_faces += spans.back().num_faces;
     }
@@ -1176,7 +1190,7 @@ void Relaxer::make_rings(const std::vector<std::vector<int>>& colours) {
       ring_weights_[span.ids + 1 + i] = n[i].second;
     }
     RingFace* face = ring_faces_.data() + span.faces;
-    for (int t : vertex_faces_[v]) {
+    for (int t : faces_at(v)) {
       face->t = t;
       face->weight = area_3d_[t] * energy_weight_[t];
       int first = 0;  // v's corner in row t
