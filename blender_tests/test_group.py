@@ -21,13 +21,12 @@ import helpers
 # Issue #4's must-show density (the single-model bounds hold from about 5000 to 10,000 quads), with the
 # default relaxation, untangling, tips and 200,000 distance samples per surface.
 FAST = {"target_quads": 8000}
-# Where a model is not yet within helpers.ISSUE_BOUNDS, the bound measured at FAST, with a margin. With the
-# counts raised where the first sampling missed (adapt.h) all five are within the Hausdorff bound (the group
-# through the CLI at 8000 quads: armadillo 1.059 -> 0.918 %, makehuman 1.295 -> 0.944 %); here, from Blender's
-# float32 coordinates (8228 quads), armadillo 0.990 % / 0.1016 % (its RMS still over), makehuman 0.781 % with 1
-# inverted quad of its own and the man 1 (none of either from the files' doubles); docs/fixtures.md, group of five.
-NOT_YET_WITHIN = {"armadillo": {"rms": 0.00108}, "makehuman": {"inverted": 1},
-                  "man": {"inverted": 1}}
+# Where a model is not yet within helpers.ISSUE_BOUNDS, the bound measured at FAST, with a margin. None now: with
+# up to three samplings, each from the misses of the one before (adapt.h), all five are within both bounds here
+# from Blender's float32 coordinates (9130 quads: armadillo 0.725 % / 0.0981 %, makehuman 0.947 %, no inverted quad
+# in any model; with two samplings, 8228 quads, the armadillo's RMS was 0.1016 % and makehuman and the man kept one
+# inverted quad each); docs/fixtures.md, group of five.
+NOT_YET_WITHIN = {}
 FRAMES = (1, 41)
 POSED_BONE_ANGLE = 0.6   # radians
 

@@ -129,8 +129,7 @@ Eigen::VectorXi raise_missed(const ChordLayout& layout, const Eigen::VectorXi& f
 // the square of its edges' length (a sag), stays smallest and below
 // lower_below * miss_distance, until the quads are back to the first count.
 Eigen::VectorXi lower_the_others(const ChordLayout& layout, const Eigen::VectorXi& first, Eigen::VectorXi n,
-                                 Eigen::VectorXd expected, const AdaptOptions& options) {
-  const double total = layout.quads(first);
+                                 Eigen::VectorXd expected, double total, const AdaptOptions& options) {
   while (layout.quads(n) > total) {
     Eigen::Index best = -1;
     double best_miss = options.lower_below * options.miss_distance;
@@ -174,7 +173,8 @@ Eigen::MatrixX2d patch_misses(const TriMesh& input, const SurfaceQuery& surface,
 }
 
 Eigen::VectorXi counts_where_missed(const RowMatrix4i& quad_edges, const Eigen::VectorXi& segments,
-                                    const Eigen::MatrixX2d& misses, const AdaptOptions& options) {
+                                    const Eigen::MatrixX2d& misses, const AdaptOptions& options,
+                                    const Eigen::VectorXi& original) {
   if (misses.rows() != quad_edges.rows())
     throw Error("counts_where_missed: misses for " + std::to_string(misses.rows()) + " patches, not " +
                 std::to_string(quad_edges.rows()));
@@ -183,7 +183,9 @@ Eigen::VectorXi counts_where_missed(const RowMatrix4i& quad_edges, const Eigen::
   const ChordLayout layout(quad_edges, segments);
   const Eigen::VectorXd worst = layout.worst_miss(misses);
   const Eigen::VectorXi first = layout.per_chord(segments);
-  const Eigen::VectorXi after = lower_the_others(layout, first, raise_missed(layout, first, worst, options), worst, options);
+  const double total = layout.quads(layout.per_chord(original.size() ? original : segments));
+  const Eigen::VectorXi after =
+      lower_the_others(layout, first, raise_missed(layout, first, worst, options), worst, total, options);
   Eigen::VectorXi result(segments.size());
   for (Eigen::Index e = 0; e < segments.size(); ++e) result[e] = after[layout.chord[e]];
   return result;

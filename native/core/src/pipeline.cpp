@@ -8,6 +8,7 @@
 #include <typeinfo>
 
 #include "polypipe/errors.h"
+#include "quad_neighbourhood.h"
 
 namespace polypipe {
 
@@ -197,47 +198,83 @@ void restore(QuadrangulationResult& r, Sampling s) {
   r.turning_back = s.turning_back;
 }
 
-// How a sampling of the models does, the worst over them: first whether it
-// is valid (no quad inverted or turned over on the surface, metrics.h), then
-// the farthest miss (adapt.h). A group's half-way blends are not scored:
-// their untangling's figures are from before its last round.
+// Quads inverted in a group's half-way blends, each pair counted once (in
+// the frame of its first model: a similarity does not change a quad's shape).
+int inverted_in_blends(const std::vector<QuadrangulationResult*>& results, int reference) {
+  std::vector<QuadMesh*> meshes;
+  for (QuadrangulationResult* r : results) meshes.push_back(&r->quads.mesh);
+  int inverted = 0;
+  for (size_t i = 0; i + 1 < meshes.size(); ++i) {
+    const std::vector<RowMatrix3d> partners = detail::blend_partners(meshes, reference, i);
+    for (size_t k = i; k < partners.size(); ++k) {  // partners[k] is model k + 1 for k >= i
+      QuadMesh blend{0.5 * (meshes[i]->V + partners[k]), meshes[i]->Q};
+      inverted += quad_quality(blend).inverted_quads;
+    }
+  }
+  return inverted;
+}
+
+// How a sampling of the models does: first how many models miss by more
+// than the bound (adapt.h), then its quads inverted, in the models and a
+// group's half-way blends (a blend is a shape the morph shows), then whether a
+// quad is turned over on the surface (metrics.h), then the farthest miss.
 struct SamplingScore {
-  bool invalid = false;
+  explicit SamplingScore(double bound) : bound(bound) {}
+  double bound;
+  int over_bound = 0;
+  int inverted = 0;
+  bool turned_over = false;
   double miss = 0;
   void add(const QuadrangulationResult& r, const Eigen::MatrixX2d& misses) {
-    invalid = invalid || quad_quality(r.quads.mesh).inverted_quads > 0 ||
-              surface_facing(*r.polypipe.surface, r.quads.mesh).turned_over_quads > 0;
-    miss = std::max(miss, misses.size() ? misses.maxCoeff() : 0.0);
+    inverted += quad_quality(r.quads.mesh).inverted_quads;
+    turned_over = turned_over || surface_facing(*r.polypipe.surface, r.quads.mesh).turned_over_quads > 0;
+    const double own = misses.size() ? misses.maxCoeff() : 0.0;
+    over_bound += own > bound;
+    miss = std::max(miss, own);
   }
-  bool operator<(const SamplingScore& o) const { return std::tie(invalid, miss) < std::tie(o.invalid, o.miss); }
+  bool operator<(const SamplingScore& o) const {
+    return std::tie(over_bound, inverted, turned_over, miss) < std::tie(o.over_bound, o.inverted, o.turned_over, o.miss);
+  }
 };
 
-// The models' quads sampled again, by `place(counts)`, from the counts raised
+// The models' quads sampled again, by `place(counts)`, from counts raised
 // where any of them missed (counts_where_missed, shared by all: a group's
-// face arrays stay equal); the second sampling is kept only if it scores
-// better than the first.
+// face arrays stay equal), each sampling from the one before's misses, up to
+// options.samplings in all; the one that scores best is kept.
 template <typename Place>
 void resample_where_missed(const std::vector<const ModelInput*>& models,
-                           const std::vector<QuadrangulationResult*>& results, const AdaptOptions& options,
-                           Place&& place) {
-  const auto score = [&](Eigen::MatrixX2d* worst) {
-    SamplingScore s;
+                           const std::vector<QuadrangulationResult*>& results, int reference,
+                           const AdaptOptions& options, Place&& place) {
+  Eigen::MatrixX2d misses;
+  const auto score = [&] {
+    SamplingScore s(options.miss_bound);
     for (size_t i = 0; i < results.size(); ++i) {
-      const Eigen::MatrixX2d misses = misses_of(*models[i], *results[i]);
-      s.add(*results[i], misses);
-      if (worst) *worst = i ? worst->cwiseMax(misses) : misses;
+      const Eigen::MatrixX2d own = misses_of(*models[i], *results[i]);
+      s.add(*results[i], own);
+      misses = i ? misses.cwiseMax(own) : own;
     }
+    if (results.size() > 1) s.inverted += inverted_in_blends(results, reference);
     return s;
   };
-  Eigen::MatrixX2d misses;
-  const SamplingScore first = score(&misses);
-  const QuadrangulationResult& any = *results.front();
-  const Eigen::VectorXi again = counts_where_missed(any.partition.quad_edges, any.edge_segments, misses, options);
-  if (again == any.edge_segments) return;
+  const auto snapshot = [&] {
+    std::vector<Sampling> kept;
+    for (const QuadrangulationResult* r : results) kept.push_back(sampling_of(*r));
+    return kept;
+  };
+  SamplingScore best = score();
   std::vector<Sampling> kept;
-  for (const QuadrangulationResult* r : results) kept.push_back(sampling_of(*r));
-  place(again);
-  if (score(nullptr) < first) return;
+  const QuadrangulationResult& any = *results.front();
+  const Eigen::VectorXi original = any.edge_segments;
+  for (int sampling = 1; sampling < options.samplings; ++sampling) {
+    const Eigen::VectorXi again =
+        counts_where_missed(any.partition.quad_edges, any.edge_segments, misses, options, original);
+    if (again == any.edge_segments) break;
+    if (kept.empty()) kept = snapshot();
+    place(again);
+    const SamplingScore s = score();
+    if (s < best) best = s, kept.clear();
+  }
+  if (kept.empty()) return;
   for (size_t i = 0; i < results.size(); ++i) restore(*results[i], std::move(kept[i]));
 }
 
@@ -262,7 +299,7 @@ QuadrangulationResult quadrangulate(const ModelInput& model, const Quadrangulate
   };
   for_model(model, [&] {
     place_quads(r.edge_segments);
-    if (options.adapt.enabled && options.adapt.single_models) resample_where_missed({&model}, {&r}, options.adapt, place_quads);
+    if (options.adapt.enabled && options.adapt.single_models) resample_where_missed({&model}, {&r}, 0, options.adapt, place_quads);
     measure_and_finish(model, r, options, rest);
   });
   return r;
@@ -296,7 +333,7 @@ std::vector<QuadrangulationResult> quadrangulate_compatible(const std::vector<Mo
     std::vector<const ModelInput*> inputs;
     std::vector<QuadrangulationResult*> outputs;
     for (size_t i = 0; i < n; ++i) inputs.push_back(&models[i]), outputs.push_back(&results[i]);
-    resample_where_missed(inputs, outputs, options.adapt, place_quads);
+    resample_where_missed(inputs, outputs, reference, options.adapt, place_quads);
   }
   for (size_t i = 0; i < n; ++i)
     for_model(models[i], [&] { measure_and_finish(models[i], results[i], options, share(i, kParameterizeEnd, 1.0)); });

@@ -26,6 +26,15 @@ struct AdaptOptions {
   // second costs about 0.7 s on bunny00 at 10,000 quads (1.0 -> 1.7 s), against
   // issue #5's 1 s target; a group needs it for its bounds (docs/fixtures.md).
   bool single_models = false;
+  // Samplings in all, the first included: each after the first takes its
+  // counts from the misses of the one before, and the best is kept (fewest
+  // models missing by more than miss_bound, then fewest quads inverted in the
+  // models and a group's half-way blends, then none turned over, then the
+  // smallest worst miss). With 2 the float32 humanoid five at 8000 quads kept
+  // 1 inverted quad in makehuman and the man (docs/fixtures.md).
+  int samplings = 3;
+  // Issue #4's Hausdorff bound, as a fraction of the bounding-box diagonal.
+  double miss_bound = 0.01;
   // A chord missed the surface where a patch it crosses misses by more than
   // this fraction of the input's bounding-box diagonal (below the issue's 1 %
   // Hausdorff bound, so a chord near it is given samples too).
@@ -64,8 +73,11 @@ Eigen::MatrixX2d patch_misses(const TriMesh& input, const SurfaceQuery& surface,
 // stay within (1 + budget) times the first count; then the chords not raised
 // give one segment at a time back, the one whose miss grown as the square of
 // its edge length (a sag) stays smallest and below lower_below *
-// miss_distance first, until the count is back to the first (or none can).
+// miss_distance first, until the count is back to that of `original` (the
+// first sampling's counts, so later samplings do not grow; empty: `segments`)
+// or none can.
 Eigen::VectorXi counts_where_missed(const RowMatrix4i& quad_edges, const Eigen::VectorXi& segments,
-                                    const Eigen::MatrixX2d& misses, const AdaptOptions& options);
+                                    const Eigen::MatrixX2d& misses, const AdaptOptions& options,
+                                    const Eigen::VectorXi& original = Eigen::VectorXi());
 
 }  // namespace polypipe
