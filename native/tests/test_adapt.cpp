@@ -92,5 +92,26 @@ TEST(CountsWhereMissed, RaiseTheMissedChordAndKeepTheTotal) {
   EXPECT_THROW(counts_where_missed(quad_edges, before, misses, bad), Error);
 }
 
+// A later sampling's counts start from the raised ones of the sampling before
+// but give segments back until the total is that of the first sampling's
+// counts, so samplings after the second do not grow the mesh.
+TEST(CountsWhereMissed, LaterSamplingsGiveBackToTheFirstTotal) {
+  const SyntheticLayout s = testing::cube_sphere({6});
+  const RowMatrix4i& quad_edges = s.partition.quad_edges;
+  const Eigen::VectorXi first = counts_for(s, 6000);
+  const Eigen::VectorXi chord = chords(quad_edges, static_cast<int>(first.size()));
+  Eigen::VectorXi raised = first;
+  for (Eigen::Index e = 0; e < raised.size(); ++e) raised[e] += 3 * (chord[e] == chord[quad_edges(0, 0)]);
+  ASSERT_GT(quad_count(quad_edges, raised), 1.05 * quad_count(quad_edges, first));
+  const AdaptOptions options;
+  const Eigen::MatrixX2d misses = Eigen::MatrixX2d::Constant(quad_edges.rows(), 2, 0.2 * options.miss_distance);
+
+  EXPECT_EQ(counts_where_missed(quad_edges, raised, misses, options), raised);  // its own total: nothing to give
+  const Eigen::VectorXi back = counts_where_missed(quad_edges, raised, misses, options, first);
+  EXPECT_LE(quad_count(quad_edges, back), quad_count(quad_edges, first));
+  EXPECT_GT(quad_count(quad_edges, back), 0.97 * quad_count(quad_edges, first));
+  for (Eigen::Index e = 0; e < back.size(); ++e) EXPECT_LE(back[e], raised[e]);
+}
+
 }  // namespace
 }  // namespace polypipe

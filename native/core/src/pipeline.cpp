@@ -215,9 +215,11 @@ int inverted_in_blends(const std::vector<QuadrangulationResult*>& results, int r
 }
 
 // How a sampling of the models does: first how many models miss by more
-// than the bound (adapt.h), then its quads inverted, in the models and a
-// group's half-way blends (a blend is a shape the morph shows), then whether a
-// quad is turned over on the surface (metrics.h), then the farthest miss.
+// than the bound (adapt.h) and, while some do, the farthest miss (what the
+// samplings are for: the quadruped group, all over, kept its lower miss),
+// then its quads inverted, in the models and a group's half-way blends (a
+// blend is a shape the morph shows), then whether a quad is turned over on
+// the surface (metrics.h), then the farthest miss.
 struct SamplingScore {
   explicit SamplingScore(double bound) : bound(bound) {}
   double bound;
@@ -233,7 +235,9 @@ struct SamplingScore {
     miss = std::max(miss, own);
   }
   bool operator<(const SamplingScore& o) const {
-    return std::tie(over_bound, inverted, turned_over, miss) < std::tie(o.over_bound, o.inverted, o.turned_over, o.miss);
+    const double missing = over_bound ? miss : 0, o_missing = o.over_bound ? o.miss : 0;
+    return std::tie(over_bound, missing, inverted, turned_over, miss) <
+           std::tie(o.over_bound, o_missing, o.inverted, o.turned_over, o.miss);
   }
 };
 

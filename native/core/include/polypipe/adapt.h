@@ -28,10 +28,11 @@ struct AdaptOptions {
   bool single_models = false;
   // Samplings in all, the first included: each after the first takes its
   // counts from the misses of the one before, and the best is kept (fewest
-  // models missing by more than miss_bound, then fewest quads inverted in the
-  // models and a group's half-way blends, then none turned over, then the
-  // smallest worst miss). With 2 the float32 humanoid five at 8000 quads kept
-  // 1 inverted quad in makehuman and the man (docs/fixtures.md).
+  // models missing by more than miss_bound and, while some do, the smallest
+  // worst miss; then fewest quads inverted in the models and a group's
+  // half-way blends, then none turned over, then the smallest worst miss).
+  // With 2 the humanoid five from float32 coordinates at 8000 quads kept 1
+  // inverted quad in makehuman and in the man (docs/fixtures.md).
   int samplings = 3;
   // Issue #4's Hausdorff bound, as a fraction of the bounding-box diagonal.
   double miss_bound = 0.01;
