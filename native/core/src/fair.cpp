@@ -47,11 +47,7 @@ std::vector<int> fan_of(const QuadMesh& mesh, int c, const std::vector<int>& qua
   // Per quad, the neighbour after c and the one before it: CCW about c the
   // quad's wedge runs from the first to the second.
   std::vector<std::pair<int, int>> wedges;
-  for (int q : quads) {
-    int k = 0;
-    while (mesh.Q(q, k) != c) ++k;
-    wedges.emplace_back(mesh.Q(q, (k + 1) % 4), mesh.Q(q, (k + 3) % 4));
-  }
+  for (int q : quads) wedges.push_back(detail::neighbours_in_quad(mesh, q, c));
   std::vector<int> fan{wedges[0].first};
   int next = wedges[0].second;
   while (next != fan.front()) {

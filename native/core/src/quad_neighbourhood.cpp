@@ -94,6 +94,12 @@ double distance_to_quad(const QuadMesh& mesh, int q, const Eigen::Vector3d& p) {
   return std::sqrt(squared_distance_to_quad(mesh, q, p));
 }
 
+std::pair<int, int> neighbours_in_quad(const QuadMesh& mesh, int q, int v) {
+  int k = 0;
+  while (mesh.Q(q, k) != v) ++k;
+  return {mesh.Q(q, (k + 1) % 4), mesh.Q(q, (k + 3) % 4)};
+}
+
 Eigen::Vector3d neighbour_mean(const QuadMesh& mesh, const std::vector<int>& quads, int v) {
   Eigen::Vector3d sum = Eigen::Vector3d::Zero();
   int count = 0;

@@ -1,10 +1,11 @@
 // What a vertex move on a quad mesh looks at: the quads around the vertex,
 // their worst shape, which way they face, their edge length and how far they
 // pass from a point.
-// Shared by fairing (fair.h), untangling (untangle.h) and reaching tips
-// (tips.h).
+// Shared by fairing (fair.h), untangling (untangle.h), reaching tips
+// (tips.h) and turning quads back (unturn.h).
 #pragma once
 
+#include <utility>
 #include <vector>
 
 #include <Eigen/Core>
@@ -22,6 +23,10 @@ std::vector<int> corners_of(const QuadMesh& mesh, const std::vector<int>& quads)
 // The quads that use any of `vertices` (`quads_of_vertex` from
 // quads_of_vertices), each once, in increasing order.
 std::vector<int> quads_of(const std::vector<std::vector<int>>& quads_of_vertex, const std::vector<int>& vertices);
+
+// The edge neighbours of corner v in quad q: the one after v and the one
+// before it (v must be a corner of q).
+std::pair<int, int> neighbours_in_quad(const QuadMesh& mesh, int q, int v);
 
 // Smallest scaled Jacobian (metrics.h) over `quads`; 1 for none.
 double worst_jacobian(const QuadMesh& mesh, const std::vector<int>& quads);

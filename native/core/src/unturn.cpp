@@ -216,9 +216,7 @@ class TurnBack {
 
   // The neighbour of corner v in quad q other than w (w a neighbour of v).
   int other_neighbour(int q, int v, int w) const {
-    int k = 0;
-    while (mesh_.Q(q, k) != v) ++k;
-    const int before = mesh_.Q(q, (k + 3) % 4), after = mesh_.Q(q, (k + 1) % 4);
+    const auto [after, before] = detail::neighbours_in_quad(mesh_, q, v);
     return before == w ? after : before;
   }
 
@@ -259,9 +257,7 @@ class TurnBack {
     if (quads_[v].size() != 4) return -1;
     std::vector<int> sides;
     for (int q : quads_[v]) {
-      int k = 0;
-      while (mesh_.Q(q, k) != v) ++k;
-      const int before = mesh_.Q(q, (k + 3) % 4), after = mesh_.Q(q, (k + 1) % 4);
+      const auto [after, before] = detail::neighbours_in_quad(mesh_, q, v);
       if (before == w || after == w) continue;
       sides.push_back(before);
       sides.push_back(after);
@@ -328,11 +324,8 @@ class TurnBack {
     const int turned = facing(region).turned_over;
     const std::vector<double> shape = shapes(region);
     const double allowed = allowed_deviation(region, moved);
-    std::vector<SurfacePoint> before(moved.size());
-    for (size_t i = 0; i < moved.size(); ++i) {
-      before[i].position = mesh_.V.row(moved[i]).transpose();
-      before[i].face = face_[moved[i]];
-    }
+    std::vector<SurfacePoint> before;
+    for (int v : moved) before.push_back(where(v));
     for (size_t i = 0; i < vertices.size(); ++i) put(vertices[i], to[i]);
     // Only the vertices of quads that fall short of the shape rule move.
     for (int round = 0; round < kReshapeRounds; ++round)
@@ -399,6 +392,14 @@ class TurnBack {
       worst = std::max(worst, surface_.closest_point(centre, face_[mesh_.Q(q, 0)]).distance);
     }
     return worst;
+  }
+
+  // Where vertex v is on the surface (put() keeps face_ current).
+  SurfacePoint where(int v) const {
+    SurfacePoint p;
+    p.position = mesh_.V.row(v).transpose();
+    p.face = face_[v];
+    return p;
   }
 
   // Puts vertex v at surface point p. Its normal is that of the triangle
@@ -481,8 +482,7 @@ class TurnBack {
       for (int tries = 0; tries < kMovesPerLevel; ++tries) {
         Eigen::Vector3d n = Eigen::Vector3d::Zero();
         for (size_t i = 0; i < vertices.size(); ++i) {
-          x[i].position = mesh_.V.row(vertices[i]).transpose();
-          x[i].face = face_[vertices[i]];
+          x[i] = where(vertices[i]);
           n += normal_[vertices[i]];
         }
         if (n.norm() == 0) return moves;
