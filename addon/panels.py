@@ -209,6 +209,7 @@ class POLYPIPE_PT_group(_SidebarPanel, bpy.types.Panel):
         col.operator("polypipe.group_remove", icon='REMOVE', text="")
         col.operator("polypipe.group_set_reference", icon='PINNED', text="")
         layout.label(text="Density and smoothing: Quadrangulate settings")
+        layout.prop(settings, "adapt_counts")
         layout.prop(settings, "transfer_vertex_groups")
         layout.prop(settings, "make_morph")
         col = layout.column(align=True)

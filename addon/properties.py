@@ -86,6 +86,10 @@ class PolyPipeSettings(bpy.types.PropertyGroup):
         name="Reference", default=0, min=0,
         description="Row of the model whose poly-pipe layout the others follow; its quad mesh is the "
                     "morph object's basis")
+    adapt_counts: BoolProperty(
+        name="Refine Where Missed", default=engine.QUAD_DEFAULTS["adapt_counts"],
+        description="Sample the group again with more segments on the chords whose quads missed a "
+                    "model's surface, keeping the best sampling (slower; a single model is sampled once)")
     make_morph: BoolProperty(
         name="Morph Object", default=True,
         description="Also make one mesh with the reference's quads as basis and a shape key per model")
@@ -111,6 +115,7 @@ class PolyPipeSettings(bpy.types.PropertyGroup):
             "target_quads": self.target_quads,
             "smoothing_iterations": self.smoothing_iterations,
             "compute_metrics": self.compute_metrics,
+            "adapt_counts": self.adapt_counts,
         }
         if self.use_target_edge_length and self.target_edge_length > 0.0:
             opts["target_edge_length"] = self.target_edge_length

@@ -85,7 +85,7 @@ class TestPanels(helpers.BlenderTestCase):
         self.assertEqual(ops, ["polypipe.group_add", "polypipe.group_remove", "polypipe.group_set_reference",
                                "polypipe.quadrangulate_group"])
         props = [x[1] for x in log if x[0] == "prop"]
-        for p in ("transfer_vertex_groups", "make_morph", "animate_morph", "morph_frame_start",
+        for p in ("adapt_counts", "transfer_vertex_groups", "make_morph", "animate_morph", "morph_frame_start",
                   "morph_frame_end"):
             self.assertIn(p, props)
 
