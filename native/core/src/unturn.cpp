@@ -12,6 +12,7 @@
 
 #include "polypipe/errors.h"
 #include "polypipe/metrics.h"
+#include "planar_untangle.h"
 #include "quad_neighbourhood.h"
 
 namespace polypipe {
@@ -28,6 +29,10 @@ constexpr int kStripQuads = 3;
 constexpr int kReshapeRounds = 2;
 // Grid vertices beyond a pleat's strip each way that unfolding it moves, at most (TurnBack::unfolded).
 constexpr int kUnfoldReach = 3;
+// Rings of quads round a turned-over one laid flat and untangled (TurnBack::laid_flat), at most.
+constexpr int kFlatRings = 6;
+// Laid flat only where every corner's surface normal is within acos(this) of their mean: one tangent plane.
+constexpr double kFlatCosine = 0.05;
 
 // How the quads round the moved vertices face: how many are turned over and
 // by how much in all their facing cosines fall below 0.
@@ -145,7 +150,8 @@ class TurnBack {
   // turned-over quads beside it in that strip, a pleat being a few quads
   // wide), or a diagonal's across the other diagonal (in the tangent plane),
   // the mirror turning the quads the right way round. Once the floor is
-  // lowered, also the grid lines across such a strip unfolded (unfolded()).
+  // lowered, also the grid lines across such a strip unfolded (unfolded())
+  // and the rings round it untangled in their tangent plane (laid_flat()).
   // The first kept (jump()) wins. Accepted moves (0 or 1).
   long flip(int q) {
     const auto corner = [&](int k) { return mesh_.Q(q, (k + 4) % 4); };
@@ -165,8 +171,72 @@ class TurnBack {
         std::vector<SurfacePoint> to;
         if (unfolded(strip(q, k), reach, vertices, to) && jump(vertices, to)) return 1;
       }
+    for (int rings = 1; lowered_ && rings <= kFlatRings; ++rings) {
+      std::vector<int> vertices;
+      std::vector<SurfacePoint> to;
+      if (laid_flat(q, rings, vertices, to) && jump(vertices, to, {options_.flat_sample_drift, options_.flat_surface_gap}))
+        return 1;
+    }
     return 0;
   }
+
+  // The quads within `rings` rings of quad q laid flat in the tangent plane
+  // of their corners' mean normal, untangled there with the rim held
+  // (planar_untangle.h: every corner triangle counter-clockwise, each quad
+  // near the rectangle of its mean opposite edge lengths), and put back onto
+  // the surface, each vertex at its height over the plane before. False
+  // where the corners' normals are not within kFlatCosine of the mean (no
+  // one tangent plane: a part narrower than the quads) or no fold-free
+  // layout was found.
+  bool laid_flat(int q, int rings, std::vector<int>& vertices, std::vector<SurfacePoint>& to) const {
+    std::vector<int> region = {q};
+    for (int r = 0; r < rings; ++r) region = detail::quads_of(quads_, detail::corners_of(mesh_, region));
+    const std::vector<int> corners = detail::corners_of(mesh_, region);
+    Eigen::Vector3d n = Eigen::Vector3d::Zero(), centre = Eigen::Vector3d::Zero();
+    for (int v : corners) {
+      n += normal_[v];
+      centre += mesh_.V.row(v).transpose() / static_cast<double>(corners.size());
+    }
+    n.normalize();
+    if (!n.allFinite() || std::any_of(corners.begin(), corners.end(), [&](int v) { return normal_[v].dot(n) < kFlatCosine; }))
+      return false;
+    const Eigen::Vector3d e1 = n.unitOrthogonal(), e2 = n.cross(e1);
+    const auto local = [&](int v) { return static_cast<int>(std::lower_bound(corners.begin(), corners.end(), v) - corners.begin()); };
+    detail::PlanarQuads flat;
+    for (int v : corners) {
+      const Eigen::Vector3d r = mesh_.V.row(v).transpose() - centre;
+      flat.at.emplace_back(r.dot(e1), r.dot(e2));
+      const bool rim = std::any_of(quads_[v].begin(), quads_[v].end(),
+                                   [&](int other) { return !std::binary_search(region.begin(), region.end(), other); });
+      flat.fixed.push_back(fixed_[v] || rim);
+    }
+    for (int r : region) {
+      std::array<int, 4> c;
+      std::array<double, 4> length;
+      for (int k = 0; k < 4; ++k) {
+        c[k] = local(mesh_.Q(r, k));
+        length[k] = (mesh_.V.row(mesh_.Q(r, (k + 1) % 4)) - mesh_.V.row(mesh_.Q(r, k))).norm();
+      }
+      flat.quads.push_back(c);
+      flat.sides.push_back({0.5 * (length[0] + length[2]), 0.5 * (length[1] + length[3])});
+    }
+    if (!detail::untangle_in_plane(flat)) return false;
+    for (size_t i = 0; i < corners.size(); ++i) {
+      if (flat.fixed[i]) continue;
+      const int v = corners[i];
+      const Eigen::Vector3d r = mesh_.V.row(v).transpose() - centre;
+      const Eigen::Vector3d target = centre + flat.at[i].x() * e1 + flat.at[i].y() * e2 + r.dot(n) * n;
+      vertices.push_back(v);
+      to.push_back(surface_.closest_point(target, face_[v]));
+    }
+    return !vertices.empty();
+  }
+
+  // How far a jump's vertices may take their quads from where they were
+  // and from the surface, in their mean edge lengths.
+  struct Guards {
+    double drift, gap;
+  };
 
   // Vertices to mirror across the line through corners a and b.
   struct Mirror {
@@ -315,23 +385,27 @@ class TurnBack {
   // whose quads fall short of the shape rule (reshape(), kReshapeRounds
   // times); kept only if fewer of the quads round those are turned over,
   // none is below min(its scaled Jacobian before, floor_), and the moved
-  // vertices keep the drift and surface guards; else all is put back.
+  // vertices keep the drift and surface guards (sample_drift and
+  // surface_gap unless given); else all is put back.
   bool jump(const std::vector<int>& vertices, const std::vector<SurfacePoint>& to) {
+    return jump(vertices, to, {options_.sample_drift, options_.surface_gap});
+  }
+  bool jump(const std::vector<int>& vertices, const std::vector<SurfacePoint>& to, const Guards& guards) {
     if (to.empty()) return false;
     std::vector<int> moved = detail::corners_of(mesh_, detail::quads_of(quads_, vertices));
     moved.erase(std::remove_if(moved.begin(), moved.end(), [&](int v) { return fixed_[v] != 0; }), moved.end());
     const std::vector<int> region = detail::quads_of(quads_, moved);
     const int turned = facing(region).turned_over;
     const std::vector<double> shape = shapes(region);
-    const double allowed = allowed_deviation(region, moved);
+    const double allowed = allowed_deviation(region, moved, guards.gap);
     std::vector<SurfacePoint> before;
     for (int v : moved) before.push_back(where(v));
     for (size_t i = 0; i < vertices.size(); ++i) put(vertices[i], to[i]);
     // Only the vertices of quads that fall short of the shape rule move.
     for (int round = 0; round < kReshapeRounds; ++round)
       for (int v : moved)
-        if (falls_short(v, region, shape)) reshape({v});
-    const bool kept = facing(region).turned_over < turned && shapes_kept(region, shape) && near_anchors(moved) &&
+        if (falls_short(v, region, shape)) reshape({v}, guards.drift);
+    const bool kept = facing(region).turned_over < turned && shapes_kept(region, shape) && near_anchors(moved, guards.drift) &&
                       deviation(region, moved) <= allowed;
     if (!kept)
       for (size_t i = 0; i < moved.size(); ++i) put(moved[i], before[i]);
@@ -365,12 +439,12 @@ class TurnBack {
     return true;
   }
 
-  // Whether each vertex's quads pass within sample_drift of its edge from
+  // Whether each vertex's quads pass within `drift` of its mean edge from
   // where it was before this step.
-  bool near_anchors(const std::vector<int>& vertices) const {
+  bool near_anchors(const std::vector<int>& vertices, double drift) const {
     for (int v : vertices)
       if (detail::distance_to_quads(mesh_, quads_[v], anchors_.row(v)) >
-          options_.sample_drift * detail::mean_edge_length(mesh_, v, quads_[v]))
+          drift * detail::mean_edge_length(mesh_, v, quads_[v]))
         return false;
     return true;
   }
@@ -419,26 +493,26 @@ class TurnBack {
     const Facing start = facing(quads);
     if (start.turned_over == 0) return 0;
     const std::vector<double> shape = shapes(quads);
-    const double allowed = allowed_deviation(quads, vertices);
+    const double allowed = allowed_deviation(quads, vertices, options_.surface_gap);
     return search(
         vertices, [&] { return -facing(quads).shortfall; },
         [&] {
           return facing(quads).turned_over <= start.turned_over && shapes_kept(quads, shape) &&
-                 near_anchors(vertices) && deviation(quads, vertices) <= allowed;
+                 near_anchors(vertices, options_.sample_drift) && deviation(quads, vertices) <= allowed;
         });
   }
 
   // Raises the worst scaled Jacobian of the quads round `vertices`
-  // (search()), turning no more of them over, within the drift and surface
-  // guards: jump() follows a mirror with this. Accepted moves.
-  long reshape(const std::vector<int>& vertices) {
+  // (search()), turning no more of them over, within `drift` and the surface
+  // guard: jump() follows a mirror with this. Accepted moves.
+  long reshape(const std::vector<int>& vertices, double drift) {
     const std::vector<int> quads = detail::quads_of(quads_, vertices);
     const int turned = facing(quads).turned_over;
-    const double allowed = allowed_deviation(quads, vertices);
+    const double allowed = allowed_deviation(quads, vertices, options_.surface_gap);
     return search(
         vertices, [&] { return detail::worst_jacobian(mesh_, quads); },
         [&] {
-          return facing(quads).turned_over <= turned && near_anchors(vertices) && deviation(quads, vertices) <= allowed;
+          return facing(quads).turned_over <= turned && near_anchors(vertices, drift) && deviation(quads, vertices) <= allowed;
         });
   }
 
@@ -448,11 +522,11 @@ class TurnBack {
     return shape;
   }
 
-  // How far the quads may pass from the surface: as far as now, or
-  // surface_gap of the vertices' mean edge length.
-  double allowed_deviation(const std::vector<int>& quads, const std::vector<int>& vertices) const {
+  // How far the quads may pass from the surface: as far as now, or `gap` of
+  // the vertices' mean edge length.
+  double allowed_deviation(const std::vector<int>& quads, const std::vector<int>& vertices, double gap) const {
     const double edge = detail::mean_edge_length_of(mesh_, vertices, quads_);
-    return std::max(deviation(quads, vertices), options_.surface_gap * edge);
+    return std::max(deviation(quads, vertices), gap * edge);
   }
 
   // Compass search of `vertices` moved together in their mean tangent
@@ -532,10 +606,12 @@ TurnBackResult turn_back_quads(const SurfaceQuery& surface, QuadMesh& mesh, cons
     throw Error("turning quads back: " + std::to_string(fixed.size()) + " fixed flags for " +
                 std::to_string(mesh.V.rows()) + " vertices");
   if (options.passes < 0 || options.directions < 3 || options.step_levels < 1 || !(options.sample_drift >= 0) ||
-      !(options.surface_gap >= 0) || !(options.target <= 1) || !(options.relaxed_target <= 1) ||
+      !(options.surface_gap >= 0) || !(options.flat_sample_drift >= 0) || !(options.flat_surface_gap >= 0) ||
+      !(options.target <= 1) || !(options.relaxed_target <= 1) ||
       !(options.max_turned_fraction >= 0))
     throw Error("turning quads back: passes >= 0, directions >= 3, step_levels >= 1, sample_drift >= 0, "
-                "surface_gap >= 0, target <= 1, relaxed_target <= 1 and max_turned_fraction >= 0 are needed");
+                "surface_gap >= 0, flat_sample_drift >= 0, flat_surface_gap >= 0, target <= 1, "
+                "relaxed_target <= 1 and max_turned_fraction >= 0 are needed");
   TurnBack t(surface, mesh, fixed, options);
   TurnBackResult r;
   r.turned_over_before = r.turned_over_after = t.count_turned_over();

@@ -14,7 +14,8 @@
 // them may be turned over, and they keep near where the vertices were and
 // near the surface. What is still turned over then gets the same passes
 // with the floor lowered (relaxed_target), a pleat's grid lines also
-// unfolded along their chords. Only vertices round turned-over quads move;
+// unfolded along their chords and the quads round it laid flat and
+// untangled in their tangent plane (planar_untangle.h). Only vertices round turned-over quads move;
 // connectivity is unchanged; deterministic.
 #pragma once
 
@@ -49,6 +50,15 @@ struct TurnBackOptions {
   // surface than before the move or than this many mean edge lengths
   // (UntangleOptions::surface_gap).
   double surface_gap = 0.05;
+  // In the second round, the quads round a quad still turned over are also
+  // laid flat in their tangent plane and untangled there (rings 1 to 6 round
+  // it, while their corners' normals share a half-space); such a layout
+  // moves a pleat's vertices by up to an edge or two, so it is judged with
+  // these in place of sample_drift and surface_gap (camel at 8000 quads:
+  // 8 -> 1 turned over, 7 with the drift at 0.25 or the gap at 0.25; at
+  // 10,000 7 -> 5 with the drift at 1 -> 2).
+  double flat_sample_drift = 2.0;
+  double flat_surface_gap = 0.5;
   int directions = 8;   // compass directions in the tangent plane
   int step_levels = 6;  // trial steps 1/2, 1/4, ... of the vertices' mean edge length
 };

@@ -1,0 +1,162 @@
+#include "planar_untangle.h"
+
+#include <algorithm>
+#include <cmath>
+#include <deque>
+#include <limits>
+
+namespace polypipe::detail {
+
+namespace {
+
+// Corner k of a quad: its two edges, to corner k + 1 and to corner k - 1,
+// and their reference lengths (the rectangle's sides alternate).
+struct Corner {
+  int at, next, previous;
+  double next_length, previous_length;
+};
+
+Corner corner(const PlanarQuads& p, size_t q, int k) {
+  const std::array<int, 4>& c = p.quads[q];
+  const double a = p.sides[q][0], b = p.sides[q][1];
+  return {c[k], c[(k + 1) % 4], c[(k + 3) % 4], k % 2 == 0 ? a : b, k % 2 == 0 ? b : a};
+}
+
+double determinant(const PlanarQuads& p, const Corner& c) {
+  const Eigen::Vector2d a = p.at[c.next] - p.at[c.at], b = p.at[c.previous] - p.at[c.at];
+  return (a.x() * b.y() - a.y() * b.x()) / (c.next_length * c.previous_length);
+}
+
+double chi(double det, double eps) { return 0.5 * (det + std::sqrt(eps * eps + det * det)); }
+
+// The free vertices' positions packed as one vector (x0, y0, x1, ...).
+class Energy {
+ public:
+  Energy(PlanarQuads& p, double area_weight) : p_(p), lambda_(area_weight), index_(p.at.size(), -1) {
+    for (size_t v = 0; v < p.at.size(); ++v)
+      if (!p.fixed[v]) index_[v] = static_cast<int>(free_++);
+  }
+
+  Eigen::Index size() const { return static_cast<Eigen::Index>(2 * free_); }
+
+  Eigen::VectorXd get() const {
+    Eigen::VectorXd x(size());
+    for (size_t v = 0; v < p_.at.size(); ++v)
+      if (index_[v] >= 0) x.segment<2>(2 * index_[v]) = p_.at[v];
+    return x;
+  }
+
+  void set(const Eigen::VectorXd& x) {
+    for (size_t v = 0; v < p_.at.size(); ++v)
+      if (index_[v] >= 0) p_.at[v] = x.segment<2>(2 * index_[v]);
+  }
+
+  // Sum over the corners of (|J|_F^2 + lambda (det^2 + 1)) / chi(det, eps)
+  // at x; its gradient into `gradient` if given.
+  double value(const Eigen::VectorXd& x, double eps, Eigen::VectorXd* gradient) {
+    set(x);
+    if (gradient) gradient->setZero(size());
+    double sum = 0;
+    for (size_t q = 0; q < p_.quads.size(); ++q)
+      for (int k = 0; k < 4; ++k) {
+        const Corner c = corner(p_, q, k);
+        const Eigen::Vector2d a = p_.at[c.next] - p_.at[c.at], b = p_.at[c.previous] - p_.at[c.at];
+        const double la2 = c.next_length * c.next_length, lb2 = c.previous_length * c.previous_length;
+        const double scale = 1.0 / (c.next_length * c.previous_length);
+        const double det = (a.x() * b.y() - a.y() * b.x()) * scale;
+        const double root = std::sqrt(eps * eps + det * det), x_ = 0.5 * (det + root);
+        const double g = a.squaredNorm() / la2 + b.squaredNorm() / lb2 + lambda_ * (det * det + 1);
+        sum += g / x_;
+        if (!gradient) continue;
+        const Eigen::Vector2d ddet_a(b.y() * scale, -b.x() * scale), ddet_b(-a.y() * scale, a.x() * scale);
+        const double dchi = 0.5 * (1 + det / root);
+        // d f / d det, through g's area term and chi
+        const double df_det = (2 * lambda_ * det * x_ - g * dchi) / (x_ * x_);
+        const Eigen::Vector2d da = 2 * a / (la2 * x_) + df_det * ddet_a;
+        const Eigen::Vector2d db = 2 * b / (lb2 * x_) + df_det * ddet_b;
+        add(*gradient, c.next, da);
+        add(*gradient, c.previous, db);
+        add(*gradient, c.at, -da - db);
+      }
+    return sum;
+  }
+
+ private:
+  void add(Eigen::VectorXd& gradient, int v, const Eigen::Vector2d& d) const {
+    if (index_[v] >= 0) gradient.segment<2>(2 * index_[v]) += d;
+  }
+
+  PlanarQuads& p_;
+  const double lambda_;
+  std::vector<int> index_;  // #at  free vertex number, or -1
+  size_t free_ = 0;
+};
+
+// L-BFGS (memory 8) with a backtracking Armijo line search on the energy at
+// `eps`, from and into x.
+void minimize(Energy& e, Eigen::VectorXd& x, double eps, int iterations) {
+  constexpr int kMemory = 8;
+  std::deque<Eigen::VectorXd> s_list, y_list;
+  Eigen::VectorXd g;
+  double f = e.value(x, eps, &g);
+  for (int it = 0; it < iterations && g.norm() > 1e-9; ++it) {
+    Eigen::VectorXd d = -g;
+    std::vector<double> alpha(s_list.size());
+    for (size_t i = s_list.size(); i-- > 0;) {
+      alpha[i] = s_list[i].dot(d) / y_list[i].dot(s_list[i]);
+      d -= alpha[i] * y_list[i];
+    }
+    if (!s_list.empty()) d *= s_list.back().dot(y_list.back()) / y_list.back().squaredNorm();
+    for (size_t i = 0; i < s_list.size(); ++i) d += s_list[i] * (alpha[i] - y_list[i].dot(d) / y_list[i].dot(s_list[i]));
+    if (d.dot(g) >= 0) d = -g;
+    double step = 1;
+    Eigen::VectorXd x_new, g_new;
+    double f_new = std::numeric_limits<double>::infinity();
+    for (int tries = 0; tries < 40; ++tries, step *= 0.5) {
+      x_new = x + step * d;
+      f_new = e.value(x_new, eps, &g_new);
+      if (f_new <= f + 1e-4 * step * d.dot(g)) break;
+    }
+    if (!(f_new < f)) break;
+    const Eigen::VectorXd s = x_new - x, y = g_new - g;
+    if (s.dot(y) > 1e-12) {
+      s_list.push_back(s);
+      y_list.push_back(y);
+      if (static_cast<int>(s_list.size()) > kMemory) s_list.pop_front(), y_list.pop_front();
+    }
+    x = x_new, g = g_new, f = f_new;
+  }
+  e.set(x);
+}
+
+}  // namespace
+
+double smallest_corner_determinant(const PlanarQuads& p) {
+  double smallest = std::numeric_limits<double>::infinity();
+  for (size_t q = 0; q < p.quads.size(); ++q)
+    for (int k = 0; k < 4; ++k) smallest = std::min(smallest, determinant(p, corner(p, q, k)));
+  return smallest;
+}
+
+bool untangle_in_plane(PlanarQuads& p, const PlanarUntangleOptions& options) {
+  Energy e(p, options.area_weight);
+  if (e.size() == 0) return smallest_corner_determinant(p) > 0;
+  Eigen::VectorXd x = e.get();
+  double smallest = smallest_corner_determinant(p);
+  // The schedule of eps is the paper's: lowered while the energy falls,
+  // down to 1e-10 once nothing is folded.
+  double eps = std::sqrt(1e-8 + 0.04 * std::pow(std::min(smallest, 0.0), 2));
+  for (int round = 0; round < options.rounds; ++round) {
+    const double before = e.value(x, eps, nullptr);
+    minimize(e, x, eps, options.iterations);
+    const double after = e.value(x, eps, nullptr);
+    smallest = smallest_corner_determinant(p);
+    const double sigma = std::max(1 - after / before, 0.1);
+    const double mu = (1 - sigma) * chi(smallest, eps);
+    eps = smallest < mu ? 2 * std::sqrt(mu * (mu - smallest)) : 1e-10;
+    if (smallest > 0 && std::abs(before - after) / after < 1e-4) break;
+  }
+  return smallest > 0;
+}
+
+}  // namespace polypipe::detail
