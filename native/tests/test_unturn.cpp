@@ -100,15 +100,23 @@ TEST(TurnBack, ManAt8000QuadsTurnsAllButTwoBack) { expect_turned_back("man", 800
 // Camel's are mostly pleats on the flat tops of its upper legs, where only
 // mirroring a strip of the pleat helps, and then for three of them only
 // with the floor lowered to TurnBackOptions::relaxed_target (16 before; 11
-// with the floor at 0.1 alone).
-TEST(TurnBack, CamelAt8000QuadsTurnsPleatsBack) { expect_turned_back("camel", 8000, 12, 8); }
+// with the floor at 0.1 alone), and the six long thin ones in patch 90 only
+// laid flat and untangled (8 without; the one left is at a poly-pipe
+// corner, its corners' normals 115 degrees apart).
+TEST(TurnBack, CamelAt8000QuadsTurnsPleatsBack) { expect_turned_back("camel", 8000, 12, 1); }
 
-// Armadillo's pleats at the arms: 9 before; 6 with the floor at 0.1 alone.
-TEST(TurnBack, ArmadilloAt8000QuadsTurnsPleatsBack) { expect_turned_back("armadillo", 8000, 7, 2); }
+// Armadillo's pleats at the arms: 9 before; 6 with the floor at 0.1 alone,
+// 2 without laying the rings round q6713 (turned over in the sampled grid)
+// flat; the one left straddles a part narrower than a quad.
+TEST(TurnBack, ArmadilloAt8000QuadsTurnsPleatsBack) { expect_turned_back("armadillo", 8000, 7, 1); }
 
 // At 10,000 quads unfolding a pleat's grid lines turns one more back on
-// camel than the mirrors do (19 before; 11 without unfolding).
-TEST(TurnBack, CamelAt10000QuadsUnfoldsAPleat) { expect_turned_back("camel", 10000, 15, 10); }
+// camel than the mirrors do (19 before; 11 without unfolding), laying the
+// rings round the pleats flat five more (10 without).
+TEST(TurnBack, CamelAt10000QuadsUnfoldsAPleat) { expect_turned_back("camel", 10000, 15, 5); }
+
+// Armadillo at 10,000 quads: 11 before, 5 without laying pleats flat.
+TEST(TurnBack, ArmadilloAt10000QuadsLaysPleatsFlat) { expect_turned_back("armadillo", 10000, 8, 1); }
 
 // refined_elephant's one turned-over quad turns back.
 TEST(TurnBack, RefinedElephantAt8000QuadsTurnsItsQuadBack) { expect_turned_back("refined_elephant", 8000, 1, 0); }
