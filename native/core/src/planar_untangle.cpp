@@ -22,6 +22,10 @@ Corner corner(const PlanarQuads& p, size_t q, int k) {
   return {c[k], c[(k + 1) % 4], c[(k + 3) % 4], k % 2 == 0 ? a : b, k % 2 == 0 ? b : a};
 }
 
+// Whether a free vertex moves the corner's triangle: one of three fixed
+// vertices is as it is, whatever the free ones do.
+bool movable(const PlanarQuads& p, const Corner& c) { return !p.fixed[c.at] || !p.fixed[c.next] || !p.fixed[c.previous]; }
+
 double determinant(const PlanarQuads& p, const Corner& c) {
   const Eigen::Vector2d a = p.at[c.next] - p.at[c.at], b = p.at[c.previous] - p.at[c.at];
   return (a.x() * b.y() - a.y() * b.x()) / (c.next_length * c.previous_length);
@@ -60,6 +64,7 @@ class Energy {
     for (size_t q = 0; q < p_.quads.size(); ++q)
       for (int k = 0; k < 4; ++k) {
         const Corner c = corner(p_, q, k);
+        if (!movable(p_, c)) continue;
         const Eigen::Vector2d a = p_.at[c.next] - p_.at[c.at], b = p_.at[c.previous] - p_.at[c.at];
         const double la2 = c.next_length * c.next_length, lb2 = c.previous_length * c.previous_length;
         const double scale = 1.0 / (c.next_length * c.previous_length);
@@ -134,7 +139,10 @@ void minimize(Energy& e, Eigen::VectorXd& x, double eps, int iterations) {
 double smallest_corner_determinant(const PlanarQuads& p) {
   double smallest = std::numeric_limits<double>::infinity();
   for (size_t q = 0; q < p.quads.size(); ++q)
-    for (int k = 0; k < 4; ++k) smallest = std::min(smallest, determinant(p, corner(p, q, k)));
+    for (int k = 0; k < 4; ++k) {
+      const Corner c = corner(p, q, k);
+      if (movable(p, c)) smallest = std::min(smallest, determinant(p, c));
+    }
   return smallest;
 }
 

@@ -31,11 +31,13 @@ struct PlanarUntangleOptions {
 };
 
 // Smallest corner-triangle determinant of the quads, in units of their
-// reference rectangles (1 for the reference itself; <= 0 folded).
+// reference rectangles (1 for the reference itself; <= 0 folded), over the
+// corners a free vertex moves (a corner of three rim vertices is the rim's).
 double smallest_corner_determinant(const PlanarQuads& p);
 
 // Moves the free vertices of `p` towards the fold-free minimum of the
-// barrier energy; true if every corner determinant is then positive.
+// barrier energy; true if every corner determinant they move is then
+// positive.
 bool untangle_in_plane(PlanarQuads& p, const PlanarUntangleOptions& options = {});
 
 }  // namespace polypipe::detail
