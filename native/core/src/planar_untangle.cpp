@@ -24,7 +24,9 @@ Corner corner(const PlanarQuads& p, size_t q, int k) {
 
 // Whether a free vertex moves the corner's triangle: one of three fixed
 // vertices is as it is, whatever the free ones do.
-bool movable(const PlanarQuads& p, const Corner& c) { return !p.fixed[c.at] || !p.fixed[c.next] || !p.fixed[c.previous]; }
+bool movable(const PlanarQuads& p, const Corner& c) {
+  return !p.fixed[c.at] || !p.fixed[c.next] || !p.fixed[c.previous];
+}
 
 double determinant(const PlanarQuads& p, const Corner& c) {
   const Eigen::Vector2d a = p.at[c.next] - p.at[c.at], b = p.at[c.previous] - p.at[c.at];
@@ -33,7 +35,8 @@ double determinant(const PlanarQuads& p, const Corner& c) {
 
 double chi(double det, double eps) { return 0.5 * (det + std::sqrt(eps * eps + det * det)); }
 
-// The free vertices' positions packed as one vector (x0, y0, x1, ...).
+// The barrier energy as a function of the free vertices' positions, packed as
+// one vector (x0, y0, x1, ...).
 class Energy {
  public:
   Energy(PlanarQuads& p, double area_weight) : p_(p), lambda_(area_weight), index_(p.at.size(), -1) {
@@ -69,16 +72,16 @@ class Energy {
         const double la2 = c.next_length * c.next_length, lb2 = c.previous_length * c.previous_length;
         const double scale = 1.0 / (c.next_length * c.previous_length);
         const double det = (a.x() * b.y() - a.y() * b.x()) * scale;
-        const double root = std::sqrt(eps * eps + det * det), x_ = 0.5 * (det + root);
+        const double root = std::sqrt(eps * eps + det * det), chi_det = 0.5 * (det + root);
         const double g = a.squaredNorm() / la2 + b.squaredNorm() / lb2 + lambda_ * (det * det + 1);
-        sum += g / x_;
+        sum += g / chi_det;
         if (!gradient) continue;
         const Eigen::Vector2d ddet_a(b.y() * scale, -b.x() * scale), ddet_b(-a.y() * scale, a.x() * scale);
         const double dchi = 0.5 * (1 + det / root);
         // d f / d det, through g's area term and chi
-        const double df_det = (2 * lambda_ * det * x_ - g * dchi) / (x_ * x_);
-        const Eigen::Vector2d da = 2 * a / (la2 * x_) + df_det * ddet_a;
-        const Eigen::Vector2d db = 2 * b / (lb2 * x_) + df_det * ddet_b;
+        const double df_det = (2 * lambda_ * det * chi_det - g * dchi) / (chi_det * chi_det);
+        const Eigen::Vector2d da = 2 * a / (la2 * chi_det) + df_det * ddet_a;
+        const Eigen::Vector2d db = 2 * b / (lb2 * chi_det) + df_det * ddet_b;
         add(*gradient, c.next, da);
         add(*gradient, c.previous, db);
         add(*gradient, c.at, -da - db);
@@ -112,7 +115,8 @@ void minimize(Energy& e, Eigen::VectorXd& x, double eps, int iterations) {
       d -= alpha[i] * y_list[i];
     }
     if (!s_list.empty()) d *= s_list.back().dot(y_list.back()) / y_list.back().squaredNorm();
-    for (size_t i = 0; i < s_list.size(); ++i) d += s_list[i] * (alpha[i] - y_list[i].dot(d) / y_list[i].dot(s_list[i]));
+    for (size_t i = 0; i < s_list.size(); ++i)
+      d += s_list[i] * (alpha[i] - y_list[i].dot(d) / y_list[i].dot(s_list[i]));
     if (d.dot(g) >= 0) d = -g;
     double step = 1;
     Eigen::VectorXd x_new, g_new;

@@ -175,8 +175,8 @@ class TurnBack {
     for (int rings = 1; lowered_ && rings <= kFlatRings; ++rings) {
       std::vector<int> vertices;
       std::vector<SurfacePoint> to;
-      if (laid_flat(q, rings, vertices, to) && jump(vertices, to, {options_.flat_sample_drift, options_.flat_surface_gap}))
-        return 1;
+      const Guards loose = {options_.flat_sample_drift, options_.flat_surface_gap};
+      if (laid_flat(q, rings, vertices, to) && jump(vertices, to, loose)) return 1;
     }
     return 0;
   }
@@ -199,10 +199,12 @@ class TurnBack {
       centre += mesh_.V.row(v).transpose() / static_cast<double>(corners.size());
     }
     n.normalize();
-    if (!n.allFinite() || std::any_of(corners.begin(), corners.end(), [&](int v) { return normal_[v].dot(n) < kFlatCosine; }))
-      return false;
+    const auto steep = [&](int v) { return normal_[v].dot(n) < kFlatCosine; };
+    if (!n.allFinite() || std::any_of(corners.begin(), corners.end(), steep)) return false;
     const Eigen::Vector3d e1 = n.unitOrthogonal(), e2 = n.cross(e1);
-    const auto local = [&](int v) { return static_cast<int>(std::lower_bound(corners.begin(), corners.end(), v) - corners.begin()); };
+    const auto local = [&](int v) {
+      return static_cast<int>(std::lower_bound(corners.begin(), corners.end(), v) - corners.begin());
+    };
     detail::PlanarQuads flat;
     for (int v : corners) {
       const Eigen::Vector3d r = mesh_.V.row(v).transpose() - centre;
@@ -406,8 +408,8 @@ class TurnBack {
     for (int round = 0; round < kReshapeRounds; ++round)
       for (int v : moved)
         if (falls_short(v, region, shape)) reshape({v}, guards.drift);
-    const bool kept = facing(region).turned_over < turned && shapes_kept(region, shape) && near_anchors(moved, guards.drift) &&
-                      deviation(region, moved) <= allowed;
+    const bool kept = facing(region).turned_over < turned && shapes_kept(region, shape) &&
+                      near_anchors(moved, guards.drift) && deviation(region, moved) <= allowed;
     if (!kept)
       for (size_t i = 0; i < moved.size(); ++i) put(moved[i], before[i]);
     return kept;
@@ -513,7 +515,8 @@ class TurnBack {
     return search(
         vertices, [&] { return detail::worst_jacobian(mesh_, quads); },
         [&] {
-          return facing(quads).turned_over <= turned && near_anchors(vertices, drift) && deviation(quads, vertices) <= allowed;
+          return facing(quads).turned_over <= turned && near_anchors(vertices, drift) &&
+                 deviation(quads, vertices) <= allowed;
         });
   }
 
