@@ -107,8 +107,9 @@ TEST(TurnBack, CamelAt8000QuadsTurnsPleatsBack) { expect_turned_back("camel", 80
 
 // Armadillo's pleats at the arms: 9 before; 6 with the floor at 0.1 alone,
 // 2 without laying the rings round q6713 (turned over in the sampled grid)
-// flat; the one left straddles a part narrower than a quad.
-TEST(TurnBack, ArmadilloAt8000QuadsTurnsPleatsBack) { expect_turned_back("armadillo", 8000, 7, 1); }
+// flat, 1 without pulling in the corner of q5353 on the far side of a part
+// narrower than the quad.
+TEST(TurnBack, ArmadilloAt8000QuadsTurnsPleatsBack) { expect_turned_back("armadillo", 8000, 7, 0); }
 
 // At 10,000 quads unfolding a pleat's grid lines turns one more back on
 // camel than the mirrors do (19 before; 11 without unfolding), laying the

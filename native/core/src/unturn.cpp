@@ -152,7 +152,8 @@ class TurnBack {
   // wide), or a diagonal's across the other diagonal (in the tangent plane),
   // the mirror turning the quads the right way round. Once the floor is
   // lowered, also the grid lines across such a strip unfolded (unfolded())
-  // and the rings round it untangled in their tangent plane (laid_flat()).
+  // and the rings round it untangled in their tangent plane (laid_flat()),
+  // or a corner pulled in towards the others (pulled_in()).
   // The first kept (jump()) wins. Accepted moves (0 or 1).
   long flip(int q) {
     const auto corner = [&](int k) { return mesh_.Q(q, (k + 4) % 4); };
@@ -172,13 +173,27 @@ class TurnBack {
         std::vector<SurfacePoint> to;
         if (unfolded(strip(q, k), reach, vertices, to) && jump(vertices, to)) return 1;
       }
-    for (int rings = 1; lowered_ && rings <= kFlatRings; ++rings) {
+    if (!lowered_) return 0;
+    const Guards loose = {options_.flat_sample_drift, options_.flat_surface_gap};
+    for (int rings = 1; rings <= kFlatRings; ++rings) {
       std::vector<int> vertices;
       std::vector<SurfacePoint> to;
-      const Guards loose = {options_.flat_sample_drift, options_.flat_surface_gap};
       if (laid_flat(q, rings, vertices, to) && jump(vertices, to, loose)) return 1;
     }
+    for (int k = 0; k < 4; ++k)
+      if (!fixed_[mesh_.Q(q, k)] && jump({mesh_.Q(q, k)}, {pulled_in(q, k)}, loose)) return 1;
     return 0;
+  }
+
+  // Quad q's corner k moved to the surface point closest to the mean of its
+  // other three corners: a quad straddling a part narrower than itself
+  // (armadillo's q5353 at 8000 quads, its corners' normals 103 degrees
+  // apart) has a corner on the part's far side, which no tangent plane
+  // holds; pulled in, it lies on the near side with the others.
+  SurfacePoint pulled_in(int q, int k) const {
+    Eigen::Vector3d others = Eigen::Vector3d::Zero();
+    for (int j = 1; j < 4; ++j) others += mesh_.V.row(mesh_.Q(q, (k + j) % 4)).transpose() / 3;
+    return surface_.closest_point(others, face_[mesh_.Q(q, k)]);
   }
 
   // The quads within `rings` rings of quad q laid flat in the tangent plane

@@ -14,8 +14,9 @@
 // them may be turned over, and they keep near where the vertices were and
 // near the surface. What is still turned over then gets the same passes
 // with the floor lowered (relaxed_target), a pleat's grid lines also
-// unfolded along their chords and the quads round it laid flat and
-// untangled in their tangent plane (planar_untangle.h). Only vertices round turned-over quads move;
+// unfolded along their chords, the quads round it laid flat and untangled
+// in their tangent plane (planar_untangle.h), and its corners one by one
+// pulled in towards the others. Only vertices round turned-over quads move;
 // connectivity is unchanged; deterministic.
 #pragma once
 
@@ -54,9 +55,11 @@ struct TurnBackOptions {
   // laid flat in their tangent plane and untangled there (rings 1 to 6 round
   // it, while their corners' normals share a half-space); such a layout
   // moves a pleat's vertices by up to an edge or two, so it is judged with
-  // these in place of sample_drift and surface_gap (camel at 8000 quads:
-  // 8 -> 1 turned over, 7 with the drift at 0.25 or the gap at 0.25; at
-  // 10,000 7 -> 5 with the drift at 1 -> 2).
+  // these in place of sample_drift and surface_gap, as is a corner of it
+  // pulled to the surface point nearest the mean of its other three (camel
+  // at 8000 quads: 8 -> 1 turned over, 7 with the drift at 0.25 or the gap
+  // at 0.25; at 10,000 7 -> 5 with the drift at 1 -> 2; armadillo at 8000
+  // 2 -> 0, the last by a corner pulled in).
   double flat_sample_drift = 2.0;
   double flat_surface_gap = 0.5;
   int directions = 8;   // compass directions in the tangent plane
