@@ -42,6 +42,11 @@ find_library(METIS_LIBRARY metis REQUIRED)
 add_library(METIS::METIS INTERFACE IMPORTED)
 target_include_directories(METIS::METIS INTERFACE ${METIS_INCLUDE_DIR})
 target_link_libraries(METIS::METIS INTERFACE ${METIS_LIBRARY})
+# LBFGSpp (liblbfgspp-dev, header-only, no CMake package): the L-BFGS of
+# turning back's laid-flat untangling.
+find_path(LBFGSPP_INCLUDE_DIR LBFGS.h REQUIRED)
+add_library(LBFGSpp::LBFGSpp INTERFACE IMPORTED)
+target_include_directories(LBFGSpp::LBFGSpp INTERFACE ${LBFGSPP_INCLUDE_DIR})
 
 add_subdirectory(native/core)
 if(POLYPIPE_BUILD_CLI)

@@ -14,7 +14,7 @@ JOBS="${JOBS:-$(nproc)}"
 PACKAGES=(
   build-essential cmake git
   blender python3-dev python3-numpy
-  libeigen3-dev libopenmesh-dev libcgal-dev libcgal-demo libtbb-dev nlohmann-json3-dev libsuitesparse-dev libmetis-dev
+  libeigen3-dev libopenmesh-dev libcgal-dev libcgal-demo libtbb-dev nlohmann-json3-dev libsuitesparse-dev libmetis-dev liblbfgspp-dev
   pybind11-dev libgtest-dev libgmock-dev libbenchmark-dev
   assimp-testmodels assimp-utils zip xvfb xauth
   clang libclang-rt-14-dev

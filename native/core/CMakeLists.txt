@@ -3,5 +3,5 @@ add_library(polypipe_core STATIC ${POLYPIPE_CORE_SOURCES})
 target_include_directories(polypipe_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(polypipe_core
   PUBLIC Eigen3::Eigen
-  PRIVATE OpenMeshCore CGAL::CGAL nlohmann_json::nlohmann_json TBB::tbb SuiteSparse::KLU METIS::METIS ${CMAKE_DL_LIBS})
+  PRIVATE OpenMeshCore CGAL::CGAL nlohmann_json::nlohmann_json TBB::tbb SuiteSparse::KLU METIS::METIS LBFGSpp::LBFGSpp ${CMAKE_DL_LIBS})
 target_compile_options(polypipe_core PRIVATE -Wall -Wextra)

@@ -2,8 +2,10 @@
 
 #include <algorithm>
 #include <cmath>
-#include <deque>
 #include <limits>
+#include <stdexcept>
+
+#include <LBFGS.h>
 
 namespace polypipe::detail {
 
@@ -100,41 +102,33 @@ class Energy {
   size_t free_ = 0;
 };
 
-// L-BFGS (memory 8) with a backtracking Armijo line search on the energy at
-// `eps`, from and into x.
+// Minimizes the energy at `eps` from and into x with LBFGSpp's L-BFGS
+// (memory 8, backtracking Armijo line search). The line search throws when
+// it cannot go on (runtime_error: no step lowers the energy, the barrier's
+// valley being narrow when eps is small; logic_error: rounding made the
+// direction uphill); x is then the lowest point evaluated, as after a
+// normal return.
 void minimize(Energy& e, Eigen::VectorXd& x, double eps, int iterations) {
-  constexpr int kMemory = 8;
-  std::deque<Eigen::VectorXd> s_list, y_list;
-  Eigen::VectorXd g;
-  double f = e.value(x, eps, &g);
-  for (int it = 0; it < iterations && g.norm() > 1e-9; ++it) {
-    Eigen::VectorXd d = -g;
-    std::vector<double> alpha(s_list.size());
-    for (size_t i = s_list.size(); i-- > 0;) {
-      alpha[i] = s_list[i].dot(d) / y_list[i].dot(s_list[i]);
-      d -= alpha[i] * y_list[i];
-    }
-    if (!s_list.empty()) d *= s_list.back().dot(y_list.back()) / y_list.back().squaredNorm();
-    for (size_t i = 0; i < s_list.size(); ++i)
-      d += s_list[i] * (alpha[i] - y_list[i].dot(d) / y_list[i].dot(s_list[i]));
-    if (d.dot(g) >= 0) d = -g;
-    double step = 1;
-    Eigen::VectorXd x_new, g_new;
-    double f_new = std::numeric_limits<double>::infinity();
-    for (int tries = 0; tries < 40; ++tries, step *= 0.5) {
-      x_new = x + step * d;
-      f_new = e.value(x_new, eps, &g_new);
-      if (f_new <= f + 1e-4 * step * d.dot(g)) break;
-    }
-    if (!(f_new < f)) break;
-    const Eigen::VectorXd s = x_new - x, y = g_new - g;
-    if (s.dot(y) > 1e-12) {
-      s_list.push_back(s);
-      y_list.push_back(y);
-      if (static_cast<int>(s_list.size()) > kMemory) s_list.pop_front(), y_list.pop_front();
-    }
-    x = x_new, g = g_new, f = f_new;
+  LBFGSpp::LBFGSParam<double> param;
+  param.m = 8;
+  param.epsilon = 1e-9;
+  param.epsilon_rel = 0;
+  param.max_iterations = iterations;
+  double best = std::numeric_limits<double>::infinity();
+  Eigen::VectorXd best_x = x;
+  auto f = [&](const Eigen::VectorXd& at, Eigen::VectorXd& gradient) {
+    const double value = e.value(at, eps, &gradient);
+    if (value < best) best = value, best_x = at;
+    return value;
+  };
+  LBFGSpp::LBFGSSolver<double> solver(param);
+  double fx = 0;
+  try {
+    solver.minimize(f, x, fx);
+  } catch (const std::runtime_error&) {
+  } catch (const std::logic_error&) {
   }
+  x = best_x;
   e.set(x);
 }
 
