@@ -99,12 +99,13 @@ class TurnBack {
   };
 
   // The vertices an attempt at quad q reads: those within the strip's reach
-  // (kStripQuads, an unfolded line's, kUnfoldReach + 1, or the rings laid
-  // flat, kFlatRings) and the two rings round a mirror's moved vertices, and
-  // one ring more.
+  // (kStripQuads; once the floor is lowered also an unfolded line's,
+  // kUnfoldReach + 1, and the rings laid flat, kFlatRings) and the two rings
+  // round a mirror's moved vertices, and one ring more.
   std::vector<int> read_by(int q) const {
+    const int reach = lowered_ ? std::max({kStripQuads, kUnfoldReach + 1, kFlatRings}) : kStripQuads;
     std::vector<int> vertices = detail::corners_of(mesh_, {q});
-    for (int ring = 0; ring < std::max({kStripQuads, kUnfoldReach + 1, kFlatRings}) + 3; ++ring)
+    for (int ring = 0; ring < reach + 3; ++ring)
       vertices = detail::corners_of(mesh_, detail::quads_of(quads_, vertices));
     return vertices;
   }
