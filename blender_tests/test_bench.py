@@ -146,6 +146,20 @@ class SplitTriangles(unittest.TestCase):
         self.assertEqual(benchlib.split_factor_for(10000, 5000), 1)
 
 
+class MedianRow(unittest.TestCase):
+    def test_the_median_run_of_those_that_succeeded(self):
+        rows = [{"result": "yes", "wall_seconds": w, "quads": i} for i, w in enumerate((3.0, 1.0, 2.0))]
+        rows.append({"result": "no: timed out", "wall_seconds": 0.1})
+        row = bench.median_row(rows)
+        self.assertEqual((row["wall_seconds"], row["quads"]), (2.0, 2))     # one whole run, not a mix
+        self.assertEqual(row["runs_wall_seconds"], [3.0, 1.0, 2.0, 0.1])
+        self.assertEqual(bench.median_row(rows[1:3])["wall_seconds"], 1.0)  # even count: the lower middle
+
+    def test_a_failure_when_every_run_failed(self):
+        rows = [{"result": "no: crashed"}, {"result": "no: timed out", "wall_seconds": 5.0}]
+        self.assertTrue(bench.median_row(rows)["result"].startswith("no: "))
+
+
 def _area(V, F):
     return 0.5 * np.linalg.norm(np.cross(V[F[:, 1]] - V[F[:, 0]], V[F[:, 2]] - V[F[:, 0]]), axis=1).sum()
 

@@ -68,6 +68,8 @@ def parse_args(argv):
                    help="input sizes of the scaling runs (default 10k 100k 1M; quick 10k 100k; none: skip)")
     p.add_argument("--samples", type=int, help="distance samples per surface (default 200000; quick 20000)")
     p.add_argument("--timeout", type=int, default=1800, help="seconds per job before it counts as failed")
+    p.add_argument("--repeats", type=int, default=1,
+                   help="runs per row; each row shows the run with the median wall time (default 1)")
     p.add_argument("--out", help="report (default docs/benchmarks-quadriflow.md; quick: out/bench/...)")
     p.add_argument("--zip", default=os.path.join(ROOT, "build", "polypipe_blender.zip"))
     p.add_argument("--no-install", action="store_true", help="use the add-on already enabled here")
@@ -238,8 +240,9 @@ def run_job(spec, result_path):
                      lambda state, measured: score(state, measured, spec["samples"]), result_path)
 
 
-def job(tool, name, source, target, samples, timeout, job_arena=True):
-    """One job in a background Blender of its own (this script with ``--job``); returns the row."""
+def job(tool, name, source, target, samples, timeout, job_arena=True, repeats=1):
+    """One job, ``repeats`` times, each in a background Blender of its own (this script with ``--job``);
+    returns the row of the median run (:func:`median_row`)."""
     import bpy
     spec = {"tool": tool, "name": name, "source": source, "target": target, "samples": samples,
             "job_arena": job_arena}
@@ -247,11 +250,25 @@ def job(tool, name, source, target, samples, timeout, job_arena=True):
     def command(result):
         return [bpy.app.binary_path, "-b", "--factory-startup", "--python", os.path.abspath(__file__), "--",
                 "--job", json.dumps(spec), "--result", result]
-    row = benchlib.run_isolated(command, timeout)
-    row.update(model=name, tool=tool, target=target)
-    if "result" not in row:
-        row["result"] = "no: " + row.get("error", "no result")
-    print(PREFIX + bench_report.row_line(row), flush=True)
+    rows = []
+    for _ in range(repeats):
+        row = benchlib.run_isolated(command, timeout)
+        row.update(model=name, tool=tool, target=target)
+        if "result" not in row:
+            row["result"] = "no: " + row.get("error", "no result")
+        print(PREFIX + bench_report.row_line(row), flush=True)
+        rows.append(row)
+    return median_row(rows)
+
+
+def median_row(rows):
+    """Of the runs that succeeded (all runs if none did), the one with the median wall time (the lower
+    middle of an even count), with every run's wall seconds under ``runs_wall_seconds``: one whole run's
+    figures, so a row's stages, memory and quality belong together."""
+    ok = [r for r in rows if r["result"] == "yes" and "wall_seconds" in r] or rows
+    timed = sorted(ok, key=lambda r: r.get("wall_seconds", float("inf")))
+    row = dict(timed[(len(timed) - 1) // 2])
+    row["runs_wall_seconds"] = [r.get("wall_seconds") for r in rows]
     return row
 
 
@@ -287,10 +304,10 @@ def run(args):
             for tool in (OURS, QUADRIFLOW):
                 mesh, skeleton = model_files(model)
                 comparison.append(job(tool, model, {"mesh": mesh, "skeleton": skeleton}, target, args.samples,
-                                      args.timeout, not args.no_job_arena))
+                                      args.timeout, not args.no_job_arena, args.repeats))
     scaling = [job(OURS, "%s %s" % (args.scaling_model, size_label(size)),
                    {"scale": args.scaling_model, "triangles": size}, SCALING_QUADS, args.samples, args.timeout,
-                   not args.no_job_arena)
+                   not args.no_job_arena, args.repeats)
                for size in args.scaling_triangles]
     env["load_after"] = os.getloadavg()
     return bench_report.report(args, env, comparison, scaling)

@@ -213,6 +213,14 @@ the row quotes together with the number of those edges. Hausdorff and RMS are fr
 stretch is the normalized quad-mesh L2 stretch (1 is ideal)."""
 
 
+def repeats_note(repeats):
+    """What a row is when each job ran several times (bench_quadriflow.median_row)."""
+    if repeats <= 1:
+        return ""
+    return (" Each job ran %d times, each in a fresh background Blender; a row is the whole run with the "
+            "median wall time." % repeats)
+
+
 def report(args, env, comparison, scaling):
     """The whole Markdown report."""
     lines = ["# PolyPipe and Blender's QuadriFlow side by side", "",
@@ -220,9 +228,9 @@ def report(args, env, comparison, scaling):
              "has %d cores and is **shared with other sessions** working at the same time: load average "
              "(1, 5, 15 min, as `uptime` shows it) %.2f %.2f %.2f before and %.2f %.2f %.2f after the run. Compare rows of this table, "
              "not tables of different runs; the CPU seconds are less sensitive to the load than the wall "
-             "seconds. %d distance samples per surface." % (
+             "seconds. %d distance samples per surface.%s" % (
                  env["command"], env["when"], env["commit"], env["blender"], env["cpus"], *env["load"],
-                 *env["load_after"], args.samples), ""]
+                 *env["load_after"], args.samples, repeats_note(getattr(args, "repeats", 1))), ""]
     lines += ["## Targets (issue #5)", ""]
     lines += markdown_table(["target", "measured", "met"], [list(t) for t in targets(comparison, scaling)])
     lines += ["", "## How it is measured", "", HOW, ""]
