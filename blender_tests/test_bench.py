@@ -73,6 +73,7 @@ class BenchRows(unittest.TestCase):
         class Args:
             samples = SAMPLES
             scaling_model = MODEL
+            repeats = 1
         env = {"command": "test", "when": "now", "commit": "x", "blender": "3.4", "cpus": 2,
                "load": (0.0, 0.0, 0.0), "load_after": (0.0, 0.0, 0.0)}
         text = bench_report.report(Args, env, list(self.rows.values()), [])

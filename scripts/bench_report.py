@@ -230,7 +230,7 @@ def report(args, env, comparison, scaling):
              "not tables of different runs; the CPU seconds are less sensitive to the load than the wall "
              "seconds. %d distance samples per surface.%s" % (
                  env["command"], env["when"], env["commit"], env["blender"], env["cpus"], *env["load"],
-                 *env["load_after"], args.samples, repeats_note(getattr(args, "repeats", 1))), ""]
+                 *env["load_after"], args.samples, repeats_note(args.repeats)), ""]
     lines += ["## Targets (issue #5)", ""]
     lines += markdown_table(["target", "measured", "met"], [list(t) for t in targets(comparison, scaling)])
     lines += ["", "## How it is measured", "", HOW, ""]

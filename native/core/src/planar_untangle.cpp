@@ -107,8 +107,8 @@ class Energy {
 // it cannot go on (runtime_error: no step lowers the energy, the barrier's
 // valley being narrow when eps is small; logic_error: rounding made the
 // direction uphill); x is then the lowest point evaluated, as after a
-// normal return.
-void minimize(Energy& e, Eigen::VectorXd& x, double eps, int iterations) {
+// normal return. Returns the energy there.
+double minimize(Energy& e, Eigen::VectorXd& x, double eps, int iterations) {
   LBFGSpp::LBFGSParam<double> param;
   param.m = 8;
   param.epsilon = 1e-9;
@@ -130,6 +130,7 @@ void minimize(Energy& e, Eigen::VectorXd& x, double eps, int iterations) {
   }
   x = best_x;
   e.set(x);
+  return best;
 }
 
 }  // namespace
@@ -154,8 +155,7 @@ bool untangle_in_plane(PlanarQuads& p, const PlanarUntangleOptions& options) {
   double eps = std::sqrt(1e-8 + 0.04 * std::pow(std::min(smallest, 0.0), 2));
   for (int round = 0; round < options.rounds; ++round) {
     const double before = e.value(x, eps, nullptr);
-    minimize(e, x, eps, options.iterations);
-    const double after = e.value(x, eps, nullptr);
+    const double after = minimize(e, x, eps, options.iterations);
     smallest = smallest_corner_determinant(p);
     const double sigma = std::max(1 - after / before, 0.1);
     const double mu = (1 - sigma) * chi(smallest, eps);
