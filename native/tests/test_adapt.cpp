@@ -83,13 +83,31 @@ TEST(CountsWhereMissed, RaiseTheMissedChordAndKeepTheTotal) {
     EXPECT_EQ(after[quad_edges(q, 0)], after[quad_edges(q, 2)]);
     EXPECT_EQ(after[quad_edges(q, 1)], after[quad_edges(q, 3)]);
   }
-  EXPECT_LE(quad_count(quad_edges, after), quad_count(quad_edges, before));
+  // Given back to the count nearest the first (within half a chord's quads).
+  EXPECT_LE(quad_count(quad_edges, after), 1.03 * quad_count(quad_edges, before));
   EXPECT_GT(quad_count(quad_edges, after), 0.97 * quad_count(quad_edges, before));
 
   EXPECT_THROW(counts_where_missed(quad_edges, before, misses.topRows(1), options), Error);
   AdaptOptions bad;
   bad.max_boost = 0.5;
   EXPECT_THROW(counts_where_missed(quad_edges, before, misses, bad), Error);
+}
+
+// Where no chord that was not raised can give a segment back without missing
+// by more than lower_below x miss_distance, the raised chords give back what
+// they added beyond the first count: the total stays within 3 % of it.
+TEST(CountsWhereMissed, KeepTheTotalWhenTheOthersCannotGiveBack) {
+  const SyntheticLayout s = testing::cube_sphere({6});
+  const RowMatrix4i& quad_edges = s.partition.quad_edges;
+  const Eigen::VectorXi before = counts_for(s, 6000);
+  const AdaptOptions options;
+  Eigen::MatrixX2d misses =
+      Eigen::MatrixX2d::Constant(quad_edges.rows(), 2, options.lower_below * options.miss_distance);
+  misses.topRows(2).setConstant(2 * options.miss_distance);  // patches 0 and 1 miss both ways
+  const Eigen::VectorXi after = counts_where_missed(quad_edges, before, misses, options);
+  const double first = quad_count(quad_edges, before), total = quad_count(quad_edges, after);
+  EXPECT_LE(total, 1.03 * first);
+  EXPECT_GE(total, 0.97 * first);
 }
 
 // A later sampling's counts start from the raised ones of the sampling before

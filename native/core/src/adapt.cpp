@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -125,23 +126,43 @@ Eigen::VectorXi raise_missed(const ChordLayout& layout, const Eigen::VectorXi& f
   }
 }
 
-// Then one segment at a time off the chord not raised whose miss, grown as
-// the square of its edges' length (a sag), stays smallest and below
-// lower_below * miss_distance, until the quads are back to the first count.
-Eigen::VectorXi lower_the_others(const ChordLayout& layout, const Eigen::VectorXi& first, Eigen::VectorXi n,
-                                 Eigen::VectorXd expected, double total, const AdaptOptions& options) {
-  while (layout.quads(n) > total) {
+// One segment at a time off the chord of the lowest `key(c)` (infinite: may
+// not give), while the quads are above `total`; only from chords whose
+// segment lands the count nearer `total` than it was (cost below twice the
+// excess), so it stops within half a chord's quads of it.
+template <typename Key>
+void give_back(const ChordLayout& layout, Eigen::VectorXi& n, double total, Key&& key) {
+  for (double over = layout.quads(n) - total; over > 0; over = layout.quads(n) - total) {
+    const Eigen::VectorXd cost = layout.cost(n);
     Eigen::Index best = -1;
-    double best_miss = options.lower_below * options.miss_distance;
+    double best_key = std::numeric_limits<double>::infinity();
     for (Eigen::Index c = 0; c < layout.num_chords; ++c) {
-      if (n[c] <= 1 || n[c] > first[c]) continue;
-      const double grown = expected[c] * std::pow(static_cast<double>(n[c]) / (n[c] - 1), 2);
-      if (grown < best_miss) best = c, best_miss = grown;
+      if (n[c] <= 1 || !(cost[c] < 2 * over)) continue;
+      const double k = key(c);
+      if (k < best_key) best = c, best_key = k;
     }
-    if (best < 0) break;
+    if (best < 0) return;
     --n[best];
-    expected[best] = best_miss;
   }
+}
+
+// Back to `total`: first the chords not raised, the one whose miss, grown as
+// the square of its edges' length (a sag), stays smallest and below
+// lower_below * miss_distance first; then the raised ones, the segment that
+// shortened its edges least per added quad (raise_missed's gain) first.
+Eigen::VectorXi give_back_to(const ChordLayout& layout, const Eigen::VectorXi& first, Eigen::VectorXi n,
+                             const Eigen::VectorXd& worst, double total, const AdaptOptions& options) {
+  constexpr double kNot = std::numeric_limits<double>::infinity();
+  const double below = options.lower_below * options.miss_distance;
+  give_back(layout, n, total, [&](Eigen::Index c) {
+    if (n[c] > first[c]) return kNot;
+    const double grown = worst[c] * std::pow(static_cast<double>(first[c]) / (n[c] - 1), 2);
+    return grown < below ? grown : kNot;
+  });
+  const Eigen::VectorXd cost = layout.cost(first);
+  give_back(layout, n, total, [&](Eigen::Index c) {
+    return n[c] > first[c] ? worst[c] / ((n[c] - 1) * cost[c]) : kNot;
+  });
   return n;
 }
 
@@ -185,7 +206,7 @@ Eigen::VectorXi counts_where_missed(const RowMatrix4i& quad_edges, const Eigen::
   const Eigen::VectorXi first = layout.per_chord(segments);
   const double total = layout.quads(layout.per_chord(original.size() ? original : segments));
   const Eigen::VectorXi after =
-      lower_the_others(layout, first, raise_missed(layout, first, worst, options), worst, total, options);
+      give_back_to(layout, first, raise_missed(layout, first, worst, options), worst, total, options);
   Eigen::VectorXi result(segments.size());
   for (Eigen::Index e = 0; e < segments.size(); ++e) result[e] = after[layout.chord[e]];
   return result;

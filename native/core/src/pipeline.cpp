@@ -84,10 +84,19 @@ void sample_and_fair(QuadrangulationResult& r, const QuadrangulateOptions& optio
   });
 }
 
-// How far the model's quads miss its surface, per poly-pipe quad (adapt.h).
-Eigen::MatrixX2d misses_of(const ModelInput& model, QuadrangulationResult& r) {
+// How far the model's quads miss its surface: per poly-pipe quad (adapt.h),
+// and the RMS distance measured as the metrics measure it (the same samples,
+// so the kept sampling's is what its report says).
+struct ModelMisses {
+  Eigen::MatrixX2d patches;
+  double rms = 0;
+};
+
+ModelMisses misses_of(const ModelInput& model, QuadrangulationResult& r, const SurfaceDistanceOptions& distance) {
   return timed(r.timings, "adapt", [&] {
-    return patch_misses(model.mesh, *r.polypipe.surface, r.quads, static_cast<int>(r.partition.quad_edges.rows()));
+    return ModelMisses{
+        patch_misses(model.mesh, *r.polypipe.surface, r.quads, static_cast<int>(r.partition.quad_edges.rows())),
+        surface_distance(model.mesh, *r.polypipe.surface, r.quads.mesh, distance).rms_relative};
   });
 }
 
@@ -218,26 +227,32 @@ int inverted_in_blends(const std::vector<QuadrangulationResult*>& results, int r
 // than the bound (adapt.h) and, while some do, the farthest miss (what the
 // samplings are for: the quadruped group, all over, kept its lower miss),
 // then its quads inverted, in the models and a group's half-way blends (a
-// blend is a shape the morph shows), then whether a quad is turned over on
-// the surface (metrics.h), then the farthest miss.
+// blend is a shape the morph shows), then how many models are over the RMS
+// bound and, while some are, the largest RMS, then whether a quad is turned
+// over on the surface (metrics.h), then the farthest miss.
 struct SamplingScore {
-  explicit SamplingScore(double bound) : bound(bound) {}
-  double bound;
+  explicit SamplingScore(const AdaptOptions& options) : miss_bound(options.miss_bound), rms_bound(options.rms_bound) {}
+  double miss_bound, rms_bound;
   int over_bound = 0;
   int inverted = 0;
+  int over_rms = 0;
+  double rms = 0;
   bool turned_over = false;
   double miss = 0;
-  void add(const QuadrangulationResult& r, const Eigen::MatrixX2d& misses) {
+  void add(const QuadrangulationResult& r, const ModelMisses& misses) {
     inverted += quad_quality(r.quads.mesh).inverted_quads;
     turned_over = turned_over || surface_facing(*r.polypipe.surface, r.quads.mesh).turned_over_quads > 0;
-    const double own = misses.size() ? misses.maxCoeff() : 0.0;
-    over_bound += own > bound;
+    const double own = misses.patches.size() ? misses.patches.maxCoeff() : 0.0;
+    over_bound += own > miss_bound;
     miss = std::max(miss, own);
+    over_rms += misses.rms > rms_bound;
+    rms = std::max(rms, misses.rms);
   }
   bool operator<(const SamplingScore& o) const {
     const double missing = over_bound ? miss : 0, o_missing = o.over_bound ? o.miss : 0;
-    return std::tie(over_bound, missing, inverted, turned_over, miss) <
-           std::tie(o.over_bound, o_missing, o.inverted, o.turned_over, o.miss);
+    const double above = over_rms ? rms : 0, o_above = o.over_rms ? o.rms : 0;
+    return std::tie(over_bound, missing, inverted, over_rms, above, turned_over, miss) <
+           std::tie(o.over_bound, o_missing, o.inverted, o.over_rms, o_above, o.turned_over, o.miss);
   }
 };
 
@@ -248,14 +263,14 @@ struct SamplingScore {
 template <typename Place>
 void resample_where_missed(const std::vector<const ModelInput*>& models,
                            const std::vector<QuadrangulationResult*>& results, int reference,
-                           const AdaptOptions& options, Place&& place) {
+                           const AdaptOptions& options, const SurfaceDistanceOptions& distance, Place&& place) {
   Eigen::MatrixX2d misses;
   const auto score = [&] {
-    SamplingScore s(options.miss_bound);
+    SamplingScore s(options);
     for (size_t i = 0; i < results.size(); ++i) {
-      const Eigen::MatrixX2d own = misses_of(*models[i], *results[i]);
+      const ModelMisses own = misses_of(*models[i], *results[i], distance);
       s.add(*results[i], own);
-      misses = i ? misses.cwiseMax(own) : own;
+      misses = i ? misses.cwiseMax(own.patches) : own.patches;
     }
     if (results.size() > 1) s.inverted += inverted_in_blends(results, reference);
     return s;
@@ -303,7 +318,7 @@ QuadrangulationResult quadrangulate(const ModelInput& model, const Quadrangulate
   };
   for_model(model, [&] {
     place_quads(r.edge_segments);
-    if (options.adapt.enabled && options.adapt.single_models) resample_where_missed({&model}, {&r}, 0, options.adapt, place_quads);
+    if (options.adapt.enabled && options.adapt.single_models) resample_where_missed({&model}, {&r}, 0, options.adapt, options.distance, place_quads);
     measure_and_finish(model, r, options, rest);
   });
   return r;
@@ -337,7 +352,7 @@ std::vector<QuadrangulationResult> quadrangulate_compatible(const std::vector<Mo
     std::vector<const ModelInput*> inputs;
     std::vector<QuadrangulationResult*> outputs;
     for (size_t i = 0; i < n; ++i) inputs.push_back(&models[i]), outputs.push_back(&results[i]);
-    resample_where_missed(inputs, outputs, reference, options.adapt, place_quads);
+    resample_where_missed(inputs, outputs, reference, options.adapt, options.distance, place_quads);
   }
   for (size_t i = 0; i < n; ++i)
     for_model(models[i], [&] { measure_and_finish(models[i], results[i], options, share(i, kParameterizeEnd, 1.0)); });

@@ -30,12 +30,17 @@ struct AdaptOptions {
   // counts from the misses of the one before, and the best is kept (fewest
   // models missing by more than miss_bound and, while some do, the smallest
   // worst miss; then fewest quads inverted in the models and a group's
-  // half-way blends, then none turned over, then the smallest worst miss).
+  // half-way blends; then fewest models over rms_bound and, while some are,
+  // the smallest largest RMS; then none turned over, then the smallest worst
+  // miss).
   // With 2 the humanoid five from float32 coordinates at 8000 quads kept 1
   // inverted quad in makehuman and in the man (docs/fixtures.md).
   int samplings = 3;
-  // Issue #4's Hausdorff bound, as a fraction of the bounding-box diagonal.
+  // Issue #4's Hausdorff and RMS bounds, as fractions of the bounding-box
+  // diagonal, for a model's worst miss (patch_misses) and its RMS distance
+  // (metrics.h, measured as its metrics are).
   double miss_bound = 0.01;
+  double rms_bound = 0.001;
   // A chord missed the surface where a patch it crosses misses by more than
   // this fraction of the input's bounding-box diagonal (below the issue's 1 %
   // Hausdorff bound, so a chord near it is given samples too).
@@ -67,16 +72,19 @@ Eigen::MatrixX2d patch_misses(const TriMesh& input, const SurfaceQuery& surface,
 
 // Per-edge segment counts (#E, equal along each chord) raised where the
 // quads missed (`misses` as patch_misses; a group's: the largest over its
-// models). Each chord's miss is the largest of the patches it crosses along
-// it. The chords missing by more than miss_distance get one segment at a
-// time, the one that shortens its edges most per added quad first, each up
+// models). Each chord's miss is the largest of the patches it crosses
+// along it. The chords missing by more than miss_distance get one segment at
+// a time, the one that shortens its edges most per added quad first, each up
 // to min(max_boost, miss / miss_distance) times its count, while the quads
-// stay within (1 + budget) times the first count; then the chords not raised
-// give one segment at a time back, the one whose miss grown as the square of
-// its edge length (a sag) stays smallest and below lower_below *
-// miss_distance first, until the count is back to that of `original` (the
-// first sampling's counts, so later samplings do not grow; empty: `segments`)
-// or none can.
+// stay within (1 + budget) times the first count. Then, until the count is
+// back to that of `original` (the first sampling's counts, so later
+// samplings do not grow; empty: `segments`): the chords not raised give one
+// segment at a time back, the one whose miss grown as the square of its edge
+// length (a sag) stays smallest and below lower_below * miss_distance first;
+// what they cannot give, the raised chords give back, the segment that
+// shortened its edges least first. A step is taken only if it lands nearer
+// that count than not taking it, so the result is within half a chord's
+// quads of it.
 Eigen::VectorXi counts_where_missed(const RowMatrix4i& quad_edges, const Eigen::VectorXi& segments,
                                     const Eigen::MatrixX2d& misses, const AdaptOptions& options,
                                     const Eigen::VectorXi& original = Eigen::VectorXi());
