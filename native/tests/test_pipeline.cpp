@@ -271,9 +271,11 @@ TEST(QuadrangulateCompatible, HumanoidsAtHomersStructureKeepNoInvertedQuad) {
 // (TipOptions::chord_allowance; Hausdorff 1.355 -> 1.059 %, RMS 0.114 ->
 // 0.112 %), and with the counts raised where the first sampling missed
 // (adapt.h) all five are within the Hausdorff bound (armadillo 1.059 ->
-// 0.918 %, makehuman's right thumb 1.295 -> 0.944 %; the others 0.47 to
-// 0.64 %); the armadillo's RMS, 0.1045 %, is still above 0.1 %. Skipped
-// without the converted meshes, like QuadrangulateAssimpHumanoid.
+// 0.918 %, makehuman's right thumb 1.295 -> 0.538 %; the others 0.46 to
+// 0.67 %) at the first sampling's quad count (8000, within 3 % of the
+// target: the later samplings give back what they add); the armadillo's
+// RMS, 0.1074 %, is still above 0.1 %. Skipped without the converted
+// meshes, like QuadrangulateAssimpHumanoid.
 TEST(QuadrangulateCompatible, HumanoidFiveKeepNoInvertedQuad) {
   std::vector<ModelInput> models;
   for (const std::string name : {"man", "armadillo", "homer", "makehuman", "irrlicht_human"}) {
@@ -281,9 +283,11 @@ TEST(QuadrangulateCompatible, HumanoidFiveKeepNoInvertedQuad) {
       GTEST_SKIP() << name << ".off missing: run scripts/convert_assimp_models.py";
     models.push_back(testing::fixture_model(name, "humanoid/" + name + ".json"));
   }
-  const std::vector<QuadrangulationResult> results = quadrangulate_compatible(models, 2, QuadrangulateOptions{});
-  const double hausdorff[] = {0.0065, 0.0093, 0.0062, 0.0096, 0.0048}, rms[] = {0.001, 0.00106, 0.001, 0.001, 0.001};
+  const QuadrangulateOptions options;
+  const std::vector<QuadrangulationResult> results = quadrangulate_compatible(models, 2, options);
+  const double hausdorff[] = {0.0069, 0.0093, 0.0062, 0.0056, 0.0047}, rms[] = {0.001, 0.0011, 0.001, 0.001, 0.001};
   for (size_t i = 0; i < results.size(); ++i) {
+    EXPECT_NEAR(results[i].quads.mesh.Q.rows(), options.resample.target_quads, 0.03 * options.resample.target_quads);
     EXPECT_LE(results[i].metrics.distance.hausdorff_relative, hausdorff[i]) << results[i].polypipe.model;
     EXPECT_LE(results[i].metrics.distance.rms_relative, rms[i]) << results[i].polypipe.model;
     EXPECT_EQ(quad_quality(results[i].quads.mesh).inverted_quads, 0) << results[i].polypipe.model;
