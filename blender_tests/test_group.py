@@ -1,6 +1,7 @@
 """Quadrangulate Group on real models of one kind (the humanoid group armadillo/homer/irrlicht_human/
 makehuman/man, reference homer; the
-quadrupeds have test_group_quadruped.py) at 8000 quads: identical face arrays, each model within the
+quadrupeds have test_group_quadruped.py) at 9000 quads: identical face arrays, the quad count within 3 % of
+the target, each model within the
 single-model fidelity bounds (or, where not yet, its measured bound), one shape key per
 model on the morph object, each key at 1 reproducing its model's quad mesh, the morph at 0.5 with
 no inverted quad, the keyframed sequence, skin weights transferred from the reference (Blender's automatic
@@ -18,14 +19,15 @@ from mathutils import Matrix
 
 import helpers
 
-# Issue #4's must-show density (the single-model bounds hold from about 5000 to 10,000 quads), with the
-# default relaxation, untangling, tips and 200,000 distance samples per surface.
-FAST = {"target_quads": 8000}
-# Where a model is not yet within helpers.ISSUE_BOUNDS, the bound measured at FAST, with a margin. None now: with
-# up to three samplings, each from the misses of the one before (adapt.h), all five are within both bounds here
-# from Blender's float32 coordinates (9130 quads: armadillo 0.725 % / 0.0981 %, makehuman 0.947 %, no inverted quad
-# in any model; with two samplings, 8228 quads, the armadillo's RMS was 0.1016 % and makehuman and the man kept one
-# inverted quad each); docs/fixtures.md, group of five.
+# Within issue #4's must-show range (the single-model bounds from about 5000 to 10,000 quads), with the default
+# relaxation, untangling, tips and 200,000 distance samples per surface. The lowest density measured where,
+# with the quad count held at the target (adapt.h), all five meet the bounds from Blender's float32
+# coordinates: at 9000, 9142 quads, armadillo 0.918 % / 0.0989 %, no inverted quad in any model or the
+# half-way morph. At 8000 (7918 quads) the armadillo misses by 1.170 % with RMS 0.1080 % and makehuman
+# and the man keep one inverted quad each; at 8500 (8444) the armadillo's RMS is 0.1040 % and the man
+# keeps one (docs/fixtures.md, *Holding the quad count*).
+FAST = {"target_quads": 9000}
+# Where a model is not yet within helpers.ISSUE_BOUNDS, the bound measured at FAST, with a margin. None now.
 NOT_YET_WITHIN = {}
 FRAMES = (1, 41)
 POSED_BONE_ANGLE = 0.6   # radians
@@ -103,7 +105,9 @@ class TestGroupRun(unittest.TestCase):
 
     def test_identical_face_arrays_and_valid_meshes(self):
         helpers.assert_identical_quad_faces(self, self.quads, self.reference)
-        self.assertGreaterEqual(len(self.quads[0].data.polygons), 7500)
+        # the adapted samplings hold the artist's count (main's overshot: 8000 -> 9130 quads)
+        self.assertLessEqual(abs(len(self.quads[0].data.polygons) - FAST["target_quads"]),
+                             0.03 * FAST["target_quads"])
 
     def test_each_model_within_the_single_model_bounds(self):
         for q, name in zip(self.quads, self.names):
