@@ -1,6 +1,6 @@
 """Quadrangulate Group on real models of one kind (the humanoid group armadillo/homer/irrlicht_human/
 makehuman/man, reference homer; the
-quadrupeds have test_group_quadruped.py) at 9000 quads: identical face arrays, the quad count within 3 % of
+quadrupeds have test_group_quadruped.py) at 10,000 quads: identical face arrays, the quad count within 3 % of
 the target, each model within the
 single-model fidelity bounds (or, where not yet, its measured bound), one shape key per
 model on the morph object, each key at 1 reproducing its model's quad mesh, the morph at 0.5 with
@@ -20,13 +20,14 @@ from mathutils import Matrix
 import helpers
 
 # Within issue #4's must-show range (the single-model bounds from about 5000 to 10,000 quads), with the default
-# relaxation, untangling, tips and 200,000 distance samples per surface. The lowest density measured where,
-# with the quad count held at the target (adapt.h), all five meet the bounds from Blender's float32
-# coordinates: at 9000, 9142 quads, armadillo 0.918 % / 0.0989 %, no inverted quad in any model or the
-# half-way morph. At 8000 (7918 quads) the armadillo misses by 1.170 % with RMS 0.1080 % and makehuman
-# and the man keep one inverted quad each; at 8500 (8444) the armadillo's RMS is 0.1040 % and the man
-# keeps one (docs/fixtures.md, *Holding the quad count*).
-FAST = {"target_quads": 9000}
+# relaxation, untangling, tips and 200,000 distance samples per surface. With the quad count held at the
+# target (adapt.h), from Blender's float32 coordinates: at 10,000, 9902 quads, armadillo 0.809 % / 0.0936 %,
+# no inverted quad in any model, the half-way morph's smallest scaled Jacobian 0.041. 9000 is the lowest
+# density measured where all five meet the bounds (9142 quads), but by thin margins (armadillo RMS 0.0989 %,
+# the morph's scaled Jacobian 0.001) that any change to the maps could tip; at 8000 (7918 quads) the armadillo
+# misses by 1.170 % with RMS 0.1080 % and makehuman and the man keep one inverted quad each; at 8500 (8444)
+# the armadillo's RMS is 0.1040 % and the man keeps one (docs/fixtures.md, *Holding the quad count*).
+FAST = {"target_quads": 10000}
 # Where a model is not yet within helpers.ISSUE_BOUNDS, the bound measured at FAST, with a margin. None now.
 NOT_YET_WITHIN = {}
 FRAMES = (1, 41)
