@@ -191,6 +191,9 @@ struct Layout {
   std::vector<std::vector<Sector>> sectors;
   std::vector<int> valence;        // #P.V  quad corners at each poly-pipe vertex
   std::vector<int> layout_vertex;  // #V  poly-pipe vertex at each mesh vertex, or -1
+  // #P.V  where sectors close up: the unit direction at angle i * 360/m
+  // degrees of each wedge's first side in the polar chart (m wedges).
+  std::vector<std::vector<Eigen::Vector2d>> wedge_starts;
 };
 
 std::vector<std::array<SideLink, 4>> link_sides(const SurfacePartition& partition) {
@@ -254,6 +257,12 @@ Layout build_layout(const SurfacePartition& partition) {
     if (layout.valence[c] > 0) layout.sectors[c] = walk_sectors(layout, c, first[c]);
   layout.layout_vertex.assign(partition.mesh.V.rows(), -1);
   for (int c = 0; c < num_layout_vertices; ++c) layout.layout_vertex.at(partition.corner_vertex[c]) = c;
+  layout.wedge_starts.resize(num_layout_vertices);
+  for (int c = 0; c < num_layout_vertices; ++c) {
+    const double m = static_cast<double>(layout.sectors[c].size());
+    for (size_t i = 0; i < layout.sectors[c].size(); ++i)
+      layout.wedge_starts[c].emplace_back(std::cos(i * 2 * kPi / m), std::sin(i * 2 * kPi / m));
+  }
   return layout;
 }
 
@@ -360,11 +369,11 @@ using FaceIds = Span<int>;         // the triangles at one vertex (Relaxer::face
 using RingFaces = Span<RingFace>;  // the ring faces of one vertex, in vertex_faces_ order
 
 // A triangle seen from a poly-pipe corner: its corners' wedges and corner
-// frame coordinates, and the direction of the centroid of their polar images
-// (atan2, in (-pi, pi]).
+// frame coordinates, and the sum of their polar images (the direction of
+// their centroid).
 struct CornerView {
   std::array<CornerPoint, 3> points;
-  double centroid_angle = 0;
+  Vec2 centroid = Vec2::Zero();
 };
 
 // Polar images (corner_point, then polar) already computed while one vertex
@@ -490,7 +499,9 @@ class Relaxer {
   std::optional<Triangle2> unfold(const std::array<int, 3>& tri, int q) const;
   std::optional<Triangle2> corner_unfold(const std::array<int, 3>& tri, int c, int q) const;
   std::optional<CornerView> corner_view(const std::array<int, 3>& tri, int c, PolarMemo* memo = nullptr) const;
+  Triangle2 lay_out_in_wedge(int c, int iq, const std::array<CornerPoint, 3>& points, int offset) const;
   Triangle2 unfold_about(int c, int iq, const CornerView& view) const;
+  int wedge_of(int c, const Vec2& z) const;
   bool included(const std::array<int, 3>& tri, int q, const Triangle2& uv) const;
   std::optional<Triangle2> representative_uv(const std::array<int, 3>& tri, const Chart& chart,
                                              PolarMemo* memo = nullptr) const;
@@ -916,29 +927,48 @@ std::optional<CornerView> Relaxer::corner_view(const std::array<int, 3>& tri, in
     view.points[k] = image->point;
     centroid += image->polar;
   }
-  view.centroid_angle = std::atan2(centroid.y(), centroid.x());
+  view.centroid = centroid;
   return view;
 }
 
 // The triangle laid out in wedge iq's square, each corner rotated by the
-// wedges between its own and the one holding the centroid.
-Triangle2 Relaxer::unfold_about(int c, int iq, const CornerView& view) const {
+// wedges between its own and the reference wedge, `offset` wedges from iq.
+Triangle2 Relaxer::lay_out_in_wedge(int c, int iq, const std::array<CornerPoint, 3>& points, int offset) const {
   const auto& fan = layout_.sectors[c];
   const int m = static_cast<int>(fan.size());
-  const auto& points = view.points;
-  const double sector_angle = 2 * kPi / m;
-  double psi = view.centroid_angle - (iq + 0.5) * sector_angle;
-  psi = std::remainder(psi, 2 * kPi);
-  const int reference_offset = static_cast<int>(std::lround(psi / sector_angle));
-  const int reference = ((iq + reference_offset) % m + m) % m;
+  const int reference = ((iq + offset) % m + m) % m;
   Triangle2 uv;
   for (int k = 0; k < 3; ++k) {
-    const int turns = points[k].sector < 0
-                          ? 0
-                          : reference_offset + wrap_offset(points[k].sector - reference, m);
+    const int turns = points[k].sector < 0 ? 0 : offset + wrap_offset(points[k].sector - reference, m);
     uv[k] = from_corner_frame(fan[iq].corner, rotate_quarter(points[k].zeta, turns));
   }
   return uv;
+}
+
+// The triangle laid out in wedge iq's square about the wedge holding its
+// polar centroid.
+Triangle2 Relaxer::unfold_about(int c, int iq, const CornerView& view) const {
+  const double sector_angle = 2 * kPi / static_cast<double>(layout_.sectors[c].size());
+  double psi = std::atan2(view.centroid.y(), view.centroid.x()) - (iq + 0.5) * sector_angle;
+  psi = std::remainder(psi, 2 * kPi);
+  return lay_out_in_wedge(c, iq, view.points, static_cast<int>(std::lround(psi / sector_angle)));
+}
+
+// The wedge of corner c whose polar sector holds direction z (0 for z = 0),
+// by the sides' directions rather than atan2 where each wedge is under 180
+// degrees (m >= 3).
+int Relaxer::wedge_of(int c, const Vec2& z) const {
+  const auto& starts = layout_.wedge_starts[c];
+  const int m = static_cast<int>(starts.size());
+  if (m < 3) {
+    double angle = std::atan2(z.y(), z.x());
+    if (angle < 0) angle += 2 * kPi;
+    return std::clamp(static_cast<int>(std::floor(angle * m / (2 * kPi))), 0, std::max(m - 1, 0));
+  }
+  const auto left_of = [&z](const Vec2& side) { return side.x() * z.y() - side.y() * z.x(); };
+  for (int i = 0; i < m; ++i)
+    if (left_of(starts[i]) >= 0 && left_of(starts[(i + 1) % m]) < 0) return i;
+  return 0;
 }
 
 bool Relaxer::included(const std::array<int, 3>& tri, int q, const Triangle2& uv) const {
@@ -963,13 +993,10 @@ std::optional<Triangle2> Relaxer::representative_uv(const std::array<int, 3>& tr
     }
     return uv;
   }
-  const int m = static_cast<int>(layout_.sectors[chart.corner].size());
   const auto view = corner_view(tri, chart.corner, memo);
   if (!view) return std::nullopt;
-  double angle = view->centroid_angle;
-  if (angle < 0) angle += 2 * kPi;
-  const int i = std::clamp(static_cast<int>(std::floor(angle * m / (2 * kPi))), 0, m - 1);
-  return unfold_about(chart.corner, i, *view);  // wedge i is quad fan[i]
+  // wedge i is quad fan[i]; the centroid lies in it, so it is its own reference
+  return lay_out_in_wedge(chart.corner, wedge_of(chart.corner, view->centroid), view->points, 0);
 }
 
 Chart Relaxer::triangle_chart(const std::array<int, 3>& tri, FittingCorners* by_position) const {
