@@ -55,5 +55,41 @@ TEST(PlanarUntangle, FailsWhereTheRimIsFolded) {
   EXPECT_EQ(p.at[3], Eigen::Vector2d(0.5, 0));
 }
 
+// A rim twisted into a figure eight (the right part of the 3 x 3 grid's rim
+// mirrored top to bottom: its two loops turn opposite ways, 0 turns in
+// all): no layout inside has every corner counter-clockwise, and the rim
+// says so before any round. The square rim and that of a pleat do not.
+TEST(PlanarUntangle, KnowsATwistedRimHasNoFoldFreeLayout) {
+  detail::PlanarQuads p = unit_grid(3);
+  EXPECT_TRUE(detail::rim_admits_fold_free(p));
+  for (size_t v = 0; v < p.at.size(); ++v)
+    if (p.fixed[v] && p.at[v].x() >= 2) p.at[v].y() = 3 - p.at[v].y();
+  EXPECT_FALSE(detail::rim_admits_fold_free(p));
+  const detail::PlanarQuads start = p;
+  EXPECT_FALSE(detail::untangle_in_plane(p));
+  for (size_t v = 0; v < p.at.size(); ++v) EXPECT_EQ(p.at[v], start.at[v]) << v;
+}
+
+TEST(PlanarUntangle, APleatsRimAdmitsAFoldFreeLayout) {
+  detail::PlanarQuads p = unit_grid(4);
+  p.at[1 * 5 + 2] << 3.4, 1.0;
+  p.at[2 * 5 + 2] << 3.5, 2.0;
+  EXPECT_TRUE(detail::rim_admits_fold_free(p));
+}
+
+// Quads with no free corner are left out, folded or not: a 4 x 4 grid
+// with its two lowest vertex rows fixed and the lowest row's second and
+// third vertices swapped past each other (with them the rim would turn 0
+// times) has a fold-free layout, the grid itself.
+TEST(PlanarUntangle, LeavesQuadsWithNoFreeCornerOut) {
+  detail::PlanarQuads p = unit_grid(4);
+  for (size_t v = 0; v < p.at.size(); ++v)
+    if (p.at[v].y() <= 1) p.fixed[v] = 1;
+  p.at[1] << 2.5, -0.3;
+  p.at[2] << 0.5, -0.3;
+  EXPECT_TRUE(detail::rim_admits_fold_free(p));
+  EXPECT_TRUE(detail::untangle_in_plane(p));
+}
+
 }  // namespace
 }  // namespace polypipe

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <map>
 #include <stdexcept>
 
 #include <LBFGS.h>
@@ -133,7 +134,60 @@ double minimize(Energy& e, Eigen::VectorXd& x, double eps, int iterations) {
   return best;
 }
 
+// The quads that have a free corner.
+std::vector<std::array<int, 4>> movable_quads(const PlanarQuads& p) {
+  std::vector<std::array<int, 4>> quads;
+  for (const std::array<int, 4>& c : p.quads)
+    if (std::any_of(c.begin(), c.end(), [&](int v) { return !p.fixed[v]; })) quads.push_back(c);
+  return quads;
+}
+
+// Whether the stall rule gives the rounds up: `smallest` holds each round's
+// smallest corner determinant so far. Not in the first 2 stall_window
+// rounds, which rise unevenly (camel at 8000 quads: -0.27, -0.05, -0.09,
+// -0.07, then up to 0.005).
+bool stalled(const std::vector<double>& smallest, const PlanarUntangleOptions& o) {
+  const int round = static_cast<int>(smallest.size()) - 1;
+  if (o.stall_window <= 0 || round < 2 * o.stall_window || smallest.back() > 0) return false;
+  const double rise = (smallest.back() - smallest[round - o.stall_window]) / o.stall_window;
+  const double best = *std::max_element(smallest.begin(), smallest.end());
+  return best + o.stall_margin * (o.rounds - 1 - round) * std::max(rise, 0.0) < 0;
+}
+
 }  // namespace
+
+bool rim_admits_fold_free(const PlanarQuads& p) {
+  const std::vector<std::array<int, 4>> quads = movable_quads(p);
+  std::map<std::pair<int, int>, int> edges;  // directed, as the quads run
+  for (const std::array<int, 4>& c : quads)
+    for (int k = 0; k < 4; ++k) ++edges[{c[k], c[(k + 1) % 4]}];
+  std::map<int, int> next;  // along the rim
+  for (const auto& [e, n] : edges) {
+    if (n != 1) return true;
+    if (edges.count({e.second, e.first}) == 0 && !next.emplace(e.first, e.second).second) return true;
+  }
+  std::vector<char> used(p.at.size(), 0);
+  for (const std::array<int, 4>& c : quads)
+    for (int v : c) used[v] = 1;
+  const long vertices = std::count(used.begin(), used.end(), 1);
+  const long inner_edges = static_cast<long>(edges.size() - next.size()) / 2;
+  if (next.empty() || vertices - inner_edges - static_cast<long>(next.size()) + static_cast<long>(quads.size()) != 1)
+    return true;
+  double turning = 0;
+  size_t steps = 0;
+  int from = next.begin()->first, at = next.begin()->second;
+  do {
+    const auto to = next.find(at);
+    if (to == next.end()) return true;
+    const Eigen::Vector2d a = p.at[at] - p.at[from], b = p.at[to->second] - p.at[at];
+    if (a.squaredNorm() == 0 || b.squaredNorm() == 0) return true;
+    turning += std::atan2(a.x() * b.y() - a.y() * b.x(), a.dot(b));
+    from = at, at = to->second;
+  } while (++steps < next.size());
+  // One cycle through every rim edge, else not a disc.
+  if (from != next.begin()->first) return true;
+  return std::lround(turning / (2 * M_PI)) >= 1;
+}
 
 double smallest_corner_determinant(const PlanarQuads& p) {
   double smallest = std::numeric_limits<double>::infinity();
@@ -148,8 +202,10 @@ double smallest_corner_determinant(const PlanarQuads& p) {
 bool untangle_in_plane(PlanarQuads& p, const PlanarUntangleOptions& options) {
   Energy e(p, options.area_weight);
   if (e.size() == 0) return smallest_corner_determinant(p) > 0;
+  if (!rim_admits_fold_free(p)) return false;
   Eigen::VectorXd x = e.get();
   double smallest = smallest_corner_determinant(p);
+  std::vector<double> smallest_by_round;
   // The schedule of eps is the paper's: lowered while the energy falls,
   // down to 1e-10 once nothing is folded.
   double eps = std::sqrt(1e-8 + 0.04 * std::pow(std::min(smallest, 0.0), 2));
@@ -161,6 +217,8 @@ bool untangle_in_plane(PlanarQuads& p, const PlanarUntangleOptions& options) {
     const double mu = (1 - sigma) * chi(smallest, eps);
     eps = smallest < mu ? 2 * std::sqrt(mu * (mu - smallest)) : 1e-10;
     if (smallest > 0 && std::abs(before - after) / after < 1e-4) break;
+    smallest_by_round.push_back(smallest);
+    if (stalled(smallest_by_round, options)) return false;
   }
   return smallest > 0;
 }
