@@ -416,7 +416,7 @@ class TurnBack {
     const std::vector<int> region = detail::quads_of(quads_, moved);
     const int turned = facing(region).turned_over;
     const std::vector<double> shape = shapes(region);
-    const double allowed = allowed_deviation(region, moved, guards.gap);
+    const double gap = guards.gap * detail::mean_edge_length_of(mesh_, moved, quads_);
     std::vector<SurfacePoint> before;
     for (int v : moved) before.push_back(where(v));
     for (size_t i = 0; i < vertices.size(); ++i) put(vertices[i], to[i]);
@@ -425,10 +425,25 @@ class TurnBack {
       for (int v : moved)
         if (falls_short(v, region, shape)) reshape({v}, guards.drift);
     const bool kept = facing(region).turned_over < turned && shapes_kept(region, shape) &&
-                      near_anchors(moved, guards.drift) && deviation(region, moved) <= allowed;
+                      near_anchors(moved, guards.drift) && no_further_off(region, moved, before, gap);
     if (!kept)
-      for (size_t i = 0; i < moved.size(); ++i) put(moved[i], before[i]);
+      for (size_t i = 0; i < moved.size(); ++i) restore(moved[i], before[i]);
     return kept;
+  }
+
+  // Whether `quads` pass from the surface no further than `gap` or than
+  // they did with `moved` where they were (`before`): measured only where
+  // they pass further than `gap`, since most jumps fail before that.
+  bool no_further_off(const std::vector<int>& quads, const std::vector<int>& moved,
+                      const std::vector<SurfacePoint>& before, double gap) {
+    const double now = deviation(quads, moved);
+    if (now <= gap) return true;
+    std::vector<SurfacePoint> after;
+    for (int v : moved) after.push_back(where(v));
+    for (size_t i = 0; i < moved.size(); ++i) restore(moved[i], before[i]);
+    const double then = deviation(quads, moved);
+    for (size_t i = 0; i < moved.size(); ++i) restore(moved[i], after[i]);
+    return now <= then;
   }
 
   Facing facing(const std::vector<int>& quads) const {
@@ -473,17 +488,21 @@ class TurnBack {
   double deviation(const std::vector<int>& quads, const std::vector<int>& vertices) const {
     double worst = 0;
     const auto moves = [&](int v) { return std::find(vertices.begin(), vertices.end(), v) != vertices.end(); };
+    std::vector<std::pair<int, int>> edges;  // with an end among `vertices`; a shared one asked once
     for (int q : quads) {
       Eigen::Vector3d centre = Eigen::Vector3d::Zero();
       for (int k = 0; k < 4; ++k) {
         const int a = mesh_.Q(q, k), b = mesh_.Q(q, (k + 1) % 4);
         centre += mesh_.V.row(a).transpose() / 4;
-        if (moves(a) || moves(b))
-          worst = std::max(worst, surface_.closest_point(0.5 * (mesh_.V.row(a) + mesh_.V.row(b)).transpose(),
-                                                         face_[a]).distance);
+        if (moves(a) || moves(b)) edges.push_back(std::minmax(a, b));
       }
       worst = std::max(worst, surface_.closest_point(centre, face_[mesh_.Q(q, 0)]).distance);
     }
+    std::sort(edges.begin(), edges.end());
+    edges.erase(std::unique(edges.begin(), edges.end()), edges.end());
+    for (const auto& [a, b] : edges)
+      worst = std::max(worst, surface_.closest_point(0.5 * (mesh_.V.row(a) + mesh_.V.row(b)).transpose(),
+                                                     face_[a]).distance);
     return worst;
   }
 
@@ -502,6 +521,15 @@ class TurnBack {
     mesh_.V.row(v) = p.position.transpose();
     face_[v] = surface_.closest_point(p.position, p.face).face;
     normal_[v] = surface_.face_normal(face_[v]);
+  }
+
+  // Puts vertex v back at p, a where() of it: p.face is already the
+  // triangle closest to the point (the closest point does not depend on
+  // where its search starts), so no query.
+  void restore(int v, const SurfacePoint& p) {
+    mesh_.V.row(v) = p.position.transpose();
+    face_[v] = p.face;
+    normal_[v] = surface_.face_normal(p.face);
   }
 
   // Lowers the facing shortfall of the quads round `vertices` (search()),
@@ -558,16 +586,18 @@ class TurnBack {
   long search(const std::vector<int>& vertices, const Value& value, const Admissible& admissible) {
     const double edge = detail::mean_edge_length_of(mesh_, vertices, quads_);
     std::vector<SurfacePoint> x(vertices.size()), trial(vertices.size()), best_positions;
-    const auto place = [&](const std::vector<SurfacePoint>& p) {
-      for (size_t i = 0; i < vertices.size(); ++i) put(vertices[i], p[i]);
+    // Trials are put (each one's triangle found again from the point
+    // itself); where() positions are restored without a query.
+    const auto restore_all = [&](const std::vector<SurfacePoint>& p) {
+      for (size_t i = 0; i < vertices.size(); ++i) restore(vertices[i], p[i]);
     };
     double current = value(), best = current;
     const auto try_positions = [&] {
-      place(trial);
+      for (size_t i = 0; i < vertices.size(); ++i) put(vertices[i], trial[i]);
       const double f = value();
       if (f > best + kMinGain && admissible()) {
         best = f;
-        best_positions = trial;
+        for (size_t i = 0; i < vertices.size(); ++i) best_positions[i] = where(vertices[i]);
       }
     };
     long moves = 0;
@@ -587,13 +617,13 @@ class TurnBack {
           for (size_t i = 0; i < x.size(); ++i) trial[i] = surface_.closest_point(x[i].position + d, x[i].face);
           try_positions();
         }
-        place(x);
+        restore_all(x);
         for (size_t i = 0; i < x.size(); ++i) {
           const Eigen::Vector3d mean = detail::neighbour_mean(mesh_, quads_[vertices[i]], vertices[i]);
           trial[i] = surface_.closest_point(x[i].position + fraction * (mean - x[i].position), x[i].face);
         }
         try_positions();
-        place(best_positions);
+        restore_all(best_positions);
         if (best == current) break;
         current = best;
         ++moves;
