@@ -416,34 +416,51 @@ class TurnBack {
     const std::vector<int> region = detail::quads_of(quads_, moved);
     const int turned = facing(region).turned_over;
     const std::vector<double> shape = shapes(region);
-    const double gap = guards.gap * detail::mean_edge_length_of(mesh_, moved, quads_);
-    std::vector<SurfacePoint> before;
-    for (int v : moved) before.push_back(where(v));
+    SurfaceGap gap = surface_gap(region, moved, guards.gap);
+    const std::vector<SurfacePoint>& before = gap.start;
     for (size_t i = 0; i < vertices.size(); ++i) put(vertices[i], to[i]);
     // Only the vertices of quads that fall short of the shape rule move.
     for (int round = 0; round < kReshapeRounds; ++round)
       for (int v : moved)
         if (falls_short(v, region, shape)) reshape({v}, guards.drift);
     const bool kept = facing(region).turned_over < turned && shapes_kept(region, shape) &&
-                      near_anchors(moved, guards.drift) && no_further_off(region, moved, before, gap);
+                      near_anchors(moved, guards.drift) && within(gap);
     if (!kept)
       for (size_t i = 0; i < moved.size(); ++i) restore(moved[i], before[i]);
     return kept;
   }
 
-  // Whether `quads` pass from the surface no further than `gap` or than
-  // they did with `moved` where they were (`before`): measured only where
-  // they pass further than `gap`, since most jumps fail before that.
-  bool no_further_off(const std::vector<int>& quads, const std::vector<int>& moved,
-                      const std::vector<SurfacePoint>& before, double gap) {
-    const double now = deviation(quads, moved);
-    if (now <= gap) return true;
-    std::vector<SurfacePoint> after;
-    for (int v : moved) after.push_back(where(v));
-    for (size_t i = 0; i < moved.size(); ++i) restore(moved[i], before[i]);
-    const double then = deviation(quads, moved);
-    for (size_t i = 0; i < moved.size(); ++i) restore(moved[i], after[i]);
-    return now <= then;
+  // The surface guard of a move of `vertices`: the quads may pass from the
+  // surface no further than `gap` of the vertices' mean edge length, or
+  // than they did before the move.
+  struct SurfaceGap {
+    const std::vector<int>& quads;
+    const std::vector<int>& vertices;
+    std::vector<SurfacePoint> start;  // where() of `vertices` before the move
+    double gap;
+    double before = -1;  // how far the quads passed then; measured once needed
+  };
+
+  SurfaceGap surface_gap(const std::vector<int>& quads, const std::vector<int>& vertices, double gap) const {
+    SurfaceGap g{quads, vertices, {}, gap * detail::mean_edge_length_of(mesh_, vertices, quads_)};
+    for (int v : vertices) g.start.push_back(where(v));
+    return g;
+  }
+
+  // Whether the quads keep guard g. How far they passed before the move is
+  // measured only where they pass further than the gap now: most trials and
+  // jumps fail before that or keep within the gap.
+  bool within(SurfaceGap& g) {
+    const double now = deviation(g.quads, g.vertices);
+    if (now <= g.gap) return true;
+    if (g.before < 0) {
+      std::vector<SurfacePoint> at;
+      for (int v : g.vertices) at.push_back(where(v));
+      for (size_t i = 0; i < g.vertices.size(); ++i) restore(g.vertices[i], g.start[i]);
+      g.before = deviation(g.quads, g.vertices);
+      for (size_t i = 0; i < g.vertices.size(); ++i) restore(g.vertices[i], at[i]);
+    }
+    return now <= g.before;
   }
 
   Facing facing(const std::vector<int>& quads) const {
@@ -540,12 +557,12 @@ class TurnBack {
     const Facing start = facing(quads);
     if (start.turned_over == 0) return 0;
     const std::vector<double> shape = shapes(quads);
-    const double allowed = allowed_deviation(quads, vertices, options_.surface_gap);
+    SurfaceGap gap = surface_gap(quads, vertices, options_.surface_gap);
     return search(
         vertices, [&] { return -facing(quads).shortfall; },
         [&] {
           return facing(quads).turned_over <= start.turned_over && shapes_kept(quads, shape) &&
-                 near_anchors(vertices, options_.sample_drift) && deviation(quads, vertices) <= allowed;
+                 near_anchors(vertices, options_.sample_drift) && within(gap);
         });
   }
 
@@ -555,26 +572,16 @@ class TurnBack {
   long reshape(const std::vector<int>& vertices, double drift) {
     const std::vector<int> quads = detail::quads_of(quads_, vertices);
     const int turned = facing(quads).turned_over;
-    const double allowed = allowed_deviation(quads, vertices, options_.surface_gap);
+    SurfaceGap gap = surface_gap(quads, vertices, options_.surface_gap);
     return search(
         vertices, [&] { return detail::worst_jacobian(mesh_, quads); },
-        [&] {
-          return facing(quads).turned_over <= turned && near_anchors(vertices, drift) &&
-                 deviation(quads, vertices) <= allowed;
-        });
+        [&] { return facing(quads).turned_over <= turned && near_anchors(vertices, drift) && within(gap); });
   }
 
   std::vector<double> shapes(const std::vector<int>& quads) const {
     std::vector<double> shape(quads.size());
     for (size_t i = 0; i < quads.size(); ++i) shape[i] = quad_min_scaled_jacobian(mesh_, quads[i]);
     return shape;
-  }
-
-  // How far the quads may pass from the surface: as far as now, or `gap` of
-  // the vertices' mean edge length.
-  double allowed_deviation(const std::vector<int>& quads, const std::vector<int>& vertices, double gap) const {
-    const double edge = detail::mean_edge_length_of(mesh_, vertices, quads_);
-    return std::max(deviation(quads, vertices), gap * edge);
   }
 
   // Compass search of `vertices` moved together in their mean tangent
