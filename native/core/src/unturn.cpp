@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <limits>
 #include <numeric>
 #include <string>
 #include <unordered_map>
@@ -559,7 +560,7 @@ class TurnBack {
     const std::vector<double> shape = shapes(quads);
     SurfaceGap gap = surface_gap(quads, vertices, options_.surface_gap);
     return search(
-        vertices, [&] { return -facing(quads).shortfall; },
+        vertices, [&](double) { return -facing(quads).shortfall; },
         [&] {
           return facing(quads).turned_over <= start.turned_over && shapes_kept(quads, shape) &&
                  near_anchors(vertices, options_.sample_drift) && within(gap);
@@ -574,8 +575,19 @@ class TurnBack {
     const int turned = facing(quads).turned_over;
     SurfaceGap gap = surface_gap(quads, vertices, options_.surface_gap);
     return search(
-        vertices, [&] { return detail::worst_jacobian(mesh_, quads); },
+        vertices, [&](double floor) { return worst_jacobian_down_to(quads, floor); },
         [&] { return facing(quads).turned_over <= turned && near_anchors(vertices, drift) && within(gap); });
+  }
+
+  // The smallest scaled Jacobian of `quads` (1 for none), or the first one
+  // at most `floor` met on the way (reshape()'s trials below it lose).
+  double worst_jacobian_down_to(const std::vector<int>& quads, double floor) const {
+    double worst = 1;
+    for (int q : quads) {
+      worst = std::min(worst, quad_min_scaled_jacobian(mesh_, q));
+      if (worst <= floor) break;
+    }
+    return worst;
   }
 
   std::vector<double> shapes(const std::vector<int>& quads) const {
@@ -588,7 +600,8 @@ class TurnBack {
   // plane, plus the step towards each one's neighbour mean, each trial put
   // onto the surface; the trial of the highest value() that admissible()
   // allows is kept if it beats the current value by kMinGain, else the step
-  // is halved. Accepted moves.
+  // is halved. value(floor) may stop at any value at most floor: such a
+  // trial loses anyway. Accepted moves.
   template <class Value, class Admissible>
   long search(const std::vector<int>& vertices, const Value& value, const Admissible& admissible) {
     const double edge = detail::mean_edge_length_of(mesh_, vertices, quads_);
@@ -598,10 +611,10 @@ class TurnBack {
     const auto restore_all = [&](const std::vector<SurfacePoint>& p) {
       for (size_t i = 0; i < vertices.size(); ++i) restore(vertices[i], p[i]);
     };
-    double current = value(), best = current;
+    double current = value(-std::numeric_limits<double>::infinity()), best = current;
     const auto try_positions = [&] {
       for (size_t i = 0; i < vertices.size(); ++i) put(vertices[i], trial[i]);
-      const double f = value();
+      const double f = value(best + kMinGain);
       if (f > best + kMinGain && admissible()) {
         best = f;
         for (size_t i = 0; i < vertices.size(); ++i) best_positions[i] = where(vertices[i]);
