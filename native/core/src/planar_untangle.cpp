@@ -173,9 +173,11 @@ bool rim_admits_fold_free(const PlanarQuads& p) {
   const long inner_edges = static_cast<long>(edges.size() - next.size()) / 2;
   if (next.empty() || vertices - inner_edges - static_cast<long>(next.size()) + static_cast<long>(quads.size()) != 1)
     return true;
+  // Along the rim from its first edge back to it, turning at each vertex.
   double turning = 0;
   size_t steps = 0;
-  int from = next.begin()->first, at = next.begin()->second;
+  const int start = next.begin()->first;
+  int from = start, at = next.begin()->second;
   do {
     const auto to = next.find(at);
     if (to == next.end()) return true;
@@ -183,10 +185,10 @@ bool rim_admits_fold_free(const PlanarQuads& p) {
     if (a.squaredNorm() == 0 || b.squaredNorm() == 0) return true;
     turning += std::atan2(a.x() * b.y() - a.y() * b.x(), a.dot(b));
     from = at, at = to->second;
-  } while (++steps < next.size());
+  } while (from != start && ++steps < next.size());
   // One cycle through every rim edge, else not a disc.
-  if (from != next.begin()->first) return true;
-  return std::lround(turning / (2 * M_PI)) >= 1;
+  if (from != start || steps + 1 != next.size()) return true;
+  return std::lround(turning / (2 * EIGEN_PI)) >= 1;
 }
 
 double smallest_corner_determinant(const PlanarQuads& p) {

@@ -432,13 +432,12 @@ class TurnBack {
   }
 
   // The surface guard of a move of `vertices`: the quads may pass from the
-  // surface no further than `gap` of the vertices' mean edge length, or
-  // than they did before the move.
+  // surface no further than `gap` or than they did before the move.
   struct SurfaceGap {
     const std::vector<int>& quads;
     const std::vector<int>& vertices;
     std::vector<SurfacePoint> start;  // where() of `vertices` before the move
-    double gap;
+    double gap;                       // the given gap times the vertices' mean edge length
     double before = -1;  // how far the quads passed then; measured once needed
   };
 
