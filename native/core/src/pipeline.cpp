@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <functional>
+#include <numeric>
 #include <optional>
 #include <tuple>
 #include <typeinfo>
@@ -103,8 +104,8 @@ ModelMisses misses_of(const ModelInput& model, QuadrangulationResult& r, const S
 // Turns back what untangling and tips left turned over (unturn.h), last:
 // before the tips, they found fewer to reach (armadillo at 8000 quads:
 // Hausdorff 0.76 -> 0.86 %). Timed with untangling, whose work it finishes
-// on what the untangler's scaled Jacobian cannot see. Not in a group: with
-// the blends in the shape rule it turned back next to nothing there.
+// on what the untangler's scaled Jacobian cannot see. In a group, per model
+// and kept only where the blends allow it (turn_back_group).
 void turn_back(QuadrangulationResult& r, const TurnBackOptions& options) {
   r.turning_back = timed(r.timings, "untangle", [&] {
     return turn_back_quads(*r.polypipe.surface, r.quads.mesh, corner_flags(r), options);
@@ -169,6 +170,84 @@ void reach_group_tips(const std::vector<ModelInput>& models, std::vector<Quadran
   for (size_t i = 0; i < results.size(); ++i) results[i].tips = reached[i];
 }
 
+// Quads inverted in each of a group's half-way blends, each pair once, in
+// pair order (in the frame of its first model: a similarity does not change
+// a quad's shape).
+std::vector<int> inverted_per_blend(const std::vector<QuadMesh*>& meshes, int reference) {
+  std::vector<int> inverted;
+  for (size_t i = 0; i + 1 < meshes.size(); ++i) {
+    const std::vector<RowMatrix3d> partners = detail::blend_partners(meshes, reference, i);
+    for (size_t k = i; k < partners.size(); ++k) {  // partners[k] is model k + 1 for k >= i
+      QuadMesh blend{0.5 * (meshes[i]->V + partners[k]), meshes[i]->Q};
+      inverted.push_back(quad_quality(blend).inverted_quads);
+    }
+  }
+  return inverted;
+}
+
+// The vertices whose rows differ between `before` and `after`, in regions
+// joined by the quads they share: a region's moves change only its own
+// quads, so each can be kept or put back alone.
+std::vector<std::vector<int>> moved_regions(const QuadMesh& mesh, const RowMatrix3d& before, const RowMatrix3d& after) {
+  std::vector<int> root(mesh.V.rows());
+  std::iota(root.begin(), root.end(), 0);
+  const auto find = [&](int v) {
+    while (root[v] != v) v = root[v] = root[root[v]];
+    return v;
+  };
+  const auto moved = [&](int v) { return before.row(v) != after.row(v); };
+  for (Eigen::Index q = 0; q < mesh.Q.rows(); ++q) {
+    int first = -1;
+    for (int k = 0; k < 4; ++k) {
+      const int v = mesh.Q(q, k);
+      if (!moved(v)) continue;
+      if (first < 0) first = v;
+      else root[find(v)] = find(first);
+    }
+  }
+  std::map<int, std::vector<int>> regions;
+  for (int v = 0; v < static_cast<int>(root.size()); ++v)
+    if (moved(v)) regions[find(v)].push_back(v);
+  std::vector<std::vector<int>> out;
+  for (auto& [_, vertices] : regions) out.push_back(std::move(vertices));
+  return out;
+}
+
+// V.row(v) = from.row(v) for the given rows.
+void set_rows(RowMatrix3d& V, const RowMatrix3d& from, const std::vector<int>& rows) {
+  for (int v : rows) V.row(v) = from.row(v);
+}
+
+// Each model's quads turned back on its own surface (unturn.h), last, the
+// vertices alone (the face arrays stay equal). The moves are taken region by
+// region (moved_regions), each kept only if no half-way blend (each pair's,
+// as the add-on's morph shows it) has more inverted quads than before it,
+// else put back: kept or refused whole, the man's at 10,000 quads (23 -> 4
+// turned over) inverted up to 14 quads in a blend and none was kept. The
+// alignments onto the reference move with any model, so all pairs are asked.
+void turn_back_group(std::vector<QuadrangulationResult>& results, int reference, const TurnBackOptions& options) {
+  GroupMeshes g = group_meshes(results);
+  std::vector<int> inverted = inverted_per_blend(g.meshes, reference);
+  const auto no_worse = [&](const std::vector<int>& now) {
+    return std::equal(now.begin(), now.end(), inverted.begin(), std::less_equal<int>());
+  };
+  for (QuadrangulationResult& r : results) {
+    RowMatrix3d& V = r.quads.mesh.V;
+    const RowMatrix3d before = V;
+    turn_back(r, options);
+    if (r.turning_back.moves == 0) continue;
+    const RowMatrix3d after = V;
+    V = before;
+    for (const std::vector<int>& region : moved_regions(r.quads.mesh, before, after)) {
+      set_rows(V, after, region);
+      std::vector<int> now = inverted_per_blend(g.meshes, reference);
+      if (no_worse(now)) inverted = std::move(now);
+      else set_rows(V, before, region);
+    }
+    r.turning_back.turned_over_after = surface_facing(*r.polypipe.surface, r.quads.mesh).turned_over_quads;
+  }
+}
+
 // The group's quads from `segments`: each model's sampled, faired and
 // untangled, then the group's untangling and tips.
 void place_group_quads(const std::vector<ModelInput>& models, std::vector<QuadrangulationResult>& results,
@@ -207,20 +286,12 @@ void restore(QuadrangulationResult& r, Sampling s) {
   r.turning_back = s.turning_back;
 }
 
-// Quads inverted in a group's half-way blends, each pair counted once (in
-// the frame of its first model: a similarity does not change a quad's shape).
+// Their sum over all pairs.
 int inverted_in_blends(const std::vector<QuadrangulationResult*>& results, int reference) {
   std::vector<QuadMesh*> meshes;
   for (QuadrangulationResult* r : results) meshes.push_back(&r->quads.mesh);
-  int inverted = 0;
-  for (size_t i = 0; i + 1 < meshes.size(); ++i) {
-    const std::vector<RowMatrix3d> partners = detail::blend_partners(meshes, reference, i);
-    for (size_t k = i; k < partners.size(); ++k) {  // partners[k] is model k + 1 for k >= i
-      QuadMesh blend{0.5 * (meshes[i]->V + partners[k]), meshes[i]->Q};
-      inverted += quad_quality(blend).inverted_quads;
-    }
-  }
-  return inverted;
+  const std::vector<int> inverted = inverted_per_blend(meshes, reference);
+  return std::accumulate(inverted.begin(), inverted.end(), 0);
 }
 
 // How a sampling of the models does: first how many models miss by more
@@ -354,6 +425,10 @@ std::vector<QuadrangulationResult> quadrangulate_compatible(const std::vector<Mo
     for (size_t i = 0; i < n; ++i) inputs.push_back(&models[i]), outputs.push_back(&results[i]);
     resample_where_missed(inputs, outputs, reference, options.adapt, options.distance, place_quads);
   }
+  // After the samplings are scored: turned back in each, the humanoid five at
+  // 8000 quads kept the 7920-quad sampling (armadillo's RMS 0.1074 -> 0.1055 %)
+  // and the man's Hausdorff rose 0.672 -> 0.701 %.
+  turn_back_group(results, reference, options.turn_back);
   for (size_t i = 0; i < n; ++i)
     for_model(models[i], [&] { measure_and_finish(models[i], results[i], options, share(i, kParameterizeEnd, 1.0)); });
   for (size_t i = 0; i < n; ++i)

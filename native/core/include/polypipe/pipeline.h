@@ -29,7 +29,7 @@ struct QuadrangulateOptions {
   ResampleOptions resample;
   FairingOptions fairing;
   UntangleOptions untangle;
-  TurnBackOptions turn_back;  // last, after the tips (single models only: unturn.h)
+  TurnBackOptions turn_back;  // last, after the tips (unturn.h; in a group after the samplings, where the blends allow)
   TipOptions tips;  // after untangling (in a group, after the group's)
   AdaptOptions adapt;  // after the tips: sampled again where the quads missed
   bool compute_metrics = true;
@@ -57,7 +57,7 @@ struct QuadrangulationResult {
   UntangleResult untangling;        // the model's own quads
   UntangleResult group_untangling;  // in a group, again with the half-way blends (untangle.h)
   TipResult tips;                   // the tips reached (tips.h)
-  TurnBackResult turning_back;      // then the quads turned over turned back (unturn.h; not in a group)
+  TurnBackResult turning_back;      // then the quads turned over turned back (unturn.h; in a group moves counts those put back too)
   QualityReport metrics;           // filled when compute_metrics
   std::map<std::string, double> timings;  // seconds per stage
 };
@@ -73,6 +73,8 @@ QuadrangulationResult quadrangulate(const ModelInput& model,
 // then each model's quads reach for its tips with those blends in view
 // (reach_tips_compatible). With options.adapt, the counts are then raised
 // where any model's quads miss its surface and all of it is done once more.
+// Last, each model's quads are turned back on its surface (turn_back_quads),
+// region by region, each kept only if no half-way blend gains inverted quads.
 std::vector<QuadrangulationResult> quadrangulate_compatible(
     const std::vector<ModelInput>& models, int reference,
     const QuadrangulateOptions& options = {}, const Progress& progress = {});
