@@ -274,7 +274,9 @@ TEST(QuadrangulateCompatible, HumanoidsAtHomersStructureKeepNoInvertedQuad) {
 // 0.918 %, makehuman's right thumb 1.295 -> 0.538 %; the others 0.46 to
 // 0.67 %) at the first sampling's quad count (8000, within 3 % of the
 // target: the later samplings give back what they add); the armadillo's
-// RMS, 0.1074 %, is still above 0.1 %. Skipped without the converted
+// RMS, 0.1074 %, is still above 0.1 %. Each model's quads are turned back
+// where no blend gains an inverted quad (pipeline.cpp, turn_back_group).
+// Skipped without the converted
 // meshes, like QuadrangulateAssimpHumanoid.
 TEST(QuadrangulateCompatible, HumanoidFiveKeepNoInvertedQuad) {
   std::vector<ModelInput> models;
@@ -286,11 +288,14 @@ TEST(QuadrangulateCompatible, HumanoidFiveKeepNoInvertedQuad) {
   const QuadrangulateOptions options;
   const std::vector<QuadrangulationResult> results = quadrangulate_compatible(models, 2, options);
   const double hausdorff[] = {0.0069, 0.0093, 0.0062, 0.0056, 0.0047}, rms[] = {0.001, 0.0011, 0.001, 0.001, 0.001};
+  // Turned over on the surface, as measured (14, 1, 3, 10, 2 before the group turned them back).
+  const int turned_over[] = {10, 1, 3, 7, 1};
   for (size_t i = 0; i < results.size(); ++i) {
     EXPECT_NEAR(results[i].quads.mesh.Q.rows(), options.resample.target_quads, 0.03 * options.resample.target_quads);
     EXPECT_LE(results[i].metrics.distance.hausdorff_relative, hausdorff[i]) << results[i].polypipe.model;
     EXPECT_LE(results[i].metrics.distance.rms_relative, rms[i]) << results[i].polypipe.model;
     EXPECT_EQ(quad_quality(results[i].quads.mesh).inverted_quads, 0) << results[i].polypipe.model;
+    EXPECT_LE(results[i].metrics.facing.turned_over_quads, turned_over[i]) << results[i].polypipe.model;
     for (size_t j = i + 1; j < results.size(); ++j) {
       const QuadMesh half = half_way(results[i], results[j], results[2]);
       EXPECT_EQ(quad_quality(half).inverted_quads, 0) << results[i].polypipe.model << " - " << results[j].polypipe.model;
