@@ -425,9 +425,9 @@ std::vector<QuadrangulationResult> quadrangulate_compatible(const std::vector<Mo
     for (size_t i = 0; i < n; ++i) inputs.push_back(&models[i]), outputs.push_back(&results[i]);
     resample_where_missed(inputs, outputs, reference, options.adapt, options.distance, place_quads);
   }
-  // After the samplings are scored: turned back in each, the humanoid five at
-  // 8000 quads kept the 7920-quad sampling (armadillo's RMS 0.1074 -> 0.1055 %)
-  // and the man's Hausdorff rose 0.672 -> 0.701 %.
+  // Turned back once, after the samplings are scored: turning back inside each
+  // sampling changed which one won (humanoid five at 8000 quads: the 7920-quad
+  // one, armadillo's RMS 0.1074 -> 0.1055 % but the man's Hausdorff 0.672 -> 0.701 %).
   turn_back_group(results, reference, options.turn_back);
   for (size_t i = 0; i < n; ++i)
     for_model(models[i], [&] { measure_and_finish(models[i], results[i], options, share(i, kParameterizeEnd, 1.0)); });
