@@ -236,15 +236,18 @@ void turn_back_group(std::vector<QuadrangulationResult>& results, int reference,
     const RowMatrix3d before = V;
     turn_back(r, options);
     if (r.turning_back.moves == 0) continue;
-    const RowMatrix3d after = V;
-    V = before;
-    for (const std::vector<int>& region : moved_regions(r.quads.mesh, before, after)) {
-      set_rows(V, after, region);
-      std::vector<int> now = inverted_per_blend(g.meshes, reference);
-      if (no_worse(now)) inverted = std::move(now);
-      else set_rows(V, before, region);
-    }
-    r.turning_back.turned_over_after = surface_facing(*r.polypipe.surface, r.quads.mesh).turned_over_quads;
+    // The blends' checks are this model's turning back too: timed with it.
+    r.turning_back.turned_over_after = timed(r.timings, "untangle", [&] {
+      const RowMatrix3d after = V;
+      V = before;
+      for (const std::vector<int>& region : moved_regions(r.quads.mesh, before, after)) {
+        set_rows(V, after, region);
+        std::vector<int> now = inverted_per_blend(g.meshes, reference);
+        if (no_worse(now)) inverted = std::move(now);
+        else set_rows(V, before, region);
+      }
+      return surface_facing(*r.polypipe.surface, r.quads.mesh).turned_over_quads;
+    });
   }
 }
 
