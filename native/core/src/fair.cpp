@@ -11,6 +11,7 @@
 #include <tbb/parallel_for.h>
 
 #include "polypipe/errors.h"
+#include "polypipe/metrics.h"
 #include "quad_neighbourhood.h"
 
 namespace polypipe {
@@ -21,7 +22,6 @@ using detail::count_turned_over;
 using detail::distance_to_quads;
 using detail::mean_edge_length;
 using detail::quads_of_vertices;
-using detail::worst_jacobian;
 
 // Quality floor below which fairing may not push a quad that was above it.
 constexpr double kGoodEnough = 0.5;
@@ -95,7 +95,7 @@ class Fairer {
  public:
   Fairer(const SurfaceQuery& surface, QuadMesh& mesh, const std::vector<char>& fixed, const FairingOptions& o)
       : surface_(surface), mesh_(mesh), fixed_(fixed), options_(o), quads_(quads_of_vertices(mesh)),
-        samples_(mesh.V) {
+        samples_(mesh.V), jacobian_(mesh.Q.rows()) {
     face_.resize(mesh.V.rows());
     normal_.resize(mesh.V.rows());
     // Independent queries, each vertex's own slots: in parallel.
@@ -103,20 +103,30 @@ class Fairer {
       face_[v] = surface.closest_point(mesh.V.row(v).transpose()).face;
       normal_[v] = surface.face_normal(face_[v]);
     });
+    tbb::parallel_for(Eigen::Index{0}, mesh.Q.rows(),
+                      [&](Eigen::Index q) { jacobian_[q] = quad_min_scaled_jacobian(mesh, q); });
   }
 
   void sweep(FairingResult& result) {
     for (Eigen::Index c = 0; c < mesh_.V.rows(); ++c)
-      if (fixed_[c] && !quads_[c].empty() && worst_jacobian(mesh_, quads_[c]) < options_.poor_quality)
+      if (fixed_[c] && !quads_[c].empty() && worst_jacobian(static_cast<int>(c)) < options_.poor_quality)
         balance_fan(static_cast<int>(c), result);
     for (Eigen::Index v = 0; v < mesh_.V.rows(); ++v) {
       if (fixed_[v] || quads_[v].empty()) continue;
-      if (worst_jacobian(mesh_, quads_[v]) >= options_.poor_quality) continue;
+      if (worst_jacobian(static_cast<int>(v)) >= options_.poor_quality) continue;
       try_move(static_cast<int>(v), quad_centroid_target(mesh_, quads_[v]), result);
     }
   }
 
  private:
+  // The smallest scaled Jacobian of v's quads, as detail::worst_jacobian
+  // gives it, from the kept values.
+  double worst_jacobian(int v) const {
+    double worst = 1.0;
+    for (int q : quads_[v]) worst = std::min(worst, jacobian_[q]);
+    return worst;
+  }
+
   void balance_fan(int c, FairingResult& result) {
     const std::vector<int> fan = fan_of(mesh_, c, quads_[c]);
     if (fan.size() < 3) return;
@@ -140,17 +150,24 @@ class Fairer {
     const Eigen::Vector3d n = normal_[v];
     Eigen::Vector3d d = options_.step * (target - x);
     d -= d.dot(n) * n;  // tangential only: the surface, not the mesh, says where normal is
-    const double before = worst_jacobian(mesh_, quads_[v]);
+    const double before = worst_jacobian(v);
     const int turned_before = count_turned_over(mesh_, quads_[v], normal_);
     const double reach = options_.sample_drift * mean_edge_length(mesh_, v, quads_[v]);
     const SurfacePoint to = surface_.closest_point(x + d, face_[v]);
     mesh_.V.row(v) = to.position.transpose();
     normal_[v] = surface_.face_normal(to.face);
-    if (worst_jacobian(mesh_, quads_[v]) >= std::min(before, kGoodEnough) &&
+    moved_jacobian_.clear();
+    double after = 1.0;
+    for (int q : quads_[v]) {
+      moved_jacobian_.push_back(quad_min_scaled_jacobian(mesh_, q));
+      after = std::min(after, moved_jacobian_.back());
+    }
+    if (after >= std::min(before, kGoodEnough) &&
         count_turned_over(mesh_, quads_[v], normal_) <= turned_before &&
         distance_to_quads(mesh_, quads_[v], samples_.row(v)) <= reach) {
       ++result.moves;
       face_[v] = to.face;
+      for (size_t i = 0; i < quads_[v].size(); ++i) jacobian_[quads_[v][i]] = moved_jacobian_[i];
     } else {
       mesh_.V.row(v) = x.transpose();
       normal_[v] = n;
@@ -169,6 +186,11 @@ class Fairer {
   // position starts (SurfaceQuery::closest_point gives the same answer
   // from any start, sooner from a near one)
   std::vector<int> face_;
+  // #Q  each quad's smallest scaled Jacobian where its corners are now: a
+  // sweep asks it of every vertex's quads, four times per quad, and only a
+  // kept move changes it
+  std::vector<double> jacobian_;
+  std::vector<double> moved_jacobian_;  // try_move's scratch: v's quads after the trial move
 };
 
 }  // namespace

@@ -9,6 +9,7 @@
 
 #include <OpenMesh/Core/Mesh/TriMesh_ArrayKernelT.hh>
 #include <tbb/parallel_for.h>
+#include <tbb/parallel_invoke.h>
 
 #include "polypipe/errors.h"
 #include "polypipe/surface.h"
@@ -117,23 +118,15 @@ class Tracer {
   Tracer(const TriMesh& input, const SurfaceQuery& surface, const PolyPipe& pp,
          const PartitionOptions& options)
       : input_(input), pp_(pp), layout_(pp.Q), options_(options), surface_(surface) {
-    // Room for the splits too: refinement adds up to about half the faces.
-    const size_t nv = input.V.rows(), nf = input.F.rows();
-    mesh_.reserve(3 * nv / 2, 9 * nf / 4, 3 * nf / 2);
-    for (Eigen::Index v = 0; v < input.V.rows(); ++v) mesh_.add_vertex(to_om(input.V.row(v)));
-    mesh_.add_property(source_);
-    for (Eigen::Index f = 0; f < input.F.rows(); ++f) {
-      const FH fh = mesh_.add_face(VH(input.F(f, 0)), VH(input.F(f, 1)), VH(input.F(f, 2)));
-      mesh_.property(source_, fh) = static_cast<int>(f);
-    }
-    path_of_vertex_.assign(mesh_.n_vertices(), -1);
     paths_.resize(layout_.num_edges());
     traced_.assign(layout_.num_edges(), 0);
     diagonal_ = bounding_box_diagonal(input.V);
   }
 
   SurfacePartition run(const Progress& progress) {
-    compute_guides();
+    // The guides do not read the mesh: the mesh (its faces one by one, one
+    // core's work) is built beside them.
+    tbb::parallel_invoke([&] { build_mesh(); }, [&] { compute_guides(); });
     insert_corners();
     for (int round = 0; round < 2; ++round) widen_corners();
     const std::vector<int> order = tracing_order();
@@ -146,6 +139,20 @@ class Tracer {
   }
 
  private:
+  // The input as the mesh the paths are traced and cut into.
+  void build_mesh() {
+    // Room for the splits too: refinement adds up to about half the faces.
+    const size_t nv = input_.V.rows(), nf = input_.F.rows();
+    mesh_.reserve(3 * nv / 2, 9 * nf / 4, 3 * nf / 2);
+    for (Eigen::Index v = 0; v < input_.V.rows(); ++v) mesh_.add_vertex(to_om(input_.V.row(v)));
+    mesh_.add_property(source_);
+    for (Eigen::Index f = 0; f < input_.F.rows(); ++f) {
+      const FH fh = mesh_.add_face(VH(input_.F(f, 0)), VH(input_.F(f, 1)), VH(input_.F(f, 2)));
+      mesh_.property(source_, fh) = static_cast<int>(f);
+    }
+    path_of_vertex_.assign(mesh_.n_vertices(), -1);
+  }
+
   // ---------------------------------------------------------------- corners
   static constexpr int kCorner = -2;  // path_of_vertex_ value of a corner
 
