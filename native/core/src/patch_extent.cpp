@@ -1,7 +1,7 @@
 #include <algorithm>
 #include <array>
 #include <cstdint>
-#include <unordered_set>
+#include <vector>
 
 #include <Eigen/Dense>
 
@@ -9,9 +9,44 @@
 
 namespace polypipe {
 
+namespace {
+
+// A set of 64-bit keys of known most size, open addressing in one array:
+// std::unordered_set allocated a node per key (home_triangles took 62 M
+// instructions on refined_elephant at 10,000 quads, most of them there).
+class KeySet {
+ public:
+  explicit KeySet(size_t most) {
+    size_t size = 16;
+    while (size < 2 * most) size *= 2;
+    slots_.assign(size, kEmpty);
+  }
+
+  // Whether `key` was new (and now is in).
+  bool insert(std::uint64_t key) {
+    const size_t mask = slots_.size() - 1;
+    for (size_t i = (key * 0x9E3779B97F4A7C15ull) >> 20 & mask;; i = (i + 1) & mask) {
+      if (slots_[i] == key) return false;
+      if (slots_[i] == kEmpty) {
+        slots_[i] = key;
+        return true;
+      }
+    }
+  }
+
+ private:
+  // No triangle's key: with ids below 2^21 its top bit is clear.
+  static constexpr std::uint64_t kEmpty = ~std::uint64_t{0};
+  std::vector<std::uint64_t> slots_;
+};
+
+}  // namespace
+
 HomeTriangles home_triangles(const Parameterization& param) {
   HomeTriangles home;
-  std::unordered_set<std::uint64_t> seen;
+  size_t triangles = 0;
+  for (const PatchChart& chart : param.charts) triangles += chart.F.rows();
+  KeySet seen(triangles);
   for (size_t c = 0; c < param.charts.size(); ++c) {
     const PatchChart& chart = param.charts[c];
     for (Eigen::Index k = 0; k < chart.F.rows(); ++k) {
@@ -22,7 +57,7 @@ HomeTriangles home_triangles(const Parameterization& param) {
                                           static_cast<std::uint64_t>(chart.F(k, 1)),
                                           static_cast<std::uint64_t>(chart.F(k, 2))};
       std::sort(ids.begin(), ids.end());
-      if (seen.insert((ids[0] << 42) | (ids[1] << 21) | ids[2]).second)
+      if (seen.insert((ids[0] << 42) | (ids[1] << 21) | ids[2]))
         home.emplace_back(static_cast<int>(c), k);
     }
   }
