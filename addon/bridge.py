@@ -18,6 +18,11 @@ LAYOUT_TAG = "polypipe_layout"      # on a poly-pipe object: the group reference
 PLACED_ATTRIBUTE = "polypipe_placed"    # point attribute: where the core put each poly-pipe vertex
 PINNED_ATTRIBUTE = "polypipe_pinned"    # point attribute: 1 where the artist placed the vertex
 COUNT_KEYS = ("polypipe_vertices", "polypipe_quads", "polypipe_genus", "polypipe_rings")
+# Blender 3.4 keeps the vertex indices of loops and loop triangles as unsigned ints: foreach_get/_set
+# copy a buffer of that type at once and convert any other item by item (refined_elephant's 88,000
+# triangles: 14 ms with int32, 2 ms with uint32). Indices stay far below 2^31, so a uint32 array
+# viewed as int32 holds the same numbers.
+INDEX_DTYPE = np.uint32
 
 
 class BridgeError(ValueError):
@@ -60,13 +65,13 @@ def mesh_to_arrays(obj, use_modifiers=True, depsgraph=None):
         m = len(me.loop_triangles)
         co = np.empty(n * 3, dtype=np.float32)
         me.vertices.foreach_get("co", co)
-        tri = np.empty(m * 3, dtype=np.int32)
+        tri = np.empty(m * 3, dtype=INDEX_DTYPE)
         me.loop_triangles.foreach_get("vertices", tri)
     finally:
         owner.to_mesh_clear()
     if m == 0:
         raise BridgeError("mesh '%s' has no faces" % obj.name)
-    return co.astype(np.float64).reshape(n, 3), tri.reshape(m, 3)
+    return co.astype(np.float64).reshape(n, 3), tri.view(np.int32).reshape(m, 3)
 
 
 def mesh_vertices(me):
@@ -96,7 +101,7 @@ def _fill_mesh(me, vertices, faces_flat, starts, sizes):
     me.vertices.add(len(vertices))
     me.vertices.foreach_set("co", np.ascontiguousarray(vertices, dtype=np.float32).ravel())
     me.loops.add(len(faces_flat))
-    me.loops.foreach_set("vertex_index", np.ascontiguousarray(faces_flat, dtype=np.int32))
+    me.loops.foreach_set("vertex_index", np.ascontiguousarray(faces_flat, dtype=INDEX_DTYPE))
     me.polygons.add(len(starts))
     me.polygons.foreach_set("loop_start", np.ascontiguousarray(starts, dtype=np.int32))
     if bpy.app.version < (4, 0, 0):
@@ -118,6 +123,8 @@ def new_mesh_data(name, vertices, faces):
         sizes = np.array([len(f) for f in faces], dtype=np.int32)
         flat = np.array([i for f in faces for i in f], dtype=np.int32)
         starts = (np.cumsum(sizes) - sizes).astype(np.int32)
+    if len(flat) and flat.min() < 0:     # as uint32 it would index far past the vertices
+        raise BridgeError("mesh '%s': negative vertex index in the faces" % name)
     me = bpy.data.meshes.new(name)
     _fill_mesh(me, V, flat, starts, sizes)
     return me

@@ -65,6 +65,24 @@ class TestMeshExport(helpers.BlenderTestCase):
             bridge.mesh_to_arrays(arm)
 
 
+class TestMeshData(helpers.BlenderTestCase):
+    def test_faces_go_in_as_given(self):
+        path = helpers.require_mesh(self, MESH)
+        V_file, faces = helpers.read_off(path)
+        bridge = helpers.addon_module("bridge")
+        me = bridge.new_mesh_data("elephant.data", V_file, np.array(faces, dtype=np.int64))
+        data = bridge.mesh_data_snapshot(me)
+        np.testing.assert_array_equal(data["loop_vertex"], np.ravel(faces))
+        np.testing.assert_array_equal(data["poly_start"], np.arange(0, 3 * len(faces), 3))
+
+    def test_negative_index_is_refused_and_leaves_nothing(self):
+        bridge = helpers.addon_module("bridge")
+        V = np.eye(3)
+        with self.assertRaises(bridge.BridgeError):
+            bridge.new_mesh_data("negative.data", V, np.array([[0, 1, -1]]))
+        self.assertNotIn("negative.data", bpy.data.meshes)
+
+
 class TestBonesFrame(helpers.BlenderTestCase):
     def test_bones_in_mesh_local_frame(self):
         path = helpers.require_mesh(self, MESH)
