@@ -82,6 +82,26 @@ bool better(const Score& a, const Score& b, bool trade, double gain) {
   return facing && better_but_facing(a, b, gain);
 }
 
+// An id per edge of the quads (#Q x 4, the edge from corner k to corner k + 1):
+// both quads at an edge give it the same id, the ids being 0, 1, ... in turn.
+std::vector<int> edge_ids(const QuadMesh& mesh) {
+  const Eigen::Index n = mesh.Q.rows();
+  std::vector<std::pair<std::pair<int, int>, int>> ends(static_cast<size_t>(4 * n));
+  for (Eigen::Index q = 0; q < n; ++q)
+    for (int k = 0; k < 4; ++k) {
+      const int a = mesh.Q(q, k), b = mesh.Q(q, (k + 1) % 4);
+      ends[4 * q + k] = {{std::min(a, b), std::max(a, b)}, static_cast<int>(4 * q + k)};
+    }
+  std::sort(ends.begin(), ends.end());
+  std::vector<int> id(ends.size());
+  int count = 0;
+  for (size_t i = 0; i < ends.size(); ++i) {
+    if (i > 0 && ends[i].first != ends[i - 1].first) ++count;
+    id[ends[i].second] = count;
+  }
+  return id;
+}
+
 class Untangler {
  public:
   // `anchors` (#V): where the drift and corner-slide bounds are measured from.
@@ -89,8 +109,9 @@ class Untangler {
             const std::vector<RowMatrix3d>& blend_with, const RowMatrix3d& anchors)
       : surface_(surface), mesh_(mesh), corner_(fixed), fixed_(fixed), options_(o), blend_with_(blend_with),
         quads_(detail::quads_of_vertices(mesh)), anchors_(anchors), moved_at_(mesh.V.rows(), 0),
-        settled_vertex_(mesh.V.rows(), -1), settled_quad_(mesh.Q.rows(), -1), face_(mesh.V.rows(), -1),
-        face_at_(mesh.V) {
+        settled_vertex_(mesh.V.rows(), -1), settled_quad_(mesh.Q.rows(), -1), edge_id_(edge_ids(mesh)),
+        face_(mesh.V.rows(), -1), face_at_(mesh.V) {
+    if (!edge_id_.empty()) settled_edge_.assign(*std::max_element(edge_id_.begin(), edge_id_.end()) + 1, -1);
     for (Eigen::Index v = 0; v < mesh.V.rows(); ++v)
       normal_.push_back(surface.face_normal(face_of(static_cast<int>(v))));
     const QuadMesh at_anchors{anchors, mesh.Q};
@@ -169,10 +190,7 @@ class Untangler {
       }
     }
     // The searches that found nothing may find something now.
-    if (released > 0) {
-      std::fill(settled_vertex_.begin(), settled_vertex_.end(), -1);
-      std::fill(settled_quad_.begin(), settled_quad_.end(), -1);
-    }
+    if (released > 0) forget_failures();
     return released;
   }
 
@@ -185,8 +203,7 @@ class Untangler {
   bool trade_turning() {
     if (trade_) return false;
     trade_ = true;
-    std::fill(settled_vertex_.begin(), settled_vertex_.end(), -1);
-    std::fill(settled_quad_.begin(), settled_quad_.end(), -1);
+    forget_failures();
     return true;
   }
   bool trading() const { return trade_; }
@@ -221,6 +238,7 @@ class Untangler {
   // A search reads only the vertices of the quads round the moved ones, so
   // one that found nothing is not run again until one of those has moved
   // (it would find nothing again): the result is that of visiting all.
+  // Each of a quad's searches keeps its own mark (improve_quad).
   long sweep() {
     long moves = 0;
     for (Eigen::Index v = 0; v < mesh_.V.rows(); ++v) {
@@ -230,13 +248,8 @@ class Untangler {
       moves += m;
       if (m == 0) settled_vertex_[v] = clock_;
     }
-    for (Eigen::Index q = 0; q < mesh_.Q.rows(); ++q) {
-      const int i = static_cast<int>(q);
-      if (!ring_changed_since(i, settled_quad_[q])) continue;
-      const long m = quality(i) < options_.target ? improve_quad(i) : 0;
-      moves += m;
-      if (m == 0) settled_quad_[q] = clock_;
-    }
+    for (Eigen::Index q = 0; q < mesh_.Q.rows(); ++q)
+      if (quality(static_cast<int>(q)) < options_.target) moves += improve_quad(static_cast<int>(q));
     return moves;
   }
 
@@ -247,8 +260,7 @@ class Untangler {
   // the last pass, which finds nothing, costs little; the stamps of the
   // sweeps before, made with other steps and gains, do not count.
   long polish_passes() {
-    std::fill(settled_vertex_.begin(), settled_vertex_.end(), -1);
-    std::fill(settled_quad_.begin(), settled_quad_.end(), -1);
+    forget_failures();
     long moves = 0;
     for (int pass = 0; pass < kPolishPasses; ++pass) {
       long m = 0;
@@ -263,10 +275,7 @@ class Untangler {
           m += found;
           if (found == 0) settled_vertex_[v] = clock_;
         }
-        if (!ring_changed_since(i, settled_quad_[q])) continue;
-        const long found = improve_quad(i);
-        m += found;
-        if (found == 0) settled_quad_[q] = clock_;
+        m += improve_quad(i);
       }
       moves += m;
       if (m == 0) break;
@@ -280,6 +289,13 @@ class Untangler {
     for (int q : quads_[v]) settled_quad_[q] = -1;
   }
 
+  // Every search may find something again (the corners, steps or gains changed).
+  void forget_failures() {
+    std::fill(settled_vertex_.begin(), settled_vertex_.end(), -1);
+    std::fill(settled_quad_.begin(), settled_quad_.end(), -1);
+    std::fill(settled_edge_.begin(), settled_edge_.end(), -1);
+  }
+
   bool any_inverted() const {
     for (Eigen::Index q = 0; q < mesh_.Q.rows(); ++q)
       if (quality(static_cast<int>(q)) < 0) return true;
@@ -287,16 +303,29 @@ class Untangler {
   }
 
   // Searches quad q's free corners together, then each edge's free ends
-  // (sweep()). Accepted moves.
+  // (sweep()). Each search is skipped while nothing it reads has moved since
+  // it last found nothing: an edge's search reads only the quads round its
+  // two ends, fewer than the quad's corners' search, and is the same search
+  // from either quad at the edge (the order of its two ends changes nothing
+  // it computes). Accepted moves.
   long improve_quad(int q) {
     long m = 0;
     std::vector<int> free;
     for (int k = 0; k < 4; ++k)
       if (!fixed_[mesh_.Q(q, k)]) free.push_back(mesh_.Q(q, k));
-    if (free.size() > 1) m += improve(free);
+    if (free.size() > 1 && ring_changed_since(q, settled_quad_[q])) {
+      const long found = improve(free);
+      m += found;
+      if (found == 0) settled_quad_[q] = clock_;
+    }
     for (int k = 0; k < 4; ++k) {
       const int a = mesh_.Q(q, k), b = mesh_.Q(q, (k + 1) % 4);
-      if (!fixed_[a] && !fixed_[b]) m += improve({a, b});
+      long& settled = settled_edge_[edge_id_[4 * q + k]];
+      if (fixed_[a] || fixed_[b] || !(changed_since(quads_[a], settled) || changed_since(quads_[b], settled)))
+        continue;
+      const long found = improve({a, b});
+      m += found;
+      if (found == 0) settled = clock_;
     }
     return m;
   }
@@ -586,6 +615,35 @@ class Untangler {
     return entry.first;
   }
 
+  // For a search of several vertices, per vertex i the quads of vertices[i]
+  // with no corner among the vertices after it: those are in their trial
+  // shape once vertices[0..i] are at their trial points.
+  std::vector<std::vector<int>> complete_after(const std::vector<int>& vertices) const {
+    std::vector<std::vector<int>> complete(vertices.size());
+    for (size_t i = 0; i + 1 < vertices.size(); ++i)
+      for (int q : quads_[vertices[i]]) {
+        bool later = false;
+        for (int k = 0; k < 4; ++k)
+          later = later || std::find(vertices.begin() + i + 1, vertices.end(), mesh_.Q(q, k)) != vertices.end();
+        if (!later) complete[i].push_back(q);
+      }
+    return complete;
+  }
+
+  // Whether `quads` (complete in the trial) already make it no better()
+  // than `best`: one below its worst, or, counted in `so_far` over the
+  // quads complete so far, more inverted (in all or in the mesh itself).
+  bool worse_already(const std::vector<int>& quads, const Score& best, Score& so_far) const {
+    for (int q : quads) {
+      double own = 0;
+      const double j = quality(q, &own, best.worst);
+      if (j < best.worst) return true;
+      so_far.inverted += j < 0;
+      so_far.own_inverted += own < 0;
+    }
+    return so_far.inverted > best.inverted || so_far.own_inverted > best.own_inverted;
+  }
+
   // Where v would make its worst quad a parallelogram with the other three
   // corners: the shape a folded quad is to be opened towards.
   Eigen::Vector3d parallelogram_corner(int v) const {
@@ -612,6 +670,7 @@ class Untangler {
     if (current.worst >= options_.target) return 0;
     const double edge = detail::mean_edge_length_of(mesh_, vertices, quads_);
     std::vector<SurfacePoint> x(vertices.size()), trial(vertices.size()), best_positions;
+    std::vector<Eigen::Vector3d> target(vertices.size());
     const auto place = [&](const std::vector<SurfacePoint>& p) {
       for (size_t i = 0; i < vertices.size(); ++i) put(vertices[i], p[i]);
     };
@@ -620,9 +679,19 @@ class Untangler {
     // between unmoved vertices stay within that, so they are not asked again.
     const double allowed = std::max(settled_deviation(quads, edges_of(quads)), options_.surface_gap * edge);
     const std::vector<std::pair<int, int>> moved_edges = edges_of(quads, vertices);
+    const std::vector<std::vector<int>> complete = complete_after(vertices);
     Score best;
+    // The trial puts each vertex at the closest surface point to its `target`
+    // in turn; as soon as the quads whose moving corners are all in place
+    // show that it is not better than the best so far, the other vertices'
+    // closest-point queries are not asked.
     const auto try_positions = [&] {
-      place(trial);
+      Score so_far;
+      for (size_t i = 0; i < vertices.size(); ++i) {
+        trial[i] = closest_near(target[i], {vertices[i]});
+        put(vertices[i], trial[i]);
+        if (i + 1 < vertices.size() && worse_already(complete[i], best, so_far)) return;
+      }
       const Score s = score(quads, &best);
       if (better(s, best, trade_, gain_) && near_anchors(vertices) && deviation(quads, moved_edges, allowed) <= allowed) {
         best = s;
@@ -645,7 +714,7 @@ class Untangler {
         best = current;
         best_positions = x;
         for (const Eigen::Vector3d& d : detail::compass_steps(n, step, options_.directions)) {
-          for (size_t i = 0; i < x.size(); ++i) trial[i] = closest_near(x[i].position + d, {vertices[i]});
+          for (size_t i = 0; i < x.size(); ++i) target[i] = x[i].position + d;
           try_positions();
         }
         place(x);
@@ -653,13 +722,12 @@ class Untangler {
           // Over a fold narrower than a quad the neighbours' mean lies inside
           // the surface: a vertex that slipped to a thin part's far side comes back.
           const Eigen::Vector3d mean = detail::neighbour_mean(mesh_, quads_[vertices[i]], vertices[i]);
-          trial[i] = closest_near(x[i].position + fraction * (mean - x[i].position), {vertices[i]});
+          target[i] = x[i].position + fraction * (mean - x[i].position);
         }
         try_positions();
         place(x);
         for (size_t i = 0; i < x.size(); ++i)
-          trial[i] = closest_near(x[i].position + fraction * (parallelogram_corner(vertices[i]) - x[i].position),
-                                  {vertices[i]});
+          target[i] = x[i].position + fraction * (parallelogram_corner(vertices[i]) - x[i].position);
         try_positions();
         place(best_positions);
         if (std::equal(x.begin(), x.end(), best_positions.begin(),
@@ -693,7 +761,9 @@ class Untangler {
   long clock_ = 0;                  // accepted moves so far
   std::vector<long> moved_at_;      // #V  clock_ at each vertex's last move
   std::vector<long> settled_vertex_;  // #V  clock_ when its own search last found nothing
-  std::vector<long> settled_quad_;    // #Q  clock_ when its corners' searches last found nothing
+  std::vector<long> settled_quad_;    // #Q  clock_ when its free corners' search last found nothing
+  std::vector<int> edge_id_;          // #Q x 4  edge_ids()
+  std::vector<long> settled_edge_;    // #edges  clock_ when its ends' search last found nothing
   struct Remembered {
     bool known = false;
     Eigen::Vector3d query;
