@@ -52,14 +52,31 @@ TEST(TurnBack, RejectsBadArguments) {
   o = {};
   o.max_turned_fraction = -0.1;
   EXPECT_THROW(turn_back_quads(plane, g.quads, g.fixed, o), Error);
+  o = {};
+  o.corner_slide = -1;
+  EXPECT_THROW(turn_back_quads(plane, g.quads, g.fixed, o), Error);
+}
+
+// The mean length of the edges at vertex v.
+double mean_edge_at(const QuadMesh& mesh, int v) {
+  double sum = 0;
+  int edges = 0;
+  for (Eigen::Index q = 0; q < mesh.Q.rows(); ++q)
+    for (int k = 0; k < 4; ++k)
+      if (mesh.Q(q, k) == v) {
+        for (int side : {1, 3}) sum += (mesh.V.row(mesh.Q(q, (k + side) % 4)) - mesh.V.row(v)).norm();
+        edges += 2;
+      }
+  return edges > 0 ? sum / edges : 0.0;
 }
 
 // A CGAL model quadrangulated at `quads` through reaching tips but without
 // turning quads back, then turned back as the pipeline does last: at most
 // `left` quads stay turned over (docs/quadrangulation.md, *Turning quads
 // back*), none gets inverted, the smallest scaled Jacobian does not fall, the
-// poly-pipe corners stay, and Hausdorff / RMS move by less than 0.02 / 0.002
-// points of the bounding-box diagonal.
+// poly-pipe corners stay within TurnBackOptions::corner_slide of their mean
+// edge length, and Hausdorff / RMS move by less than 0.02 / 0.002 points of
+// the bounding-box diagonal.
 void expect_turned_back(const std::string& name, int quads, int at_least_before, int left) {
   const ModelInput model = testing::fixture_model(name, name + ".json");
   QuadrangulateOptions options;
@@ -86,7 +103,9 @@ void expect_turned_back(const std::string& name, int quads, int at_least_before,
   EXPECT_LE(after.distance.rms_relative, before.distance.rms_relative + 0.00002);
   EXPECT_EQ(r.quads.mesh.Q, start.Q);
   for (Eigen::Index c = 0; c < r.partition.corner_vertex.size(); ++c)
-    EXPECT_EQ(r.quads.mesh.V.row(c), start.V.row(c)) << "corner " << c;
+    EXPECT_LE((r.quads.mesh.V.row(c) - start.V.row(c)).norm(),
+              TurnBackOptions().corner_slide * mean_edge_at(start, static_cast<int>(c)))
+        << "corner " << c;
   const double diagonal = bounding_box_diagonal(model.mesh.V);
   for (Eigen::Index v = 0; v < start.V.rows(); ++v)
     if (start.V.row(v) != r.quads.mesh.V.row(v))
@@ -113,11 +132,18 @@ TEST(TurnBack, ArmadilloAt8000QuadsTurnsPleatsBack) { expect_turned_back("armadi
 
 // At 10,000 quads unfolding a pleat's grid lines turns one more back on
 // camel than the mirrors do (19 before; 11 without unfolding), laying the
-// rings round the pleats flat five more (10 without).
-TEST(TurnBack, CamelAt10000QuadsUnfoldsAPleat) { expect_turned_back("camel", 10000, 15, 5); }
+// rings round the pleats flat five more (10 without), and the last round
+// one more (q8199, an unfolding judged with the layouts' bounds; 5 without).
+TEST(TurnBack, CamelAt10000QuadsUnfoldsAPleat) { expect_turned_back("camel", 10000, 15, 4); }
 
-// Armadillo at 10,000 quads: 11 before, 5 without laying pleats flat.
-TEST(TurnBack, ArmadilloAt10000QuadsLaysPleatsFlat) { expect_turned_back("armadillo", 10000, 8, 1); }
+// Armadillo at 10,000 quads: 11 before, 5 without laying pleats flat, 1
+// (q7637, flat, 38 degrees) without the last round's released corners and
+// loose mirrors.
+TEST(TurnBack, ArmadilloAt10000QuadsLaysPleatsFlat) { expect_turned_back("armadillo", 10000, 8, 0); }
+
+// Man at 10,000 quads: 11 before; q2700 at a finger turns back only with a
+// corner pulled half way in, in the last round (1 left without).
+TEST(TurnBack, ManAt10000QuadsTurnsAllBack) { expect_turned_back("man", 10000, 8, 0); }
 
 // refined_elephant's one turned-over quad turns back.
 TEST(TurnBack, RefinedElephantAt8000QuadsTurnsItsQuadBack) { expect_turned_back("refined_elephant", 8000, 1, 0); }

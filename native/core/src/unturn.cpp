@@ -51,8 +51,9 @@ std::vector<int> all_quads(const QuadMesh& mesh) {
 class TurnBack {
  public:
   TurnBack(const SurfaceQuery& surface, QuadMesh& mesh, const std::vector<char>& fixed, const TurnBackOptions& o)
-      : surface_(surface), mesh_(mesh), fixed_(fixed), options_(o), quads_(detail::quads_of_vertices(mesh)),
-        anchors_(mesh.V), worst_at_start_(detail::worst_jacobian(mesh, all_quads(mesh))),
+      : surface_(surface), mesh_(mesh), fixed_(fixed), held_(fixed), slide_(fixed.size(), 0.0), options_(o),
+        quads_(detail::quads_of_vertices(mesh)), anchors_(mesh.V),
+        worst_at_start_(detail::worst_jacobian(mesh, all_quads(mesh))),
         floor_(std::max(o.target, worst_at_start_)) {
     for (Eigen::Index v = 0; v < mesh.V.rows(); ++v) {
       const SurfacePoint p = surface.closest_point(mesh.V.row(v).transpose());
@@ -68,6 +69,23 @@ class TurnBack {
   void lower_floor(double target) {
     floor_ = std::max(target, worst_at_start_);
     lowered_ = true;
+    settled_.clear();
+  }
+
+  // From now on the poly-pipe corners of the quads turned over now may move,
+  // each up to `slide` of its mean edge length from where it was, the
+  // mirrors and unfoldings are judged with the layouts' drift and surface
+  // bounds, and a corner is also pulled part of the way in or out
+  // (pulled_in()); every quad is tried again.
+  void loosen(double slide) {
+    for (Eigen::Index q = 0; slide > 0 && q < mesh_.Q.rows(); ++q)
+      for (int k = 0; k < 4; ++k) {
+        const int v = mesh_.Q(q, k);
+        if (!held_[v] || !detail::turned_over(mesh_, static_cast<int>(q), normal_)) continue;
+        held_[v] = 0;
+        slide_[v] = slide * detail::mean_edge_length(mesh_, v, quads_[v]);
+      }
+    loose_ = true;
     settled_.clear();
   }
 
@@ -133,7 +151,7 @@ class TurnBack {
   long attempt(int q) {
     std::vector<int> free;
     for (int k = 0; k < 4; ++k)
-      if (!fixed_[mesh_.Q(q, k)]) free.push_back(mesh_.Q(q, k));
+      if (!held_[mesh_.Q(q, k)]) free.push_back(mesh_.Q(q, k));
     long moves = flip(q);
     if (!detail::turned_over(mesh_, q, normal_)) return moves;
     for (int v : free) moves += improve({v});
@@ -141,7 +159,7 @@ class TurnBack {
     if (free.size() > 1) moves += improve(free);
     for (int k = 0; k < 4; ++k) {
       const int a = mesh_.Q(q, k), b = mesh_.Q(q, (k + 1) % 4);
-      if (!fixed_[a] && !fixed_[b] && detail::turned_over(mesh_, q, normal_)) moves += improve({a, b});
+      if (!held_[a] && !held_[b] && detail::turned_over(mesh_, q, normal_)) moves += improve({a, b});
     }
     return moves;
   }
@@ -155,35 +173,39 @@ class TurnBack {
   // the mirror turning the quads the right way round. Once the floor is
   // lowered, also the grid lines across such a strip unfolded (unfolded())
   // and the rings round it untangled in their tangent plane (laid_flat()),
-  // or a corner pulled in towards the others (pulled_in()).
-  // The first kept (jump()) wins. Accepted moves (0 or 1).
+  // or a corner pulled in towards the others (pulled_in()); once loosened,
+  // also half way. The first kept (jump()) wins. Accepted moves (0 or 1).
   long flip(int q) {
     const auto corner = [&](int k) { return mesh_.Q(q, (k + 4) % 4); };
+    const Guards loose = {options_.flat_sample_drift, options_.flat_surface_gap};
+    // Once loosened, mirrors and unfoldings are judged as the layouts are.
+    const Guards near = loose_ ? loose : Guards{options_.sample_drift, options_.surface_gap};
     for (int k = 0; k < 4; ++k) {
       std::vector<Mirror> mirrors = {{{corner(k), corner(k + 1)}, {corner(k + 3), corner(k + 2)}, corner(k + 3), corner(k + 2)}};
       if (k < 2) mirrors.push_back({{corner(k), corner(k + 2)}, {}, corner(k + 1), corner(k + 3)});  // k + 2's is the same
       Mirror wide = strip(q, k);
       if (wide.moving.size() > 2) mirrors.push_back(std::move(wide));
       for (const Mirror& m : mirrors) {
-        if (std::any_of(m.moving.begin(), m.moving.end(), [&](int v) { return fixed_[v] != 0; })) continue;
-        if (jump(m.moving, mirrored(m.moving, m.a, m.b))) return 1;
+        if (std::any_of(m.moving.begin(), m.moving.end(), [&](int v) { return held_[v] != 0; })) continue;
+        if (jump(m.moving, mirrored(m.moving, m.a, m.b), near)) return 1;
       }
     }
     for (int reach = 1; lowered_ && reach <= kUnfoldReach; ++reach)
       for (int k = 0; k < 2; ++k) {
         std::vector<int> vertices;
         std::vector<SurfacePoint> to;
-        if (unfolded(strip(q, k), reach, vertices, to) && jump(vertices, to)) return 1;
+        if (unfolded(strip(q, k), reach, vertices, to) && jump(vertices, to, near)) return 1;
       }
     if (!lowered_) return 0;
-    const Guards loose = {options_.flat_sample_drift, options_.flat_surface_gap};
     for (int rings = 1; rings <= kFlatRings; ++rings) {
       std::vector<int> vertices;
       std::vector<SurfacePoint> to;
       if (laid_flat(q, rings, vertices, to) && jump(vertices, to, loose)) return 1;
     }
     for (int k = 0; k < 4; ++k)
-      if (!fixed_[mesh_.Q(q, k)] && jump({mesh_.Q(q, k)}, {pulled_in(q, k)}, loose)) return 1;
+      if (!held_[mesh_.Q(q, k)] && jump({mesh_.Q(q, k)}, {pulled_in(q, k)}, loose)) return 1;
+    for (int k = 0; loose_ && k < 4; ++k)
+      if (!held_[mesh_.Q(q, k)] && jump({mesh_.Q(q, k)}, {pulled_in(q, k, 0.5)}, loose)) return 1;
     return 0;
   }
 
@@ -191,11 +213,14 @@ class TurnBack {
   // other three corners: a quad straddling a part narrower than itself
   // (armadillo's q5353 at 8000 quads, its corners' normals 103 degrees
   // apart) has a corner on the part's far side, which no tangent plane
-  // holds; pulled in, it lies on the near side with the others.
-  SurfacePoint pulled_in(int q, int k) const {
+  // holds; pulled in, it lies on the near side with the others. With `t`
+  // above 0 it goes that fraction of the way back towards where it is (man's
+  // q2700 at 10,000 quads, at a finger, turns back half way in only).
+  SurfacePoint pulled_in(int q, int k, double t = 0) const {
     Eigen::Vector3d others = Eigen::Vector3d::Zero();
     for (int j = 1; j < 4; ++j) others += mesh_.V.row(mesh_.Q(q, (k + j) % 4)).transpose() / 3;
-    return surface_.closest_point(others, face_[mesh_.Q(q, k)]);
+    const Eigen::Vector3d p = mesh_.V.row(mesh_.Q(q, k)).transpose();
+    return surface_.closest_point(others + t * (p - others), face_[mesh_.Q(q, k)]);
   }
 
   // The quads within `rings` rings of quad q laid flat in the tangent plane
@@ -228,7 +253,7 @@ class TurnBack {
       flat.at.emplace_back(r.dot(e1), r.dot(e2));
       const bool rim = std::any_of(quads_[v].begin(), quads_[v].end(),
                                    [&](int other) { return !std::binary_search(region.begin(), region.end(), other); });
-      flat.fixed.push_back(fixed_[v] || rim);
+      flat.fixed.push_back(held_[v] || rim);
     }
     for (int r : region) {
       std::array<int, 4> c;
@@ -335,7 +360,7 @@ class TurnBack {
     std::vector<int> line;
     for (int i = 0; i < steps; ++i) {
       const int next = opposite(from, back);
-      if (next < 0 || fixed_[next]) break;
+      if (next < 0 || held_[next]) break;
       line.push_back(next);
       back = from, from = next;
     }
@@ -368,7 +393,7 @@ class TurnBack {
   // vertices or two lines share one.
   bool unfolded(const Mirror& m, int reach, std::vector<int>& vertices, std::vector<SurfacePoint>& to) const {
     for (size_t i = 0; i < m.still.size(); ++i) {
-      if (fixed_[m.moving[i]] || fixed_[m.still[i]]) continue;
+      if (held_[m.moving[i]] || held_[m.still[i]]) continue;
       std::vector<int> line = line_beyond(m.still[i], m.moving[i], reach + 1);
       std::reverse(line.begin(), line.end());
       line.push_back(m.still[i]);
@@ -405,15 +430,11 @@ class TurnBack {
   // whose quads fall short of the shape rule (reshape(), kReshapeRounds
   // times); kept only if fewer of the quads round those are turned over,
   // none is below min(its scaled Jacobian before, floor_), and the moved
-  // vertices keep the drift and surface guards (sample_drift and
-  // surface_gap unless given); else all is put back.
-  bool jump(const std::vector<int>& vertices, const std::vector<SurfacePoint>& to) {
-    return jump(vertices, to, {options_.sample_drift, options_.surface_gap});
-  }
+  // vertices keep the drift and surface guards; else all is put back.
   bool jump(const std::vector<int>& vertices, const std::vector<SurfacePoint>& to, const Guards& guards) {
     if (to.empty()) return false;
     std::vector<int> moved = detail::corners_of(mesh_, detail::quads_of(quads_, vertices));
-    moved.erase(std::remove_if(moved.begin(), moved.end(), [&](int v) { return fixed_[v] != 0; }), moved.end());
+    moved.erase(std::remove_if(moved.begin(), moved.end(), [&](int v) { return held_[v] != 0; }), moved.end());
     const std::vector<int> region = detail::quads_of(quads_, moved);
     const int turned = facing(region).turned_over;
     const std::vector<double> shape = shapes(region);
@@ -492,7 +513,10 @@ class TurnBack {
 
   // Whether each vertex's quads pass within `drift` of its mean edge from
   // where it was before this step.
+  // A released poly-pipe corner also keeps within its slide_ of where it was.
   bool near_anchors(const std::vector<int>& vertices, double drift) const {
+    for (int v : vertices)
+      if (fixed_[v] && (mesh_.V.row(v) - anchors_.row(v)).norm() > slide_[v]) return false;
     for (int v : vertices)
       if (detail::distance_to_quads(mesh_, quads_[v], anchors_.row(v)) >
           drift * detail::mean_edge_length(mesh_, v, quads_[v]))
@@ -653,7 +677,9 @@ class TurnBack {
 
   const SurfaceQuery& surface_;
   QuadMesh& mesh_;
-  const std::vector<char>& fixed_;
+  const std::vector<char>& fixed_;  // the poly-pipe corners
+  std::vector<char> held_;          // the vertices that may not move: fixed_ but those released (loosen())
+  std::vector<double> slide_;       // #V  how far a released corner may move from where it was
   const TurnBackOptions& options_;
   const std::vector<std::vector<int>> quads_;
   const RowMatrix3d anchors_;             // #V  positions before this step
@@ -662,6 +688,7 @@ class TurnBack {
   // the mesh's minimum never falls
   double floor_;
   bool lowered_ = false;  // lower_floor() called: pleats are unfolded too
+  bool loose_ = false;    // loosen() called
   std::vector<int> face_;                 // #V  triangle closest to each vertex
   std::vector<Eigen::Vector3d> normal_;   // #V  its unit normal
   std::unordered_map<int, Settled> settled_;  // by quad: attempts that kept nothing
@@ -677,10 +704,10 @@ TurnBackResult turn_back_quads(const SurfaceQuery& surface, QuadMesh& mesh, cons
   if (options.passes < 0 || options.directions < 3 || options.step_levels < 1 || !(options.sample_drift >= 0) ||
       !(options.surface_gap >= 0) || !(options.flat_sample_drift >= 0) || !(options.flat_surface_gap >= 0) ||
       !(options.target <= 1) || !(options.relaxed_target <= 1) ||
-      !(options.max_turned_fraction >= 0))
+      !(options.max_turned_fraction >= 0) || !(options.corner_slide >= 0))
     throw Error("turning quads back: passes >= 0, directions >= 3, step_levels >= 1, sample_drift >= 0, "
                 "surface_gap >= 0, flat_sample_drift >= 0, flat_surface_gap >= 0, target <= 1, "
-                "relaxed_target <= 1 and max_turned_fraction >= 0 are needed");
+                "relaxed_target <= 1, max_turned_fraction >= 0 and corner_slide >= 0 are needed");
   TurnBack t(surface, mesh, fixed, options);
   TurnBackResult r;
   r.turned_over_before = r.turned_over_after = t.count_turned_over();
@@ -698,6 +725,10 @@ TurnBackResult turn_back_quads(const SurfaceQuery& surface, QuadMesh& mesh, cons
   if (options.relaxed_target < options.target && r.turned_over_after > 0) {
     t.lower_floor(options.relaxed_target);
     passes();
+    if (r.turned_over_after > 0) {
+      t.loosen(options.corner_slide);
+      passes();
+    }
   }
   return r;
 }

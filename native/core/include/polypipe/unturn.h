@@ -62,6 +62,13 @@ struct TurnBackOptions {
   // 2 -> 0, the last by a corner pulled in).
   double flat_sample_drift = 2.0;
   double flat_surface_gap = 0.5;
+  // Last, for the quads still turned over, the same passes once more with
+  // their poly-pipe corners released, each within this many of its mean
+  // edge lengths of where it was (UntangleOptions::corner_slide; 0 keeps
+  // them), the mirrors and unfoldings judged with flat_sample_drift and
+  // flat_surface_gap, and a corner also pulled half way in (man at
+  // 10,000 quads 1 -> 0, armadillo 1 -> 0, camel 5 -> 4).
+  double corner_slide = 2.0;
   int directions = 8;   // compass directions in the tangent plane
   int step_levels = 6;  // trial steps 1/2, 1/4, ... of the vertices' mean edge length
 };
