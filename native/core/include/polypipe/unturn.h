@@ -16,8 +16,10 @@
 // with the floor lowered (relaxed_target), a pleat's grid lines also
 // unfolded along their chords, the quads round it laid flat and untangled
 // in their tangent plane (planar_untangle.h), and its corners one by one
-// pulled in towards the others. Only vertices round turned-over quads move;
-// connectivity is unchanged; deterministic.
+// pulled in towards the others; last, what is still turned over once more
+// with its poly-pipe corners released (corner_slide), the mirrors judged as
+// the layouts are and corners also pulled half way in. Only vertices round
+// turned-over quads move; connectivity is unchanged; deterministic.
 #pragma once
 
 #include <vector>
