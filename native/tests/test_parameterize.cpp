@@ -328,6 +328,25 @@ TEST(PatchExtents, OfAnAffineChartAreItsIsoLineLengths) {
   EXPECT_NEAR(e.area[0], 6.0, 1e-12);
 }
 
+// Triangles are told apart by their whole vertex ids: (0, 2, 2^21 + 5) and
+// (0, 3, 5) are two triangles (packing three ids in 21 bits each, as the
+// set once did, made them one key and dropped the second).
+TEST(HomeTriangles, TellsApartTrianglesWithLargeVertexIds) {
+  Parameterization param;
+  PatchChart chart;
+  chart.F.resize(3, 3);
+  chart.F << 0, 2, (1 << 21) + 5,  //
+      0, 3, 5,                     //
+      5, 3, 0;                     // the second again, another order: not twice
+  chart.UV.resize(3, 6);
+  for (int k = 0; k < 3; ++k) chart.UV.row(k) << 0.1, 0.1, 0.9, 0.1, 0.1, 0.9;
+  param.charts = {chart};
+  const HomeTriangles home = home_triangles(param);
+  ASSERT_EQ(home.size(), 2u);
+  EXPECT_EQ(home[0].second, 0);
+  EXPECT_EQ(home[1].second, 1);
+}
+
 // On a real layout the widths add up: over the cube sphere, every patch's
 // width times its other width is about its area (near-conformal charts).
 TEST(PatchExtents, OfTheCubeSphereMatchTheirAreas) {

@@ -11,21 +11,25 @@ namespace polypipe {
 
 namespace {
 
-// A set of 64-bit keys of known most size, open addressing in one array:
-// std::unordered_set allocated a node per key (home_triangles took 62 M
-// instructions on refined_elephant at 10,000 quads, most of them there).
-class KeySet {
+// A set of triangles (their sorted vertex ids) of known most size, open
+// addressing in one array: std::unordered_set allocated a node per key
+// (home_triangles took 62 M instructions on refined_elephant at 10,000
+// quads, most of them there). The ids are kept whole, so any mesh size works.
+class TriangleSet {
  public:
-  explicit KeySet(size_t most) {
+  using Key = std::array<std::uint32_t, 3>;
+
+  explicit TriangleSet(size_t most) {
     size_t size = 16;
     while (size < 2 * most) size *= 2;
     slots_.assign(size, kEmpty);
   }
 
   // Whether `key` was new (and now is in).
-  bool insert(std::uint64_t key) {
+  bool insert(const Key& key) {
     const size_t mask = slots_.size() - 1;
-    for (size_t i = (key * 0x9E3779B97F4A7C15ull) >> 20 & mask;; i = (i + 1) & mask) {
+    const std::uint64_t mixed = ((std::uint64_t{key[0]} * 0x9E3779B97F4A7C15ull) ^ key[1]) * 0xC2B2AE3D27D4EB4Full ^ key[2];
+    for (size_t i = (mixed * 0x9E3779B97F4A7C15ull) >> 20 & mask;; i = (i + 1) & mask) {
       if (slots_[i] == key) return false;
       if (slots_[i] == kEmpty) {
         slots_[i] = key;
@@ -35,9 +39,9 @@ class KeySet {
   }
 
  private:
-  // No triangle's key: with ids below 2^21 its top bit is clear.
-  static constexpr std::uint64_t kEmpty = ~std::uint64_t{0};
-  std::vector<std::uint64_t> slots_;
+  // No triangle's key: its ids are distinct.
+  static constexpr Key kEmpty = {~0u, ~0u, ~0u};
+  std::vector<Key> slots_;
 };
 
 }  // namespace
@@ -46,18 +50,17 @@ HomeTriangles home_triangles(const Parameterization& param) {
   HomeTriangles home;
   size_t triangles = 0;
   for (const PatchChart& chart : param.charts) triangles += chart.F.rows();
-  KeySet seen(triangles);
+  TriangleSet seen(triangles);
   for (size_t c = 0; c < param.charts.size(); ++c) {
     const PatchChart& chart = param.charts[c];
     for (Eigen::Index k = 0; k < chart.F.rows(); ++k) {
       const double u = (chart.UV(k, 0) + chart.UV(k, 2) + chart.UV(k, 4)) / 3;
       const double v = (chart.UV(k, 1) + chart.UV(k, 3) + chart.UV(k, 5)) / 3;
       if (u < 0 || u > 1 || v < 0 || v > 1) continue;
-      std::array<std::uint64_t, 3> ids = {static_cast<std::uint64_t>(chart.F(k, 0)),
-                                          static_cast<std::uint64_t>(chart.F(k, 1)),
-                                          static_cast<std::uint64_t>(chart.F(k, 2))};
+      TriangleSet::Key ids = {static_cast<std::uint32_t>(chart.F(k, 0)), static_cast<std::uint32_t>(chart.F(k, 1)),
+                              static_cast<std::uint32_t>(chart.F(k, 2))};
       std::sort(ids.begin(), ids.end());
-      if (seen.insert((ids[0] << 42) | (ids[1] << 21) | ids[2]))
+      if (seen.insert(ids))
         home.emplace_back(static_cast<int>(c), k);
     }
   }
