@@ -9,6 +9,7 @@
 #include <typeinfo>
 
 #include "polypipe/errors.h"
+#include "find_root.h"
 #include "quad_neighbourhood.h"
 
 namespace polypipe {
@@ -191,10 +192,7 @@ std::vector<int> inverted_per_blend(const std::vector<QuadMesh*>& meshes, int re
 std::vector<std::vector<int>> moved_regions(const QuadMesh& mesh, const RowMatrix3d& before, const RowMatrix3d& after) {
   std::vector<int> root(mesh.V.rows());
   std::iota(root.begin(), root.end(), 0);
-  const auto find = [&](int v) {
-    while (root[v] != v) v = root[v] = root[root[v]];
-    return v;
-  };
+  const auto find = [&](int v) { return detail::find_root(root, v); };
   const auto moved = [&](int v) { return before.row(v) != after.row(v); };
   for (Eigen::Index q = 0; q < mesh.Q.rows(); ++q) {
     int first = -1;

@@ -12,6 +12,7 @@
 #include <tbb/parallel_for.h>
 
 #include "chart_locator.h"
+#include "find_root.h"
 #include "polypipe/errors.h"
 #include "quad_layout.h"
 
@@ -19,12 +20,9 @@ namespace polypipe {
 
 namespace {
 
-// ---------------------------------------------------------------- chords --
+using detail::find_root;
 
-int find_root(std::vector<int>& parent, int x) {
-  while (parent[x] != x) x = parent[x] = parent[parent[x]];
-  return x;
-}
+// ---------------------------------------------------------------- chords --
 
 void check_quad_edges(const RowMatrix4i& quad_edges, int num_edges) {
   if (quad_edges.size() > 0 && (quad_edges.minCoeff() < 0 || quad_edges.maxCoeff() >= num_edges))

@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "polypipe/errors.h"
+#include "find_root.h"
 
 namespace polypipe {
 
@@ -47,10 +48,7 @@ std::string Skeleton::describe_node(int node) const {
 
 namespace {
 
-int find_root(std::vector<int>& parent, int x) {
-  while (parent[x] != x) x = parent[x] = parent[parent[x]];
-  return x;
-}
+using detail::find_root;
 
 void check_bones(const std::vector<Bone>& bones, double merge_distance) {
   if (bones.empty()) throw SkeletonError("the skeleton has no bones");
