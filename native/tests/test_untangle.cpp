@@ -5,6 +5,7 @@
 #include <vector>
 
 #include <Eigen/Geometry>
+#include <tbb/task_arena.h>
 
 #include "polypipe/errors.h"
 #include "polypipe/metrics.h"
@@ -368,6 +369,27 @@ TEST(Untangle, ElephantAt10000QuadsReleasesACornerToOpenASliver) {
   EXPECT_LE(moved, 4);  // the released corners only
   EXPECT_LE(after.distance.hausdorff_relative, 1.03 * faired.distance.hausdorff_relative);
   EXPECT_LE(after.distance.rms_relative, 1.01 * faired.distance.rms_relative);
+}
+
+// CGAL's refined_elephant at 10,000 quads: its poor quads lie in a few
+// places far apart, whose regions the sweeps search side by side (on two
+// threads); the quads are bit for bit those of the sweeps in index order,
+// with as many sweeps and moves.
+TEST(Untangle, RefinedElephantRegionsSideBySideMoveAsInIndexOrder) {
+  Faired f = without_untangling("refined_elephant", 10000, 1000);
+  QuadrangulationResult& r = f.result;
+  QuadMesh in_order = r.quads.mesh;
+  UntangleOptions serial;
+  serial.regions_in_parallel = false;
+  const UntangleResult a = untangle_quad_mesh(*r.polypipe.surface, in_order, f.fixed, serial);
+  UntangleResult b;
+  tbb::task_arena(2).execute([&] { b = untangle_quad_mesh(*r.polypipe.surface, r.quads.mesh, f.fixed); });
+  EXPECT_EQ(a.sweeps_side_by_side, 0);
+  EXPECT_GE(b.sweeps_side_by_side, 3);  // else this test no longer tests anything
+  EXPECT_GT(a.moves, 100);
+  EXPECT_EQ(b.moves, a.moves);
+  EXPECT_EQ(b.sweeps, a.sweeps);
+  EXPECT_TRUE(r.quads.mesh.V == in_order.V);  // bit for bit
 }
 
 // At 9000 quads the sweeps, the re-embedding, the released corners and the

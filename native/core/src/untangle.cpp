@@ -2,19 +2,25 @@
 
 #include <algorithm>
 #include <array>
+#include <atomic>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
 #include <initializer_list>
 #include <limits>
+#include <numeric>
 #include <string>
 #include <unordered_map>
 #include <utility>
 
 #include <Eigen/Geometry>
+#include <tbb/blocked_range.h>
+#include <tbb/enumerable_thread_specific.h>
+#include <tbb/parallel_for.h>
 
 #include "polypipe/errors.h"
 #include "polypipe/metrics.h"
+#include "find_root.h"
 #include "quad_neighbourhood.h"
 
 namespace polypipe {
@@ -41,6 +47,9 @@ constexpr double kRegionGap = 2.0;
 // slivers left rise by less than kMinGain per step), and the passes at most.
 constexpr double kPolishGain = 1e-5;
 constexpr int kPolishPasses = 5;
+// Rings of quads past the reach of the poor quads' searches that a sweep's
+// regions take in (Untangler::sweep): room for the quads their moves make poor.
+constexpr int kZoneRings = 2;
 // Closest-point answers kept (Untangler::closest_near): 2^this.
 constexpr int kRememberedBits = 13;
 // Rounds of a group's pass over its models at most: a blend's quad that
@@ -239,21 +248,207 @@ class Untangler {
   // one that found nothing is not run again until one of those has moved
   // (it would find nothing again): the result is that of visiting all.
   // Each of a quad's searches keeps its own mark (improve_quad).
+  //
+  // The poor quads lie in a few places far apart (refined_elephant at
+  // 10,000 quads: 17 in the first sweep, two from the sixth on), and a
+  // search reads and moves only vertices near its own; so the vertices
+  // within reach of the poor quads' searches and kZoneRings rings more are
+  // split into regions that read no vertex in common, and the regions are
+  // swept side by side, each in index order: no search sees another
+  // region's moves, so each does what it does in the sweep in index order.
+  // That holds only if no move reached a search outside the zone: if one
+  // did, the sweep is undone and run in index order.
   long sweep() {
-    long moves = 0;
-    for (Eigen::Index v = 0; v < mesh_.V.rows(); ++v) {
-      const int i = static_cast<int>(v);
-      if (fixed_[v] || quads_[v].empty() || !changed_since(quads_[v], settled_vertex_[v])) continue;
-      const long m = improve({i});
-      moves += m;
-      if (m == 0) settled_vertex_[v] = clock_;
+    if (!options_.regions_in_parallel) return sweep_in_order();
+    const std::vector<char> zone = zone_round_poor_quads();
+    const std::vector<Region> regions = regions_of(zone);
+    // Side by side only where two regions have searches to run (in the last
+    // sweeps all but one have settled): each fork and join waits for a
+    // second thread.
+    if (regions.size() < 2 || regions[1].searches == 0) return sweep_in_order();
+    const Saved before = save();
+    std::vector<long> moves(regions.size(), 0);
+    tbb::parallel_for(
+        tbb::blocked_range<size_t>(0, regions.size(), 1),
+        [&](const tbb::blocked_range<size_t>& r) {
+          for (size_t i = r.begin(); i < r.end(); ++i) moves[i] = sweep_region(regions[i]);
+        },
+        tbb::simple_partitioner());
+    if (!moved_inside(zone, before.clock)) {
+      restore(before);
+      return sweep_in_order();
     }
-    for (Eigen::Index q = 0; q < mesh_.Q.rows(); ++q)
-      if (quality(static_cast<int>(q)) < options_.target) moves += improve_quad(static_cast<int>(q));
+    ++sweeps_side_by_side_;
+    // The searches outside would find nothing (no quad of theirs is poor, and
+    // none of their vertices moved): only their marks are set, as in index
+    // order (any clock of the sweep gives the same later decisions there).
+    for (Eigen::Index v = 0; v < mesh_.V.rows(); ++v)
+      if (!zone[v] && unsettled(static_cast<int>(v))) settled_vertex_[v] = clock_;
+    return std::accumulate(moves.begin(), moves.end(), 0L);
+  }
+
+  int sweeps_side_by_side() const { return sweeps_side_by_side_; }
+
+ private:
+  // The vertices and quads of one region (sweep()), each in index order.
+  struct Region {
+    std::vector<int> vertices, quads;
+    int searches = 0;  // of them, those whose search would run (not settled, at a poor quad)
+  };
+
+  // What a sweep changes, to undo it (sweep()).
+  struct Saved {
+    RowMatrix3d V;
+    std::vector<Eigen::Vector3d> normal;
+    std::vector<long> moved_at, settled_vertex, settled_quad, settled_edge;
+    long clock = 0;
+  };
+
+  long sweep_in_order() {
+    long moves = 0;
+    for (Eigen::Index v = 0; v < mesh_.V.rows(); ++v) moves += visit_vertex(static_cast<int>(v));
+    for (Eigen::Index q = 0; q < mesh_.Q.rows(); ++q) moves += visit_quad(static_cast<int>(q));
     return moves;
   }
 
- private:
+  long sweep_region(const Region& region) {
+    long moves = 0;
+    for (int v : region.vertices) moves += visit_vertex(v);
+    for (int q : region.quads) moves += visit_quad(q);
+    return moves;
+  }
+
+  // Vertex v's search in a sweep, unless nothing it reads has moved since
+  // it last found nothing. Accepted moves.
+  long visit_vertex(int v) {
+    if (!unsettled(v)) return 0;
+    const long m = improve({v});
+    if (m == 0) settled_vertex_[v] = clock_;
+    return m;
+  }
+
+  // Whether vertex v may move and something its search reads has moved
+  // since it last found nothing.
+  bool unsettled(int v) const {
+    return !fixed_[v] && !quads_[v].empty() && changed_since(quads_[v], settled_vertex_[v]);
+  }
+
+  // Quad q's searches in a sweep, if it is poor. Accepted moves.
+  long visit_quad(int q) { return quality(q) < options_.target ? improve_quad(q) : 0; }
+
+  // Whether visit_vertex(v) would search now.
+  bool searches_vertex(int v) const {
+    return unsettled(v) &&
+           std::any_of(quads_[v].begin(), quads_[v].end(), [&](int q) { return quality(q) < options_.target; });
+  }
+
+  // Whether visit_quad(q) would search its corners together now (its edges'
+  // searches, reading less, are not counted: the count only orders the
+  // regions and tells whether two have work).
+  bool searches_quad(int q) const {
+    return quality(q) < options_.target && ring_changed_since(q, settled_quad_[q]);
+  }
+
+  // The vertices of the quads round the corners of each poor quad (all that
+  // a search of a poor quad's vertex or corners reads), and kZoneRings rings
+  // more: a move may make a quad next to it poor, whose searches then read
+  // further.
+  std::vector<char> zone_round_poor_quads() const {
+    std::vector<char> zone(mesh_.V.rows(), 0);
+    for (Eigen::Index q = 0; q < mesh_.Q.rows(); ++q)
+      if (quality(static_cast<int>(q)) < options_.target)
+        for (int k = 0; k < 4; ++k) zone[mesh_.Q(q, k)] = 1;
+    for (int ring = 0; ring < 1 + kZoneRings; ++ring) {
+      std::vector<char> grown = zone;
+      for (Eigen::Index v = 0; v < mesh_.V.rows(); ++v)
+        if (zone[v])
+          for (int q : quads_[v])
+            for (int k = 0; k < 4; ++k) grown[mesh_.Q(q, k)] = 1;
+      zone.swap(grown);
+    }
+    return zone;
+  }
+
+  bool touches(const std::vector<char>& zone, int q) const {
+    for (int k = 0; k < 4; ++k)
+      if (zone[mesh_.Q(q, k)]) return true;
+    return false;
+  }
+
+  // The zone's searches (its vertices', and those of the quads with a corner
+  // in it) grouped so that no two groups read a vertex in common: a
+  // vertex's search reads the quads round it, a quad's (its corners', its
+  // edges') those round its corners. Those with the most searches to run first.
+  std::vector<Region> regions_of(const std::vector<char>& zone) const {
+    std::vector<int> root(mesh_.V.rows());
+    std::iota(root.begin(), root.end(), 0);
+    const auto join_round = [&](int v, int with) {
+      for (int q : quads_[v])
+        for (int k = 0; k < 4; ++k) root[detail::find_root(root, mesh_.Q(q, k))] = detail::find_root(root, with);
+    };
+    for (Eigen::Index v = 0; v < mesh_.V.rows(); ++v)
+      if (zone[v]) join_round(static_cast<int>(v), static_cast<int>(v));
+    for (Eigen::Index q = 0; q < mesh_.Q.rows(); ++q)
+      if (touches(zone, static_cast<int>(q)))
+        for (int k = 0; k < 4; ++k) join_round(mesh_.Q(q, k), mesh_.Q(q, 0));
+    std::vector<int> region_of(mesh_.V.rows(), -1);
+    std::vector<Region> regions;
+    const auto region = [&](int v) -> Region& {
+      int& r = region_of[detail::find_root(root, v)];
+      if (r < 0) r = static_cast<int>(regions.size()), regions.emplace_back();
+      return regions[r];
+    };
+    for (Eigen::Index v = 0; v < mesh_.V.rows(); ++v)
+      if (zone[v]) {
+        Region& r = region(static_cast<int>(v));
+        r.vertices.push_back(static_cast<int>(v));
+        r.searches += searches_vertex(static_cast<int>(v));
+      }
+    for (Eigen::Index q = 0; q < mesh_.Q.rows(); ++q)
+      if (touches(zone, static_cast<int>(q))) {
+        Region& r = region(mesh_.Q(q, 0));
+        r.quads.push_back(static_cast<int>(q));
+        r.searches += searches_quad(static_cast<int>(q));
+      }
+    std::stable_sort(regions.begin(), regions.end(),
+                     [](const Region& a, const Region& b) { return a.searches > b.searches; });
+    return regions;
+  }
+
+  // Whether every vertex moved after `since` has all its quads' corners in
+  // the zone: then no search outside it read a moved vertex.
+  bool moved_inside(const std::vector<char>& zone, long since) const {
+    for (Eigen::Index v = 0; v < mesh_.V.rows(); ++v) {
+      if (moved_at_[v] <= since) continue;
+      for (int q : quads_[v])
+        if (!touches_only(zone, q)) return false;
+    }
+    return true;
+  }
+
+  bool touches_only(const std::vector<char>& zone, int q) const {
+    for (int k = 0; k < 4; ++k)
+      if (!zone[mesh_.Q(q, k)]) return false;
+    return true;
+  }
+
+  Saved save() const {
+    return {mesh_.V, normal_, moved_at_, settled_vertex_, settled_quad_, settled_edge_, clock_};
+  }
+
+  // Back to `saved`; the remembered distances go too (measured at the
+  // positions undone, with clocks that will come again).
+  void restore(const Saved& saved) {
+    mesh_.V = saved.V;
+    normal_ = saved.normal;
+    moved_at_ = saved.moved_at;
+    settled_vertex_ = saved.settled_vertex;
+    settled_quad_ = saved.settled_quad;
+    settled_edge_ = saved.settled_edge;
+    clock_ = saved.clock;
+    for (Scratch& s : scratch_) s.distance.clear();
+  }
+
   // The passes of polish(). As in sweep(), a search that found nothing is
   // not run again until a vertex it reads has moved (nor a quad's until one
   // of its corners is released: its free corners are searched together), so
@@ -417,12 +612,12 @@ class Untangler {
       saved[i].position = mesh_.V.row(vertices[i]).transpose();
       saved[i].face = face_of(vertices[i]);
     }
-    ++clock_;
+    const long embedded = ++clock_;
     for (size_t i = 0; i < n; ++i) {
       if (pinned[i]) continue;
       const Eigen::Vector2d d = uv[i] - flat[i];
       put(vertices[i], closest_near(saved[i].position + d.x() * e1 + d.y() * e2, {vertices[i]}));
-      moved_at_[vertices[i]] = clock_;
+      moved_at_[vertices[i]] = embedded;
     }
     long moves = 1;
     for (int pass = 0; pass < kUnfoldPasses; ++pass) {
@@ -439,10 +634,10 @@ class Untangler {
     if (corners_near && fewer && after.worst >= before.worst &&
         settled_deviation(quads, quad_edges) <= std::max(gap, kRegionGap * options_.surface_gap * edge))
       return moves;
-    ++clock_;
+    const long undone = ++clock_;
     for (size_t i = 0; i < n; ++i) {
       put(vertices[i], saved[i]);
-      moved_at_[vertices[i]] = clock_;
+      moved_at_[vertices[i]] = undone;
     }
     return 0;
   }
@@ -462,12 +657,13 @@ class Untangler {
     const size_t n = quads.size();
     const size_t first =
         rival && rival->worst_quad >= 0 && static_cast<size_t>(rival->worst_quad) < n ? rival->worst_quad : 0;
-    quality_.resize(n);
+    std::vector<double>& qualities = scratch_.local().quality;
+    qualities.resize(n);
     for (size_t i = 0; i < n; ++i) {
       const size_t at = i == 0 ? first : (i <= first ? i - 1 : i);
       double own = 0;
       const double j = quality(quads[at], &own, floor);
-      quality_[at] = j;
+      qualities[at] = j;
       s.inverted += j < 0;
       s.own_inverted += own < 0;
       if (rival && (j < floor || s.inverted > rival->inverted || s.own_inverted > rival->own_inverted)) {
@@ -476,7 +672,7 @@ class Untangler {
       }
     }
     for (size_t i = 0; i < n; ++i) {
-      const double j = quality_[i];
+      const double j = qualities[i];
       if (j < s.worst) s.worst = j, s.worst_quad = static_cast<int>(i);
       s.shortfall += std::max(0.0, options_.target - j);
     }
@@ -527,7 +723,7 @@ class Untangler {
   // one asked shortly before (refined_elephant at 10,000 quads: 108,000 of
   // 440,000), so recent answers are kept by the query's bits.
   SurfacePoint closest_near(const Eigen::Vector3d& p, std::initializer_list<int> near) const {
-    Remembered& slot = remembered_[remembered_slot(p)];
+    Remembered& slot = scratch_.local().remembered[remembered_slot(p)];
     if (slot.known && std::memcmp(slot.query.data(), p.data(), sizeof(double) * 3) == 0) return slot.answer;
     slot.known = true;
     slot.query = p;
@@ -608,7 +804,7 @@ class Untangler {
   // has moved since it was measured, else measure() again.
   template <class Measure>
   double remembered(long long key, std::initializer_list<int> vertices, const Measure& measure) const {
-    const auto inserted = distance_.try_emplace(key);
+    const auto inserted = scratch_.local().distance.try_emplace(key);
     auto& entry = inserted.first->second;
     if (inserted.second || std::any_of(vertices.begin(), vertices.end(), [&](int v) { return moved_at_[v] > entry.second; }))
       entry = {measure(), clock_};
@@ -733,8 +929,8 @@ class Untangler {
         if (std::equal(x.begin(), x.end(), best_positions.begin(),
                        [](const SurfacePoint& a, const SurfacePoint& b) { return a.position == b.position; }))
           break;
-        ++clock_;
-        for (int v : vertices) moved_at_[v] = clock_;
+        const long now = ++clock_;
+        for (int v : vertices) moved_at_[v] = now;
         current = best;
         ++moves;
       }
@@ -758,7 +954,8 @@ class Untangler {
   bool trade_ = false;              // trade_turning()
   int levels_ = options_.step_levels;  // step levels of a search (polish() refines them)
   double gain_ = kMinGain;             // least rise that counts (polish() lowers it)
-  long clock_ = 0;                  // accepted moves so far
+  int sweeps_side_by_side_ = 0;     // sweeps whose regions ran side by side (sweep())
+  std::atomic<long> clock_{0};      // accepted moves so far (regions side by side count on it: sweep())
   std::vector<long> moved_at_;      // #V  clock_ at each vertex's last move
   std::vector<long> settled_vertex_;  // #V  clock_ when its own search last found nothing
   std::vector<long> settled_quad_;    // #Q  clock_ when its free corners' search last found nothing
@@ -769,13 +966,19 @@ class Untangler {
     Eigen::Vector3d query;
     SurfacePoint answer;
   };
-  // 2^kRememberedBits recent answers of closest_near, by a hash of the query
-  mutable std::vector<Remembered> remembered_ = std::vector<Remembered>(size_t{1} << kRememberedBits);
+  // What each thread's searches keep for themselves (all of it depends only
+  // on the points and the moves, so which thread kept it does not matter).
+  struct Scratch {
+    // 2^kRememberedBits recent answers of closest_near, by a hash of the query
+    std::vector<Remembered> remembered = std::vector<Remembered>(size_t{1} << kRememberedBits);
+    // settled_deviation()'s distances by edge (a * #V + b) and quad (-1 - q), with the clock_ when measured
+    std::unordered_map<long long, std::pair<double, long>> distance;
+    std::vector<double> quality;  // score()'s per quad, kept to save allocations
+  };
+  mutable tbb::enumerable_thread_specific<Scratch, tbb::cache_aligned_allocator<Scratch>, tbb::ets_key_per_instance>
+      scratch_;
   std::vector<int> face_;             // #V  face_of(v) where v stood at face_at_ (-1: not asked yet)
   RowMatrix3d face_at_;               // #V
-  // settled_deviation()'s distances by edge (a * #V + b) and quad (-1 - q), with the clock_ when measured
-  mutable std::unordered_map<long long, std::pair<double, long>> distance_;
-  mutable std::vector<double> quality_;  // score()'s per quad, kept to save allocations
 };
 
 // Quads below the target, the worst quality over all quads and the quads
@@ -855,6 +1058,7 @@ UntangleResult untangle(const SurfaceQuery& surface, QuadMesh& mesh, const std::
     r.moves += untangler.polish();
     tally(untangler, mesh, options.target, r.poor_after, r.worst_after, r.turned_over_after);
   }
+  r.sweeps_side_by_side = untangler.sweeps_side_by_side();
   return r;
 }
 

@@ -79,6 +79,9 @@ struct UntangleOptions {
   int polish_levels = 12;
   int directions = 8;    // compass directions in the tangent plane
   int step_levels = 6;   // trial steps 1/2, 1/4, ... of the vertex's mean edge length
+  // Sweep the far-apart places with poor quads side by side, one thread
+  // each (the same result as in index order; false: always in index order).
+  bool regions_in_parallel = true;
 };
 
 struct UntangleResult {
@@ -90,6 +93,7 @@ struct UntangleResult {
   double worst_after = 1.0;
   int turned_over_before = 0;  // quads facing against the surface (metrics.h, surface_facing)
   int turned_over_after = 0;
+  int sweeps_side_by_side = 0;  // sweeps whose regions ran side by side (UntangleOptions::regions_in_parallel)
 };
 
 // Moves the vertices of `mesh` (those with fixed[v] != 0, #V, only as a last
