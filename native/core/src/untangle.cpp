@@ -14,9 +14,9 @@
 #include <utility>
 
 #include <Eigen/Geometry>
-#include <tbb/blocked_range.h>
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
 
 #include "polypipe/errors.h"
 #include "polypipe/metrics.h"
@@ -48,8 +48,10 @@ constexpr double kRegionGap = 2.0;
 constexpr double kPolishGain = 1e-5;
 constexpr int kPolishPasses = 5;
 // Rings of quads past the reach of the poor quads' searches that a sweep's
-// regions take in (Untangler::sweep): room for the quads their moves make poor.
-constexpr int kZoneRings = 2;
+// regions take in (Untangler::sweep): room for the quads their moves make
+// poor (with 2, a move in bunny00's first sweep at 10,000 quads reached past
+// them, and the sweep was undone and run again in index order).
+constexpr int kZoneRings = 3;
 // Closest-point answers kept (Untangler::closest_near): 2^this.
 constexpr int kRememberedBits = 13;
 // Rounds of a group's pass over its models at most: a blend's quad that
@@ -268,16 +270,21 @@ class Untangler {
     if (regions.size() < 2 || regions[1].searches == 0) return sweep_in_order();
     const Saved before = save();
     std::vector<long> moves(regions.size(), 0);
-    tbb::parallel_for(
-        tbb::blocked_range<size_t>(0, regions.size(), 1),
-        [&](const tbb::blocked_range<size_t>& r) {
-          for (size_t i = r.begin(); i < r.end(); ++i) moves[i] = sweep_region(regions[i]);
-        },
-        tbb::simple_partitioner());
+    side_by_side_ = true;
+    // Largest first, each thread taking the next region once it is done with
+    // one (a range split in halves gave one thread the two largest of
+    // refined_elephant's first sweep: 0.050 s against 0.031 s of thread CPU).
+    std::atomic<size_t> next{0};
+    const int threads = std::min(static_cast<int>(regions.size()), tbb::this_task_arena::max_concurrency());
+    tbb::parallel_for(0, threads, [&](int) {
+      for (size_t i = next++; i < regions.size(); i = next++) moves[i] = sweep_region(regions[i]);
+    });
+    side_by_side_ = false;
     if (!moved_inside(zone, before.clock)) {
       restore(before);
       return sweep_in_order();
     }
+    for (Kept& own : kept_by_thread_) kept_.take(own);
     ++sweeps_side_by_side_;
     // The searches outside would find nothing (no quad of theirs is poor, and
     // none of their vertices moved): only their marks are set, as in index
@@ -436,8 +443,8 @@ class Untangler {
     return {mesh_.V, normal_, moved_at_, settled_vertex_, settled_quad_, settled_edge_, clock_};
   }
 
-  // Back to `saved`; the remembered distances go too (measured at the
-  // positions undone, with clocks that will come again).
+  // Back to `saved`; what the threads kept in the sweep goes too (distances
+  // measured at the positions undone, with clocks that will come again).
   void restore(const Saved& saved) {
     mesh_.V = saved.V;
     normal_ = saved.normal;
@@ -446,7 +453,7 @@ class Untangler {
     settled_quad_ = saved.settled_quad;
     settled_edge_ = saved.settled_edge;
     clock_ = saved.clock;
-    for (Scratch& s : scratch_) s.distance.clear();
+    for (Kept& own : kept_by_thread_) own = Kept();
   }
 
   // The passes of polish(). As in sweep(), a search that found nothing is
@@ -657,7 +664,7 @@ class Untangler {
     const size_t n = quads.size();
     const size_t first =
         rival && rival->worst_quad >= 0 && static_cast<size_t>(rival->worst_quad) < n ? rival->worst_quad : 0;
-    std::vector<double>& qualities = scratch_.local().quality;
+    std::vector<double>& qualities = quality_.local();
     qualities.resize(n);
     for (size_t i = 0; i < n; ++i) {
       const size_t at = i == 0 ? first : (i <= first ? i - 1 : i);
@@ -723,8 +730,10 @@ class Untangler {
   // one asked shortly before (refined_elephant at 10,000 quads: 108,000 of
   // 440,000), so recent answers are kept by the query's bits.
   SurfacePoint closest_near(const Eigen::Vector3d& p, std::initializer_list<int> near) const {
-    Remembered& slot = scratch_.local().remembered[remembered_slot(p)];
-    if (slot.known && std::memcmp(slot.query.data(), p.data(), sizeof(double) * 3) == 0) return slot.answer;
+    const size_t at = remembered_slot(p);
+    if (kept_.remembered[at].holds(p)) return kept_.remembered[at].answer;
+    Remembered& slot = (side_by_side_ ? kept_by_thread_.local() : kept_).remembered[at];
+    if (side_by_side_ && slot.holds(p)) return slot.answer;
     slot.known = true;
     slot.query = p;
     for (int v : near)
@@ -804,10 +813,20 @@ class Untangler {
   // has moved since it was measured, else measure() again.
   template <class Measure>
   double remembered(long long key, std::initializer_list<int> vertices, const Measure& measure) const {
-    const auto inserted = scratch_.local().distance.try_emplace(key);
+    const auto fresh = [&](const std::pair<double, long>& entry) {
+      return std::none_of(vertices.begin(), vertices.end(), [&](int v) { return moved_at_[v] > entry.second; });
+    };
+    if (side_by_side_) {
+      auto& own = kept_by_thread_.local().distance;
+      const auto mine = own.find(key);
+      if (mine != own.end() && fresh(mine->second)) return mine->second.first;
+      const auto shared = kept_.distance.find(key);
+      if (shared != kept_.distance.end() && fresh(shared->second)) return shared->second.first;
+      return (own[key] = {measure(), clock_}).first;
+    }
+    const auto inserted = kept_.distance.try_emplace(key);
     auto& entry = inserted.first->second;
-    if (inserted.second || std::any_of(vertices.begin(), vertices.end(), [&](int v) { return moved_at_[v] > entry.second; }))
-      entry = {measure(), clock_};
+    if (inserted.second || !fresh(entry)) entry = {measure(), clock_};
     return entry.first;
   }
 
@@ -965,18 +984,35 @@ class Untangler {
     bool known = false;
     Eigen::Vector3d query;
     SurfacePoint answer;
+    bool holds(const Eigen::Vector3d& p) const {
+      return known && std::memcmp(query.data(), p.data(), sizeof(double) * 3) == 0;
+    }
   };
-  // What each thread's searches keep for themselves (all of it depends only
-  // on the points and the moves, so which thread kept it does not matter).
-  struct Scratch {
+  // What the searches keep: recent closest-point answers and distances (each
+  // depends only on the points and the moves, so who kept it does not matter).
+  struct Kept {
     // 2^kRememberedBits recent answers of closest_near, by a hash of the query
     std::vector<Remembered> remembered = std::vector<Remembered>(size_t{1} << kRememberedBits);
     // settled_deviation()'s distances by edge (a * #V + b) and quad (-1 - q), with the clock_ when measured
     std::unordered_map<long long, std::pair<double, long>> distance;
-    std::vector<double> quality;  // score()'s per quad, kept to save allocations
+    // Takes in what `newer` kept since (its answers over the older ones) and empties it.
+    void take(Kept& newer) {
+      for (size_t i = 0; i < remembered.size(); ++i)
+        if (newer.remembered[i].known) remembered[i] = newer.remembered[i], newer.remembered[i].known = false;
+      for (const auto& [key, entry] : newer.distance) distance[key] = entry;
+      newer.distance.clear();
+    }
   };
-  mutable tbb::enumerable_thread_specific<Scratch, tbb::cache_aligned_allocator<Scratch>, tbb::ets_key_per_instance>
-      scratch_;
+  mutable Kept kept_;  // what all searches keep, but while regions run side by side (sweep())
+  // Meanwhile each thread keeps its own, reading kept_ but not writing it,
+  // taken into kept_ after the sweep: kept apart for good, a region swept on
+  // another thread than the sweep before asked again (bunny00 at 10,000
+  // quads: 103,228 -> 146,257 closest-point queries).
+  mutable tbb::enumerable_thread_specific<Kept, tbb::cache_aligned_allocator<Kept>, tbb::ets_key_per_instance>
+      kept_by_thread_;
+  bool side_by_side_ = false;  // sweep()'s regions are running
+  // score()'s per quad, per thread, kept to save allocations
+  mutable tbb::enumerable_thread_specific<std::vector<double>> quality_;
   std::vector<int> face_;             // #V  face_of(v) where v stood at face_at_ (-1: not asked yet)
   RowMatrix3d face_at_;               // #V
 };
