@@ -252,12 +252,13 @@ class Untangler {
   // Each of a quad's searches keeps its own mark (improve_quad).
   //
   // The poor quads lie in a few places far apart (refined_elephant at
-  // 10,000 quads: 17 in the first sweep, two from the sixth on), and a
-  // search reads and moves only vertices near its own; so the vertices
-  // within reach of the poor quads' searches and kZoneRings rings more are
-  // split into regions that read no vertex in common, and the regions are
-  // swept side by side, each in index order: no search sees another
-  // region's moves, so each does what it does in the sweep in index order.
+  // 10,000 quads: 3 to 5 regions in each of the first seven sweeps, one
+  // with work in the last three), and a search reads and moves only
+  // vertices near its own; so the vertices within reach of the poor quads'
+  // searches and kZoneRings rings more are split into regions that read no
+  // vertex in common, and the regions are swept side by side, each in index
+  // order: no search sees another region's moves, so each does what it does
+  // in the sweep in index order.
   // That holds only if no move reached a search outside the zone: if one
   // did, the sweep is undone and run in index order.
   long sweep() {
