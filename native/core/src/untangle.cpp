@@ -1158,6 +1158,7 @@ class GroupPass {
   static void add(const UntangleResult& r, UntangleResult& total) {
     total.sweeps += r.sweeps;
     total.moves += r.moves;
+    total.sweeps_side_by_side += r.sweeps_side_by_side;
   }
 
   const std::vector<const SurfaceQuery*>& surfaces_;
