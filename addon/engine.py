@@ -246,6 +246,7 @@ QUAD_DEFAULTS = {
     "min_h": 0.2,
     "max_h": 0.8,
     "max_subdivision_depth": 8,
+    "hinge_corner_turn": 0.0,
     "guide_weight": 4.0,
     "smoothing_iterations": 20,
     "fairing_iterations": 10,
@@ -311,6 +312,8 @@ _OPTION_CHECKS = {
     "min_h": _real_option("min_h", 0.0, 1.0, lo_open=True, hi_open=True),
     "max_h": _real_option("max_h", 0.0, 1.0, lo_open=True, hi_open=True),
     "max_subdivision_depth": _int_option("max_subdivision_depth", 0, 32),
+    "hinge_corner_turn": _real_option("hinge_corner_turn", 0.0, 2.0,
+                                      what="share of the side faces' turn given to a hinge box corner"),
     "guide_weight": _real_option("guide_weight", 0.0, 1000.0),
     "smoothing_iterations": _int_option("smoothing_iterations", 0, 100000,
                                         what="sweeps of cross-patch relaxation"),
@@ -332,7 +335,7 @@ _OPTION_CHECKS = {
 def check_options(options=None, model="", **overrides):
     """Return a checked copy of ``options`` updated with the non-None ``overrides``.
 
-    Known keys (defaults in :data:`QUAD_DEFAULTS`; ``build_polypipe`` uses the first five):
+    Known keys (defaults in :data:`QUAD_DEFAULTS`; ``build_polypipe`` uses the first six):
 
     * ``merge_tolerance`` -- bone joints closer than this fraction of the bounding-box diagonal are one
       node, in (0, 1), default 0.005;
@@ -340,6 +343,8 @@ def check_options(options=None, model="", **overrides):
     * ``min_h``, ``max_h`` -- range of the inner-quad scale of hinge subdivision, in (0, 1),
       ``min_h <= max_h``;
     * ``max_subdivision_depth`` -- hinge subdivision levels, 0..32;
+    * ``hinge_corner_turn`` -- hinge box corners turned towards the arcs of their side faces by this share
+      of the faces' mean turn, in [0, 2], default 0 (the camel's legs: 1.5, docs/polypipe.md, *Hinges*);
     * ``guide_weight`` -- pull of partition paths towards the poly-pipe edges, in [0, 1000];
     * ``smoothing_iterations`` -- sweeps of cross-patch relaxation, 0..100000 (0: per-patch maps only);
     * ``fairing_iterations`` -- sweeps of fairing the sampled quads on the surface, 0..100000 (0: raw

@@ -61,6 +61,7 @@ QuadrangulateOptions options_from_dict(const py::dict& d) {
     else if (k == "min_h") o.polypipe.hinge.min_h = py::cast<double>(value);
     else if (k == "max_h") o.polypipe.hinge.max_h = py::cast<double>(value);
     else if (k == "max_subdivision_depth") o.polypipe.hinge.max_depth = py::cast<int>(value);
+    else if (k == "hinge_corner_turn") o.polypipe.hinge.corner_turn_share = py::cast<double>(value);
     else if (k == "guide_weight") o.partition.guide_weight = py::cast<double>(value);
     else if (k == "smoothing_iterations") o.parameterize.smoothing_iterations = py::cast<int>(value);
     else if (k == "fairing_iterations") o.fairing.iterations = py::cast<int>(value);

@@ -47,6 +47,7 @@ options:
   --no-adapt                group: sample once, from surface widths only (no second sampling where the quads miss, adapt.h)
   --adapt                   quad: sample a second time where the quads miss, as a group does (slower)
   --merge-tolerance F       joints closer than F x bounding-box diagonal merge (default 0.005)
+  --hinge-corner-turn F     turn hinge box corners towards their side faces' arcs by F x the faces' mean turn (default 0)
   --reference NAME          group: model whose poly-pipe structure all use (default: the first)
   --polypipe-only           group: stop after the poly-pipes
   --no-metrics              skip the metrics (faster)
@@ -88,6 +89,7 @@ Arguments parse(int argc, char** argv) {
     else if (arg == "--untangle") a.options.untangle.iterations = polypipe::cli::number_of<int>(arg, value());
     else if (arg == "--turn-back") a.options.turn_back.passes = polypipe::cli::number_of<int>(arg, value());
     else if (arg == "--merge-tolerance") a.options.polypipe.merge_tolerance = polypipe::cli::number_of<double>(arg, value());
+    else if (arg == "--hinge-corner-turn") a.options.polypipe.hinge.corner_turn_share = polypipe::cli::number_of<double>(arg, value());
     else if (arg == "--polypipe-only") a.polypipe_only = true;
     else if (arg == "--no-tips") a.options.tips.enabled = false;
     else if (arg == "--no-adapt") a.options.adapt.enabled = false;

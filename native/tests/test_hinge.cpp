@@ -126,6 +126,45 @@ TEST(Hinge, PrincipalFrameAlignsSideFaceWithArms) {
   EXPECT_EQ(h.subdivisions, 0);  // each arm meets the centre of its own side face
 }
 
+// Two arms leaving 30 degrees below their side faces' centres (the camel's
+// legs leave 33 degrees below them). With corner_turn_share 1 every box
+// corner bisects the directions its two side faces are met from: the arm's
+// where one meets the face, else the face's normal. At 0 the corners stay at
+// 45 degrees, 15 and 45 degrees from those directions.
+TEST(Hinge, CornersTurnedToBisectTheirFacesArms) {
+  const double a = M_PI / 6;
+  const std::vector<V3> arms = {V3(std::cos(a), -std::sin(a), 0), V3(-std::cos(a), -std::sin(a), 0)};
+  const Skeleton s = build_skeleton(star({V3(0, 0, 1), V3(0, 0, -1), arms[0], arms[1]}));
+  const int node = centre_node(s);
+  const HingeFrame f = principal_hinge_frame(s, node);
+  // Where side face `normal` is met from.
+  const auto met_from = [&](const V3& normal) -> V3 {
+    for (const V3& arm : arms)
+      if (arm.dot(normal) > std::cos(M_PI / 4)) return arm;
+    return normal;
+  };
+  for (const double share : {0.0, 1.0}) {
+    HingeOptions o;
+    o.corner_turn_share = share;
+    const HingeLayout h = build_hinge_layout(s, node, f, o);
+    const std::vector<ProjectionRay> rays = hinge_projection_rays(s, node, f, h, o);
+    int corners = 0;
+    for (size_t k = 0; k < h.vertices.size(); ++k) {
+      const int c = h.vertices[k].corner;
+      if (c < 0) continue;
+      ++corners;
+      const V3 d = rays[k].direction;
+      const double to_x = std::acos(d.dot(met_from(c & 1 ? f.x : V3(-f.x))));
+      const double to_y = std::acos(d.dot(met_from(c & 2 ? f.y : V3(-f.y))));
+      if (share == 1.0)
+        EXPECT_NEAR(to_x, to_y, 1e-9) << "corner " << c;
+      else
+        EXPECT_GT(std::abs(to_x - to_y), 0.5) << "corner " << c;  // 15 against 45 degrees
+    }
+    EXPECT_EQ(corners, 8);
+  }
+}
+
 TEST(Hinge, StarOnSphereGivesClosedPolyPipe) {
   for (int valence : {3, 5, 8}) {
     ModelInput m;

@@ -141,6 +141,28 @@ INSTANTIATE_TEST_SUITE_P(
         ThinPartsCase{"armadillo", 9000, 0.01, 0.001, 1, 11}),
     [](const ::testing::TestParamInfo<ThinPartsCase>& info) { return std::string(info.param.model); });
 
+// The camel's legs leave its chest and hips sideways and down, 33 degrees
+// below their hinge faces' centres; with the box corners at 45 degrees the
+// pipe face under each front leg runs from the flank under the leg round to
+// its inner side and samples into pleats turned over on the surface (6000
+// quads: 5 turned over, 3 of them there, 1 at the tail's root). With the
+// corners turned towards the legs (HingeOptions::corner_turn_share 1.5) none
+// is left at 6000 to 10,000 quads (1 at 5000; docs/polypipe.md, *Hinges*).
+TEST(QuadrangulateCamel, CornersTurnedToTheLegsLeaveNoQuadTurnedOver) {
+  const ModelInput model = testing::fixture_model("camel", "camel.json");
+  QuadrangulateOptions options;
+  options.resample.target_quads = 6000;
+  options.distance.samples = 50000;
+  options.polypipe.hinge.corner_turn_share = 1.5;
+  const QuadrangulationResult r = quadrangulate(model, options);
+  const TopologyReport t = analyze_topology(r.quads.mesh.Q, static_cast<int>(r.quads.mesh.V.rows()));
+  EXPECT_TRUE(t.closed() && t.manifold() && t.oriented());
+  EXPECT_EQ(t.genus(), 0);
+  EXPECT_EQ(r.metrics.quads.inverted_quads, 0);
+  EXPECT_EQ(r.metrics.facing.turned_over_quads, 0);
+  EXPECT_LT(r.metrics.distance.hausdorff_relative, 0.014);  // 1.29 % measured, as without
+}
+
 // The humanoids that scripts/convert_assimp_models.py makes from Debian's
 // assimp-testmodels (docs/fixtures.md, "Humanoid group"), each alone with its
 // group skeleton: within the single-model bounds (Hausdorff 1 %, RMS 0.1 %, no

@@ -1,6 +1,7 @@
 #include "polypipe/hinge.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 
@@ -206,6 +207,33 @@ HingeFrame frame_from_x(const Eigen::Vector3d& z, const Eigen::Vector3d& x) {
   return {f.u, f.v, z};
 }
 
+// Side face f (0..3: +x, -x, +y, -y) of the box: its outward normal.
+Eigen::Vector3d side_normal(const HingeFrame& frame, int face) {
+  const Eigen::Vector3d& n = face < 2 ? frame.x : frame.y;
+  return face % 2 == 0 ? n : Eigen::Vector3d(-n);
+}
+
+// Per side face, the angle about the box's axis from its normal to the mean
+// direction of the arcs that meet it (0 where none does).
+std::array<double, 4> side_face_turns(const Skeleton& s, int node, const HingeFrame& frame,
+                                      const HingeLayout& layout) {
+  const SkeletonNode& n = s.nodes[node];
+  std::array<Eigen::Vector3d, 4> mean;
+  mean.fill(Eigen::Vector3d::Zero());
+  for (size_t slot = 0; slot < n.arcs.size(); ++slot) {
+    const int face = layout.slot_box_face[slot];
+    if (face < 4 && !is_axis(n, n.arcs[slot]))
+      mean[face] += flatten(s.direction(node, n.arcs[slot]), frame.z).normalized();
+  }
+  std::array<double, 4> turn{};
+  for (int face = 0; face < 4; ++face) {
+    const Eigen::Vector3d normal = side_normal(frame, face);
+    if (mean[face].norm() > 1e-9)
+      turn[face] = std::atan2(mean[face].dot(frame.z.cross(normal)), mean[face].dot(normal));
+  }
+  return turn;
+}
+
 }  // namespace
 
 HingeFrame principal_hinge_frame(const Skeleton& s, int node) {
@@ -312,6 +340,7 @@ std::vector<ProjectionRay> hinge_projection_rays(const Skeleton& s, int node,
   const SkeletonNode& n = s.nodes[node];
   std::vector<ProjectionRay> rays;
   rays.reserve(layout.vertices.size());
+  const std::array<double, 4> turn = side_face_turns(s, node, frame, layout);
   for (const HingeVertex& v : layout.vertices) {
     const int arc = v.corner >= 0 ? n.axis[v.corner & 4 ? 0 : 1] : n.arcs[v.anchor_slot];
     const int neighbour = s.arcs[arc].other(node);
@@ -320,8 +349,15 @@ std::vector<ProjectionRay> hinge_projection_rays(const Skeleton& s, int node,
     if (v.corner >= 0) {
       // The end square at the axis neighbour, turned from the box's end
       // normal onto the path's tangent there.
+      // Optionally each corner is turned about the axis by a share of the
+      // mean of its two side faces' turns (HingeOptions::corner_turn_share).
       const Eigen::Vector3d end_normal = v.corner & 4 ? frame.z : -frame.z;
-      const Eigen::Vector3d local = corner_offset(frame, v.corner, 0.0);
+      Eigen::Vector3d local = corner_offset(frame, v.corner, 0.0);
+      if (options.corner_turn_share != 0) {
+        const double corner_turn = options.corner_turn_share * 0.5 *
+                                   (turn[v.corner & 1 ? 0 : 1] + turn[v.corner & 2 ? 2 : 3]);
+        local = Eigen::AngleAxisd(corner_turn, frame.z) * local;
+      }
       d = Eigen::Quaterniond::FromTwoVectors(end_normal, t) * local;
     } else {
       d = box_point(frame, v.box_face, v.uv, options.box_aspect) -

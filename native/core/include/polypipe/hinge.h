@@ -28,6 +28,18 @@ struct HingeOptions {
   double max_h = 0.8;
   // Subdivision levels before arcs are declared inseparable.
   int max_depth = 8;
+  // Box corners turned about the axis towards the arcs of their two side
+  // faces: by this share of the mean of the faces' turns (a face's turn: the
+  // angle from its normal to the mean direction of the arcs meeting it, 0
+  // where none does). 1 makes each corner bisect the directions its faces
+  // are met from. 0 (default) keeps the corners at the square's 45 degrees.
+  // The camel's legs leave its chest and hips sideways and down, 33 degrees
+  // below their faces' centres; the pipe face under each leg then runs from
+  // the flank under the leg to its inner side and samples into pleats turned
+  // over on the surface. 1.5 turns them back (docs/polypipe.md, *Hinges*);
+  // not the default since it moves every model's hinge corners (man at 8000
+  // quads: 1 inverted quad at share 1).
+  double corner_turn_share = 0.0;
 };
 
 // A vertex of the hinge: one of the 8 box corners, or a vertex made by
