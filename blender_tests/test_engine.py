@@ -78,6 +78,8 @@ class TestChecks(unittest.TestCase):
         self.assertInputError(lambda: e.build_polypipe(self.V, self.F, self.B, merge_tolerance=0.0), "(0, 1)")
         self.assertInputError(lambda: e.build_polypipe(self.V, self.F, self.B, merge_tolerance="x"), "number")
         self.assertEqual(e.check_options({"merge_tolerance": 0.01}), {"merge_tolerance": 0.01})
+        self.assertEqual(e.check_options({"hinge_corner_turn": 1.5}), {"hinge_corner_turn": 1.5})
+        self.assertInputError(lambda: e.check_options({"hinge_corner_turn": 3}), "[0, 2]")
         self.assertEqual(e.check_options({"merge_tolerance": 0.01}, merge_tolerance=0.02),
                          {"merge_tolerance": 0.02})
         self.assertInputError(lambda: e.build_polypipe(self.V, self.F, self.B, progress=5), "callable")

@@ -370,7 +370,8 @@ class TestQuadrangulateEngine(QuadCase):
                     {"smoothing_iterations": -1}, {"target_edge_length": -1.0},
                     {"target_edge_length": float("nan")}, {"compute_metrics": 1},
                     {"distance_samples": -5}, {"min_h": 0.9, "max_h": 0.5}, {"hinge_box_aspect": 0},
-                    {"max_subdivision_depth": 100}, {"guide_weight": -1}, {"target_quad": 10}):
+                    {"max_subdivision_depth": 100}, {"hinge_corner_turn": -0.5}, {"guide_weight": -1},
+                    {"target_quad": 10}):
             with self.subTest(bad=bad):
                 with self.assertRaises(e.InputError) as cm:
                     e.quadrangulate(V, F, self.bones, model="man", options=bad)
