@@ -344,7 +344,8 @@ def check_options(options=None, model="", **overrides):
       ``min_h <= max_h``;
     * ``max_subdivision_depth`` -- hinge subdivision levels, 0..32;
     * ``hinge_corner_turn`` -- hinge box corners turned towards the arcs of their side faces by this share
-      of the faces' mean turn, in [0, 2], default 0 (the camel's legs: 1.5, docs/polypipe.md, *Hinges*);
+      of the faces' mean turn, in [0, 2], default 0 (the camel's legs: 1.5; docs/polypipe.md, *Box corners
+      turned towards the legs*);
     * ``guide_weight`` -- pull of partition paths towards the poly-pipe edges, in [0, 1000];
     * ``smoothing_iterations`` -- sweeps of cross-patch relaxation, 0..100000 (0: per-patch maps only);
     * ``fairing_iterations`` -- sweeps of fairing the sampled quads on the surface, 0..100000 (0: raw

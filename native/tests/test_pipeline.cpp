@@ -147,7 +147,8 @@ INSTANTIATE_TEST_SUITE_P(
 // its inner side and samples into pleats turned over on the surface (6000
 // quads: 5 turned over, 3 of them there, 1 at the tail's root). With the
 // corners turned towards the legs (HingeOptions::corner_turn_share 1.5) none
-// is left at 6000 to 10,000 quads (1 at 5000; docs/polypipe.md, *Hinges*).
+// is left at 6000 to 10,000 quads, 1 at 5000 (docs/polypipe.md, *Box corners
+// turned towards the legs*).
 TEST(QuadrangulateCamel, CornersTurnedToTheLegsLeaveNoQuadTurnedOver) {
   const ModelInput model = testing::fixture_model("camel", "camel.json");
   QuadrangulateOptions options;

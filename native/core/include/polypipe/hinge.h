@@ -36,9 +36,9 @@ struct HingeOptions {
   // The camel's legs leave its chest and hips sideways and down, 33 degrees
   // below their faces' centres; the pipe face under each leg then runs from
   // the flank under the leg to its inner side and samples into pleats turned
-  // over on the surface. 1.5 turns them back (docs/polypipe.md, *Hinges*);
-  // not the default since it moves every model's hinge corners (man at 8000
-  // quads: 1 inverted quad at share 1).
+  // over on the surface. 1.5 turns them back (docs/polypipe.md, *Box corners
+  // turned towards the legs*); not the default since it moves every model's
+  // hinge corners (man at 10,000 quads: 1 inverted quad at 1.5).
   double corner_turn_share = 0.0;
 };
 
