@@ -188,7 +188,7 @@ class POLYPIPE_OT_build_polypipe(_TargetOperator, bpy.types.Operator):
             V, F, bones = read_targets(mesh, arm, settings)
             progress = _Progress(context)
             result = engine.build_polypipe(V, F, bones, model=mesh.name,
-                                           merge_tolerance=settings.merge_tolerance, progress=progress)
+                                           options=settings.polypipe_options(), progress=progress)
             obj = bridge.quads_to_object(mesh, result, armature=arm)
         except Exception as exc:  # noqa: BLE001 - everything becomes a report, never a traceback dialog
             return _report_exception(self, exc)

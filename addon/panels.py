@@ -23,6 +23,7 @@ class POLYPIPE_PT_main(_SidebarPanel, bpy.types.Panel):
         col.prop(settings, "mesh")
         col.prop(settings, "armature")
         layout.prop(settings, "merge_tolerance")
+        layout.prop(settings, "hinge_corner_turn")
         layout.prop(settings, "use_modifiers")
 
         if not native.available():

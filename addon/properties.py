@@ -49,6 +49,12 @@ class PolyPipeSettings(bpy.types.PropertyGroup):
         name="Merge Tolerance", default=engine.DEFAULT_MERGE_TOLERANCE, min=1e-6, max=0.1,
         soft_min=1e-4, soft_max=0.05, precision=4, step=0.01,
         description="Bone joints closer than this fraction of the mesh's bounding-box diagonal are one node")
+    hinge_corner_turn: FloatProperty(
+        name="Corner Turn", default=engine.QUAD_DEFAULTS["hinge_corner_turn"], min=0.0, max=2.0,
+        precision=2, step=10,
+        description="Turn each branching node's box corners towards the bones that leave its side faces, "
+                    "by this share of their mean angle (0: off; about 1.5 where legs leave a body "
+                    "sideways and down, as a quadruped's do)")
     use_modifiers: BoolProperty(
         name="Apply Modifiers", default=True,
         description="Use the mesh with its modifiers evaluated (the source is never changed)")
@@ -108,10 +114,14 @@ class PolyPipeSettings(bpy.types.PropertyGroup):
     morph_frame_start: IntProperty(name="Start", default=1, description="Frame of the first model")
     morph_frame_end: IntProperty(name="End", default=100, description="Frame of the last model")
 
+    def polypipe_options(self):
+        """The engine options of building a poly-pipe (checked by engine.check_options)."""
+        return {"merge_tolerance": self.merge_tolerance, "hinge_corner_turn": self.hinge_corner_turn}
+
     def quad_options(self):
         """The engine options these settings stand for (checked by engine.check_options)."""
         opts = {
-            "merge_tolerance": self.merge_tolerance,
+            **self.polypipe_options(),
             "target_quads": self.target_quads,
             "smoothing_iterations": self.smoothing_iterations,
             "compute_metrics": self.compute_metrics,

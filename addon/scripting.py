@@ -130,7 +130,7 @@ def quadrangulate_group(reference=0, frames=None, morph=True, align=True, vertex
     onto the reference, transfer skin weights;
     ``options``: scene settings of the Quadrangulate panel (``target_quads``, ``use_target_edge_length``
     and ``target_edge_length``, ``smoothing_iterations``, ``compute_metrics``, ``distance_samples``,
-    ``merge_tolerance``, ``use_modifiers``).  Returns ``{"quads": [objects in group order],
+    ``merge_tolerance``, ``hinge_corner_turn``, ``use_modifiers``).  Returns ``{"quads": [objects in group order],
     "polypipes": [...], "morph": object or None}``."""
     context = context or bpy.context
     settings = context.scene.polypipe

@@ -380,6 +380,7 @@ def clear_scene():
         scene.polypipe.mesh = None
         scene.polypipe.armature = None
         scene.polypipe.merge_tolerance = 0.005
+        scene.polypipe.hinge_corner_turn = 0.0
         scene.polypipe.use_modifiers = True
 
 

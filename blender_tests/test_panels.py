@@ -1,7 +1,10 @@
 """The sidebar panels draw without errors (against a recording stand-in for UILayout: background Blender
 has no regions) and only use properties/operators that exist."""
 
+import os
 import unittest
+
+import numpy as np
 
 import bpy
 
@@ -77,6 +80,31 @@ class TestPanels(helpers.BlenderTestCase):
         self.assertEqual(labels[i + 1], str(result["polypipe_quads"]))
         self.assertIn("Genus", labels)
         self.assertIn("Rings", labels)
+
+    def test_corner_turn_reaches_the_build(self):
+        # the camel's legs leave its chest and hips far off their box faces' centres, so its box corners turn
+        helpers.require_native(self)
+        path = helpers.require_mesh(self, "camel.off")
+        engine, bridge = helpers.addon_module("engine"), helpers.addon_module("bridge")
+        bones = engine.load_skeleton(os.path.join(helpers.SKELETON_DIR, "camel.json"))["bones"]
+        mesh = helpers.load_off_object(path, name="camel")
+        s = bpy.context.scene.polypipe
+        s.mesh = mesh
+        s.armature = bridge.bones_to_armature(bones, name="rig", mesh_obj=mesh)
+        built = {}
+        for turn in (0.0, 1.5):
+            s.hinge_corner_turn = turn
+            self.assertEqual(bpy.ops.polypipe.build_polypipe(), {'FINISHED'})
+            obj = bpy.data.objects[mesh.name + ".polypipe"]
+            built[turn] = np.array([v.co for v in obj.data.vertices]), [tuple(f.vertices) for f in obj.data.polygons]
+            bpy.data.objects.remove(obj)
+        (v0, f0), (v1, f1) = built[0.0], built[1.5]
+        self.assertEqual(f0, f1)                       # the same layout, its corners moved
+        diagonal = np.linalg.norm(np.ptp(v0, axis=0))
+        self.assertGreater(np.abs(v1 - v0).max(), 0.01 * diagonal)
+        V, F = engine.read_mesh(path)
+        direct = engine.build_polypipe(V, F, bones, model="camel", options={"hinge_corner_turn": 1.5})
+        self.assertLess(np.abs(np.asarray(direct["vertices"]) - v1).max(), 1e-5 * diagonal)
 
     def test_group_panel(self):
         log = _draw(self, bpy.types.POLYPIPE_PT_group, bpy.context)

@@ -17,17 +17,20 @@ import time
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 CLI = os.path.join(ROOT, "build", "native", "cli", "polypipe")
 MODELS = ["man", "armadillo", "bunny00", "eight", "elephant", "refined_elephant", "camel", "cow", "elk"]
+# Settings an artist would change for a model, each run as an extra row beside the defaults: the camel's
+# legs leave its boxes far off their faces' centres (docs/polypipe.md, *Box corners turned towards the legs*).
+ARTIST_SETTINGS = {"camel": [["--hinge-corner-turn", "1.5"]]}
 
 
-def run_model(model, quads, work, cli=CLI):
+def run_model(model, quads, work, cli=CLI, flags=()):
     mesh = os.path.join(ROOT, "data", "meshes", model + ".off")
     skeleton = os.path.join(ROOT, "data", "skeletons", model + ".json")
     if not (os.path.exists(mesh) and os.path.exists(skeleton)):
         return None, "no mesh or fixture"
-    out = os.path.join(work, model)
+    out = os.path.join(work, "_".join([model] + [f.lstrip("-") for f in flags]))
     start = time.time()
     proc = subprocess.run([cli, "quad", "--mesh", mesh, "--skeleton", skeleton, "--quads", str(quads),
-                           "--out", out], capture_output=True, text=True)
+                           "--out", out] + list(flags), capture_output=True, text=True)
     wall = time.time() - start
     if proc.returncode != 0:
         return None, proc.stderr.strip().splitlines()[-1] if proc.stderr.strip() else "failed"
@@ -93,7 +96,8 @@ def main():
              "with its exact split into the part within patches (quads) and the part from their unequal areas "
              "in brackets (L2n = within x areas); "
              "distances are fractions of the input's bounding-box diagonal; time is the pipeline's wall time "
-             "without the metrics, on this project's 2-core machine." % (command, args.quads), "",
+             "without the metrics, on this project's 2-core machine. A row naming a flag is the model again with "
+             "a setting its artist would change (ARTIST_SETTINGS in the script, reasons in polypipe.md)." % (command, args.quads), "",
              "| model | genus | poly-pipe quads | output quads | valid | param. stretch | quad-mesh stretch "
              "| Hausdorff | RMS | inverted quads | turned-over quads | mean abs(angle-90) | min scaled Jacobian | irregular vertices "
              "| time (s) |",
@@ -101,13 +105,15 @@ def main():
     failures = []
     cli = os.path.join(args.build, "native", "cli", "polypipe") if args.build else CLI
     for model in args.models or MODELS:
-        report, error = run_model(model, args.quads, args.work, cli)
-        if report:
-            lines.append(row(model, report))
-            print(lines[-1])
-        else:
-            failures.append("- %s: %s" % (model, error))
-            print("%s: %s" % (model, error), file=sys.stderr)
+        for flags in [[]] + ARTIST_SETTINGS.get(model, []):
+            name = " ".join([model] + ["`%s`" % " ".join(flags)] * bool(flags))
+            report, error = run_model(model, args.quads, args.work, cli, flags)
+            if report:
+                lines.append(row(name, report))
+                print(lines[-1])
+            else:
+                failures.append("- %s: %s" % (name, error))
+                print("%s: %s" % (name, error), file=sys.stderr)
     if failures:
         lines += ["", "Not run or failed:", ""] + failures
     with open(args.out, "w") as f:
