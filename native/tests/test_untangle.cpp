@@ -399,14 +399,13 @@ TEST(Untangle, RefinedElephantRegionsSideBySideMoveAsInIndexOrder) {
 // poly-pipe corner of a quad beside it that is not inverted. Polishing
 // (UntangleOptions::polish) opens it, turns no more quads over, leaves the
 // smallest scaled Jacobian above 0 and costs no fidelity.
-void expect_polishing_opens_the_last_sliver(const std::string& name, int quads) {
+// `without` is untangling without the step that opens it.
+void expect_untangling_opens_the_last_sliver(const std::string& name, int quads, const UntangleOptions& without) {
   Faired f = without_untangling(name, quads, 100000);
   QuadrangulationResult& r = f.result;
   const QuadMesh start = r.quads.mesh;
 
-  UntangleOptions unpolished;
-  unpolished.polish = 0;
-  untangle_quad_mesh(*r.polypipe.surface, r.quads.mesh, f.fixed, unpolished);
+  untangle_quad_mesh(*r.polypipe.surface, r.quads.mesh, f.fixed, without);
   const QualityReport before = measure(f.model.mesh, r, f.options.distance);
   ASSERT_GE(before.quads.inverted_quads, 1);  // else this test no longer tests anything
 
@@ -422,6 +421,13 @@ void expect_polishing_opens_the_last_sliver(const std::string& name, int quads) 
   EXPECT_LE(after.distance.rms_relative, 1.01 * before.distance.rms_relative);
 }
 
+void expect_polishing_opens_the_last_sliver(const std::string& name, int quads) {
+  UntangleOptions unpolished;
+  unpolished.polish = 0;
+  unpolished.pull_in = false;  // which opens man's and camel's without polishing too
+  expect_untangling_opens_the_last_sliver(name, quads, unpolished);
+}
+
 TEST(Untangle, ManAt9000QuadsPolishingOpensTheLastSliver) { expect_polishing_opens_the_last_sliver("man", 9000); }
 
 TEST(Untangle, ArmadilloAt9000QuadsPolishingOpensTheLastSliver) {
@@ -429,6 +435,28 @@ TEST(Untangle, ArmadilloAt9000QuadsPolishingOpensTheLastSliver) {
 }
 
 TEST(Untangle, CamelAt9000QuadsPolishingOpensTheLastSliver) { expect_polishing_opens_the_last_sliver("camel", 9000); }
+
+// CGAL's man at 6000 quads: after polishing one quad stays inverted at the
+// root of a finger (scaled Jacobian -0.013, its corners' surface normals 108
+// degrees apart, two of them 0.2 of an edge apart), at a local max-min of
+// every search. A corner pulled half way in towards the other three, the
+// quads round it searched again, opens it (UntangleOptions::pull_in), turns
+// no more quads over and costs no fidelity; the whole pipeline then leaves
+// man valid at 6000 quads (0 inverted, 0 turned over; main: 1 inverted).
+TEST(Untangle, ManAt6000QuadsPullsACornerInToOpenTheLastSliver) {
+  UntangleOptions without;
+  without.pull_in = false;
+  expect_untangling_opens_the_last_sliver("man", 6000, without);
+
+  const ModelInput model = testing::fixture_model("man", "man.json");
+  QuadrangulateOptions o;
+  o.resample.target_quads = 6000;
+  o.distance.samples = 100000;
+  const QualityReport whole = quadrangulate(model, o).metrics;
+  EXPECT_EQ(whole.quads.inverted_quads, 0);
+  EXPECT_EQ(whole.facing.turned_over_quads, 0);
+  EXPECT_GT(whole.quads.min_scaled_jacobian, 0);
+}
 
 }  // namespace
 }  // namespace polypipe

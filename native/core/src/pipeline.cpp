@@ -416,8 +416,14 @@ std::vector<QuadrangulationResult> quadrangulate_compatible(const std::vector<Mo
   // One count per chord for the whole group keeps the face arrays equal.
   const Eigen::VectorXi segments = chord_segment_counts(
       results[reference].partition.quad_edges, group_chord_widths(widths, reference), options.resample);
+  // A quad a model's own untangling leaves inverted is the group pass's to
+  // open, with the blends (untangle_compatible), not pulled in there: that
+  // changed which sampling won (humanoid five at 8000 quads: 8012 quads, not
+  // 8000, the man's Hausdorff 0.672 -> 0.764 %, makehuman's 0.538 -> 0.662 %).
+  QuadrangulateOptions in_group = options;
+  in_group.untangle.pull_in = false;
   const auto place_quads = [&](const Eigen::VectorXi& counts) {
-    place_group_quads(models, results, reference, counts, options, [&](size_t i) { return share(i, kParameterizeEnd, 1.0); });
+    place_group_quads(models, results, reference, counts, in_group, [&](size_t i) { return share(i, kParameterizeEnd, 1.0); });
   };
   place_quads(segments);
   if (options.adapt.enabled) {

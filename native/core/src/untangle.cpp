@@ -242,6 +242,35 @@ class Untangler {
     return moves;
   }
 
+  // What polishing leaves inverted straddles a part narrower than itself at
+  // a local max-min (man at 6000 quads: a sliver at the root of a finger,
+  // its corners' surface normals 108 degrees apart, two corners 0.2 of an
+  // edge apart): no small step of its vertices raises its worst corner,
+  // since opening it means first folding it further. So each free corner of
+  // such a quad jumps half way in, to the surface point nearest the midpoint
+  // of where it is and the mean of the other three, and the free vertices of
+  // the quads round it are searched again; kept as a re-embedded region is
+  // (moved_and_searched). Accepted moves.
+  long pull_in() {
+    long moves = 0;
+    for (Eigen::Index q = 0; q < mesh_.Q.rows(); ++q) {
+      const int i = static_cast<int>(q);
+      for (int k = 0; k < 4 && quality(i) < 0; ++k) {
+        const int v = mesh_.Q(q, k);
+        if (fixed_[v]) continue;
+        std::vector<int> searched = detail::corners_of(mesh_, quads_[v]);
+        searched.erase(std::remove_if(searched.begin(), searched.end(), [&](int w) { return fixed_[w] != 0; }),
+                       searched.end());
+        Eigen::Vector3d others = Eigen::Vector3d::Zero();
+        for (int j = 1; j < 4; ++j) others += mesh_.V.row(mesh_.Q(q, (k + j) % 4)).transpose() / 3;
+        const Eigen::Vector3d half_way = 0.5 * (others + mesh_.V.row(v).transpose());
+        moves += moved_and_searched(detail::quads_of(quads_, searched), searched, {v}, {closest_near(half_way, {v})},
+                                    searched);
+      }
+    }
+    return moves;
+  }
+
   // Accepted moves in one Gauss-Seidel sweep: each vertex of a poor quad on
   // its own, then each quad still poor as a whole (a quad folded over a
   // crease narrower than itself is stuck for every single-vertex move, its
@@ -611,31 +640,49 @@ class Untangler {
         for (int j : neighbours[i]) sum += uv[j];
         uv[i] = sum / neighbours[i].size();
       }
-    const Score before = score(quads);
-    const std::vector<std::pair<int, int>> quad_edges = edges_of(quads);
-    const double gap = settled_deviation(quads, quad_edges);
-    const double edge = detail::mean_edge_length_of(mesh_, inside, quads_);
-    std::vector<SurfacePoint> saved(n);
-    for (size_t i = 0; i < n; ++i) {
-      saved[i].position = mesh_.V.row(vertices[i]).transpose();
-      saved[i].face = face_of(vertices[i]);
-    }
-    const long embedded = ++clock_;
+    std::vector<SurfacePoint> to;
     for (size_t i = 0; i < n; ++i) {
       if (pinned[i]) continue;
       const Eigen::Vector2d d = uv[i] - flat[i];
-      put(vertices[i], closest_near(saved[i].position + d.x() * e1 + d.y() * e2, {vertices[i]}));
-      moved_at_[vertices[i]] = embedded;
+      const Eigen::Vector3d x = mesh_.V.row(vertices[i]).transpose();
+      to.push_back(closest_near(x + d.x() * e1 + d.y() * e2, {vertices[i]}));
+    }
+    return moved_and_searched(quads, vertices, inside, to, inside);
+  }
+
+  // Puts `moving` at `to`, then searches each of `searched` as in sweep()
+  // (kUnfoldPasses at most). Kept only if `quads` (which hold every quad of
+  // `searched`) have fewer inverted after (or fewer turned over, no more
+  // inverted), in the mesh itself no more, a worst no lower, no corner slid
+  // too far and the quads within kRegionGap times surface_gap of the surface
+  // (or as close as before); else `restored` (holding `searched`) are all
+  // put back. Accepted moves.
+  long moved_and_searched(const std::vector<int>& quads, const std::vector<int>& restored,
+                          const std::vector<int>& moving, const std::vector<SurfacePoint>& to,
+                          const std::vector<int>& searched) {
+    const Score before = score(quads);
+    const std::vector<std::pair<int, int>> quad_edges = edges_of(quads);
+    const double gap = settled_deviation(quads, quad_edges);
+    const double edge = detail::mean_edge_length_of(mesh_, searched, quads_);
+    std::vector<SurfacePoint> saved(restored.size());
+    for (size_t i = 0; i < restored.size(); ++i) {
+      saved[i].position = mesh_.V.row(restored[i]).transpose();
+      saved[i].face = face_of(restored[i]);
+    }
+    const long moved = ++clock_;
+    for (size_t i = 0; i < moving.size(); ++i) {
+      put(moving[i], to[i]);
+      moved_at_[moving[i]] = moved;
     }
     long moves = 1;
     for (int pass = 0; pass < kUnfoldPasses; ++pass) {
       long m = 0;
-      for (int v : inside) m += improve({v});
+      for (int v : searched) m += improve({v});
       moves += m;
       if (m == 0) break;
     }
     const Score after = score(quads);
-    const bool corners_near = std::none_of(inside.begin(), inside.end(), [&](int v) { return corner_[v] && slid_too_far(v); });
+    const bool corners_near = std::none_of(searched.begin(), searched.end(), [&](int v) { return corner_[v] && slid_too_far(v); });
     const bool fewer = after.own_inverted <= before.own_inverted &&
                        ((after.inverted < before.inverted && after.turned_over <= before.turned_over) ||
                         (after.turned_over < before.turned_over && after.inverted <= before.inverted));
@@ -643,9 +690,9 @@ class Untangler {
         settled_deviation(quads, quad_edges) <= std::max(gap, kRegionGap * options_.surface_gap * edge))
       return moves;
     const long undone = ++clock_;
-    for (size_t i = 0; i < n; ++i) {
-      put(vertices[i], saved[i]);
-      moved_at_[vertices[i]] = undone;
+    for (size_t i = 0; i < restored.size(); ++i) {
+      put(restored[i], saved[i]);
+      moved_at_[restored[i]] = undone;
     }
     return 0;
   }
@@ -1093,6 +1140,11 @@ UntangleResult untangle(const SurfaceQuery& surface, QuadMesh& mesh, const std::
   // 111 s; in the pass too: 9 inverted, 154 s).
   if (options.polish > 0 && options.iterations > 0 && blend_with.empty() && r.worst_after < options.polish) {
     r.moves += untangler.polish();
+    tally(untangler, mesh, options.target, r.poor_after, r.worst_after, r.turned_over_after);
+  }
+  // Not in a group's pass either (its quads inverted in a blend are many).
+  if (options.pull_in && options.iterations > 0 && blend_with.empty() && r.worst_after < 0) {
+    r.moves += untangler.pull_in();
     tally(untangler, mesh, options.target, r.poor_after, r.worst_after, r.turned_over_after);
   }
   r.sweeps_side_by_side = untangler.sweeps_side_by_side();

@@ -23,7 +23,8 @@
 // last, a quad still inverted may open turned over. Otherwise no move turns
 // a quad over on the surface (metrics.h, surface_facing). Finally the quads
 // still near 0 (UntangleOptions::polish) are searched with finer steps and
-// their poly-pipe corners released.
+// their poly-pipe corners released, and a corner of a quad still inverted is
+// pulled in towards its other three (UntangleOptions::pull_in).
 //
 // For a compatible group the same search runs on each model with its half-way
 // blends with the others in the objective (each model brought onto the
@@ -77,6 +78,11 @@ struct UntangleOptions {
   // 0: off). Not with `blend_with` (a group's pass).
   double polish = 0.05;
   int polish_levels = 12;
+  // Last, a quad still inverted has each free corner in turn pulled half way
+  // in towards its other three, the vertices round it searched again (a
+  // sliver over a part narrower than itself: man at 6000 quads 1 -> 0
+  // inverted; false: off). Not with `blend_with`.
+  bool pull_in = true;
   int directions = 8;    // compass directions in the tangent plane
   int step_levels = 6;   // trial steps 1/2, 1/4, ... of the vertex's mean edge length
   // Sweep the far-apart places with poor quads side by side, one thread
