@@ -485,12 +485,14 @@ Parameterization parameterize(const SurfacePartition& partition, const Parameter
                               const Progress& progress) {
   check_partition_sizes(partition);
   const bool relax = options.smoothing_iterations > 0;
-  Parameterization result;
-  result.charts = map_patches_to_squares(partition, options, relax ? progress.sub(0.0, 0.5) : progress);
-  if (relax)
-    result = detail::relax_across_patches(partition, result, {options.smoothing_iterations},
-                                          progress.sub(0.5, 1.0));
-  return result;
+  const auto map_patches = [&] {
+    Parameterization maps;
+    maps.charts = map_patches_to_squares(partition, options, relax ? progress.sub(0.0, 0.5) : progress);
+    return maps;
+  };
+  if (!relax) return map_patches();
+  return detail::relax_across_patches(partition, map_patches, {options.smoothing_iterations},
+                                      progress.sub(0.5, 1.0));
 }
 
 }  // namespace polypipe

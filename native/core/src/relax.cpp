@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <functional>
 #include <limits>
 #include <optional>
 #include <string>
@@ -13,6 +14,7 @@
 #include <tbb/blocked_range.h>
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
+#include <tbb/task_group.h>
 
 #include "grouped_by_key.h"
 #include "polypipe/errors.h"
@@ -462,7 +464,11 @@ struct Ring {
 
 class Relaxer {
  public:
-  Relaxer(const SurfacePartition& partition, const Parameterization& per_patch, const RelaxOptions& options);
+  // The set-up that needs only the partition (the mesh's adjacency, 3D
+  // areas, mean-value and energy weights, the per-triangle stores), so it
+  // can run while the per-patch maps are made; place() then starts from them.
+  Relaxer(const SurfacePartition& partition, const RelaxOptions& options);
+  void place(const Parameterization& per_patch);
 
   // One Gauss-Seidel sweep over the free vertices; the largest move.
   double sweep(const RelaxOptions& options, RelaxStats& stats);
@@ -575,14 +581,11 @@ class Relaxer {
   tbb::enumerable_thread_specific<Ring> rings_;  // scratch of relax_vertex
 };
 
-Relaxer::Relaxer(const SurfacePartition& partition, const Parameterization& per_patch,
-                 const RelaxOptions& options)
+Relaxer::Relaxer(const SurfacePartition& partition, const RelaxOptions& options)
     : partition_(partition), layout_(build_layout(partition)), keep_known_(options.keep_known) {
-  if (per_patch.charts.size() != layout_.corners.size())
-    throw Error("relaxation: " + std::to_string(per_patch.charts.size()) + " charts for " +
-                std::to_string(layout_.corners.size()) + " quads");
   const auto& F = partition_.mesh.F;
-  vertex_faces_ = grouped_by_key<int>(partition_.mesh.V.rows(), [&](auto&& emit) {
+  const auto num_vertices = static_cast<size_t>(partition_.mesh.V.rows());
+  vertex_faces_ = grouped_by_key<int>(num_vertices, [&](auto&& emit) {
     for (Eigen::Index t = 0; t < F.rows(); ++t)
       for (int c = 0; c < 3; ++c) emit(F(t, c), static_cast<int>(t));
   });
@@ -592,12 +595,19 @@ Relaxer::Relaxer(const SurfacePartition& partition, const Parameterization& per_
                             .cross(partition_.mesh.V.row(F(t, 2)) - partition_.mesh.V.row(F(t, 0)))
                             .norm();
   });
-  place_from_charts(per_patch);
   compute_mean_value_weights();
   compute_energy_weights(options.area_blend_rings);
   face_energy_.assign(F.rows(), std::numeric_limits<double>::quiet_NaN());
-  known_images_.resize(place_.size());
+  known_images_.resize(num_vertices);
   known_charts_.resize(F.rows());
+}
+
+// The free vertices' colours and rings depend on which are placed.
+void Relaxer::place(const Parameterization& per_patch) {
+  if (per_patch.charts.size() != layout_.corners.size())
+    throw Error("relaxation: " + std::to_string(per_patch.charts.size()) + " charts for " +
+                std::to_string(layout_.corners.size()) + " quads");
+  place_from_charts(per_patch);
   make_rings(colour_vertices());
 }
 
@@ -614,14 +624,15 @@ void Relaxer::compute_energy_weights(int blend_rings) {
   double mean_area = 0;
   for (double a : patch_area) mean_area += a / patch_area.size();
   // Per vertex: mean log scale of its triangles, then Jacobi-smoothed.
-  std::vector<double> log_scale(place_.size(), 0.0), next(place_.size());
-  for_each_index(place_.size(), [&](size_t v) {
+  const auto num_vertices = static_cast<size_t>(partition_.mesh.V.rows());
+  std::vector<double> log_scale(num_vertices, 0.0), next(num_vertices);
+  for_each_index(num_vertices, [&](size_t v) {
     const FaceIds faces = faces_at(v);
     for (int t : faces) log_scale[v] += std::log(mean_area / patch_area[partition_.face_patch[t]]);
     if (!faces.empty()) log_scale[v] /= faces.size();
   });
   for (int round = 0; round < blend_rings; ++round) {
-    for_each_index(place_.size(), [&](size_t v) {
+    for_each_index(num_vertices, [&](size_t v) {
       double sum = log_scale[v];
       for (const auto& [w, weight] : neighbours_[v]) sum += log_scale[w];
       next[v] = sum / (1 + neighbours_[v].size());
@@ -1403,19 +1414,39 @@ Parameterization Relaxer::charts() const {
 Parameterization relax_across_patches(const SurfacePartition& partition, const Parameterization& per_patch,
                                       const RelaxOptions& options, const Progress& progress,
                                       RelaxStats* stats) {
-  if (!is_closed_layout(partition)) return per_patch;
-  Relaxer relaxer(partition, per_patch, options);
+  return relax_across_patches(partition, [&] { return per_patch; }, options, progress, stats);
+}
+
+Parameterization relax_across_patches(const SurfacePartition& partition,
+                                      const std::function<Parameterization()>& map_patches,
+                                      const RelaxOptions& options, const Progress& progress,
+                                      RelaxStats* stats) {
+  if (!is_closed_layout(partition)) return map_patches();
+  // The set-up as a task a free thread takes, the maps on this thread (they
+  // report progress and may be cancelled between their batches).
+  std::optional<Relaxer> relaxer;
+  tbb::task_group set_up;
+  set_up.run([&] { relaxer.emplace(partition, options); });
+  Parameterization per_patch;
+  try {
+    per_patch = map_patches();
+  } catch (...) {
+    set_up.wait();
+    throw;
+  }
+  set_up.wait();
+  relaxer->place(per_patch);
   RelaxStats local;
   RelaxStats& s = stats ? *stats : local;
   s = RelaxStats{};
   progress.report("relax", 0.0);
   for (int sweep = 0; sweep < options.iterations; ++sweep) {
-    s.last_max_move = relaxer.sweep(options, s);
+    s.last_max_move = relaxer->sweep(options, s);
     ++s.sweeps;
     progress.report("relax", static_cast<double>(sweep + 1) / (options.iterations + 1));
     if (s.last_max_move < options.tolerance) break;
   }
-  Parameterization result = relaxer.charts();
+  Parameterization result = relaxer->charts();
   progress.report("relax", 1.0);
   return result;
 }

@@ -7,6 +7,8 @@
 // boundaries stop being kinks and vertices may cross them.
 #pragma once
 
+#include <functional>
+
 #include <Eigen/Core>
 
 #include "polypipe/parameterize.h"
@@ -62,6 +64,15 @@ struct RelaxStats {
 // returned as it came: there is nothing to relax across there.
 Parameterization relax_across_patches(const SurfacePartition& partition,
                                       const Parameterization& per_patch,
+                                      const RelaxOptions& options = {},
+                                      const Progress& progress = {},
+                                      RelaxStats* stats = nullptr);
+
+// The same with the per-patch maps made by `map_patches` (on the calling
+// thread), while the relaxation's set-up that needs only the partition runs
+// beside them on a free thread.
+Parameterization relax_across_patches(const SurfacePartition& partition,
+                                      const std::function<Parameterization()>& map_patches,
                                       const RelaxOptions& options = {},
                                       const Progress& progress = {},
                                       RelaxStats* stats = nullptr);
