@@ -112,6 +112,12 @@ Eigen::Vector3d neighbour_mean(const QuadMesh& mesh, const std::vector<int>& qua
   return sum / count;
 }
 
+Eigen::Vector3d pulled_towards_others(const QuadMesh& mesh, int q, int k, double t) {
+  Eigen::Vector3d others = Eigen::Vector3d::Zero();
+  for (int j = 1; j < 4; ++j) others += mesh.V.row(mesh.Q(q, (k + j) % 4)).transpose() / 3;
+  return others + t * (mesh.V.row(mesh.Q(q, k)).transpose() - others);
+}
+
 double mean_edge_length(const QuadMesh& mesh, int v, const std::vector<int>& quads) {
   double sum = 0;
   int count = 0;

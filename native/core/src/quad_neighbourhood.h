@@ -57,6 +57,11 @@ double distance_to_quad(const QuadMesh& mesh, int q, const Eigen::Vector3d& p);
 // of a thin part back.
 Eigen::Vector3d neighbour_mean(const QuadMesh& mesh, const std::vector<int>& quads, int v);
 
+// Corner k of quad q pulled in to the mean of the other three corners, then
+// the fraction t of the way back towards where it is (0: the mean): a corner
+// on the far side of a part narrower than the quad comes to the near side.
+Eigen::Vector3d pulled_towards_others(const QuadMesh& mesh, int q, int k, double t);
+
 // Mean length of the edges of `quads` that leave v.
 double mean_edge_length(const QuadMesh& mesh, int v, const std::vector<int>& quads);
 

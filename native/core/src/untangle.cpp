@@ -261,9 +261,7 @@ class Untangler {
         std::vector<int> searched = detail::corners_of(mesh_, quads_[v]);
         searched.erase(std::remove_if(searched.begin(), searched.end(), [&](int w) { return fixed_[w] != 0; }),
                        searched.end());
-        Eigen::Vector3d others = Eigen::Vector3d::Zero();
-        for (int j = 1; j < 4; ++j) others += mesh_.V.row(mesh_.Q(q, (k + j) % 4)).transpose() / 3;
-        const Eigen::Vector3d half_way = 0.5 * (others + mesh_.V.row(v).transpose());
+        const Eigen::Vector3d half_way = detail::pulled_towards_others(mesh_, i, k, 0.5);
         moves += moved_and_searched(detail::quads_of(quads_, searched), searched, {v}, {closest_near(half_way, {v})},
                                     searched);
       }
@@ -502,10 +500,7 @@ class Untangler {
         for (int k = 0; k < 4; ++k) {
           const int v = mesh_.Q(q, k);
           if (options_.corner_slide > 0 && fixed_[v]) release(v);
-          if (fixed_[v] || !changed_since(quads_[v], settled_vertex_[v])) continue;
-          const long found = improve({v});
-          m += found;
-          if (found == 0) settled_vertex_[v] = clock_;
+          m += visit_vertex(v);
         }
         m += improve_quad(i);
       }

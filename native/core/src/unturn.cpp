@@ -217,10 +217,7 @@ class TurnBack {
   // above 0 it goes that fraction of the way back towards where it is (man's
   // q2700 at 10,000 quads, at a finger, turns back half way in only).
   SurfacePoint pulled_in(int q, int k, double t = 0) const {
-    Eigen::Vector3d others = Eigen::Vector3d::Zero();
-    for (int j = 1; j < 4; ++j) others += mesh_.V.row(mesh_.Q(q, (k + j) % 4)).transpose() / 3;
-    const Eigen::Vector3d p = mesh_.V.row(mesh_.Q(q, k)).transpose();
-    return surface_.closest_point(others + t * (p - others), face_[mesh_.Q(q, k)]);
+    return surface_.closest_point(detail::pulled_towards_others(mesh_, q, k, t), face_[mesh_.Q(q, k)]);
   }
 
   // The quads within `rings` rings of quad q laid flat in the tangent plane
